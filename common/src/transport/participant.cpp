@@ -1,0 +1,108 @@
+#include <cstdlib>
+#include <stdexcept>
+#include <string>
+#include <thread>
+
+#include "backends.hpp"
+#include "scenebot/transport/transport.hpp"
+
+namespace scenebot::transport {
+
+std::string_view to_string(Vendor vendor) {
+  return vendor == Vendor::kFastDds ? "fastdds" : "cyclonedds";
+}
+
+Vendor parse_vendor(std::string_view name) {
+  if (name == "fastdds") return Vendor::kFastDds;
+  if (name == "cyclonedds") return Vendor::kCycloneDds;
+  throw std::invalid_argument("unknown DDS vendor '" + std::string(name) + "' (expected fastdds or cyclonedds)");
+}
+
+std::vector<Vendor> available_vendors() {
+  std::vector<Vendor> vendors;
+  if (SCENEBOT_WITH_FASTDDS) vendors.push_back(Vendor::kFastDds);
+  if (SCENEBOT_WITH_CYCLONEDDS) vendors.push_back(Vendor::kCycloneDds);
+  return vendors;
+}
+
+TransportConfig TransportConfig::from_environment() {
+  TransportConfig config;
+  if (const char* vendor = std::getenv("SCENEBOT_DDS"); vendor != nullptr && *vendor != '\0') {
+    try {
+      config.vendor = parse_vendor(vendor);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(std::string("SCENEBOT_DDS: ") + e.what());
+    }
+  }
+  if (const char* domain = std::getenv("SCENEBOT_DOMAIN"); domain != nullptr && *domain != '\0') {
+    char* end = nullptr;
+    const long value = std::strtol(domain, &end, 10);
+    if (*end != '\0' || value < 0 || value > 232) {
+      throw std::invalid_argument(std::string("SCENEBOT_DOMAIN: '") + domain + "' is not a domain id in 0..232");
+    }
+    config.domain_id = static_cast<int>(value);
+  }
+  return config;
+}
+
+void TransportConfig::validate() const {
+  auto fail = [](const std::string& what) { throw std::invalid_argument("transport config: " + what); };
+  // RTPS maps domain d to UDP ports 7400 + 250 d + ...; above 232 they leave the 16-bit range.
+  if (domain_id < 0 || domain_id > 232) fail("domain_id " + std::to_string(domain_id) + " is outside 0..232");
+  if (interface_address.empty()) fail("interface_address is empty");
+  if (peers.empty()) fail("peers is empty (loopback has no multicast: name at least one unicast peer)");
+  for (const auto& peer : peers) {
+    if (peer.empty()) fail("peers has an empty entry");
+  }
+  if (socket_buffer_bytes < (64 << 10)) fail("socket_buffer_bytes " + std::to_string(socket_buffer_bytes) + " is below 64 KiB");
+  if (max_participants < 1 || max_participants > 120) fail("max_participants " + std::to_string(max_participants) + " is outside 1..120");
+  if (announce_period.count() < 10) fail("announce_period must be at least 10 ms");
+}
+
+namespace detail {
+bool wait_until(const std::function<bool()>& done, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!done()) {
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  return true;
+}
+const std::string& checked_topic(const std::string& topic) {
+  const bool ok = !topic.empty() && topic.front() != '/' && topic.find_first_not_of(
+      "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_/") == std::string::npos;
+  if (!ok) {
+    throw std::invalid_argument("topic '" + topic + "': use letters, digits, '_' and '/' only (not leading '/')");
+  }
+  return topic;
+}
+}  // namespace detail
+
+Participant::Participant(TransportConfig config, std::unique_ptr<detail::ParticipantImpl> impl)
+    : config_(std::move(config)), impl_(std::move(impl)) {}
+
+Participant::~Participant() = default;
+
+std::unique_ptr<Participant> Participant::create(const TransportConfig& config) {
+  config.validate();
+  std::unique_ptr<detail::ParticipantImpl> impl;
+  switch (config.vendor) {
+    case Vendor::kFastDds:
+#if SCENEBOT_WITH_FASTDDS
+      impl = detail::make_fastdds_participant(config);
+#else
+      throw std::invalid_argument("this build has no Fast DDS backend (SCENEBOT_WITH_FASTDDS=OFF)");
+#endif
+      break;
+    case Vendor::kCycloneDds:
+#if SCENEBOT_WITH_CYCLONEDDS
+      impl = detail::make_cyclonedds_participant(config);
+#else
+      throw std::invalid_argument("this build has no Cyclone DDS backend (SCENEBOT_WITH_CYCLONEDDS=OFF)");
+#endif
+      break;
+  }
+  return std::unique_ptr<Participant>(new Participant(config, std::move(impl)));
+}
+
+}  // namespace scenebot::transport

@@ -1,0 +1,1 @@
+# robot_service: see docs/STATUS.md

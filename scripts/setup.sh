@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package that SceneBot's build, tests and demo need.
+# Idempotent: re-running it only refreshes the package lists.
+set -euo pipefail
+
+packages=(
+  # toolchain
+  build-essential cmake ninja-build pkg-config git python3 ca-certificates
+  # DDS: both vendors, their IDL compilers, ddsperf for the transport benchmark
+  libfastrtps-dev libfastcdr-dev fastddsgen default-jre-headless
+  cyclonedds-dev cyclonedds-tools
+  # physics (Debian's mujoco CMake config names libqhull_r headers), math, formats, command line, logs
+  libmujoco-dev libqhull-dev libeigen3-dev libyaml-cpp-dev libcli11-dev libspdlog-dev libfmt-dev
+  nlohmann-json3-dev libzip-dev
+  # tests and benchmarks
+  libgtest-dev libgmock-dev libbenchmark-dev
+  # libtorch is 11x slower on the reference BLAS (DESIGN.md): OpenBLAS must be the provider
+  libopenblas-dev
+)
+
+sudo=""
+if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
+export DEBIAN_FRONTEND=noninteractive
+$sudo apt-get update -qq
+$sudo apt-get install -y -qq --no-install-recommends "${packages[@]}" >/dev/null
+echo "setup: ${#packages[@]} packages present"

@@ -1,0 +1,1 @@
+# sim_service: see docs/STATUS.md

@@ -1,0 +1,54 @@
+# Tests: unit tests (gtest), loopback-DDS integration tests between processes, end-to-end tests.
+# Every DDS test gets its own domain id (SCENEBOT_TEST_DOMAIN), so `ctest -j` runs them in parallel.
+find_package(GTest REQUIRED)
+
+add_library(scenebot_test_support STATIC support/process.cpp)
+target_include_directories(scenebot_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+
+set_property(GLOBAL PROPERTY SCENEBOT_NEXT_DOMAIN 10)
+# scenebot_next_domain(<var>): a fresh DDS domain id for one test.
+function(scenebot_next_domain var)
+  get_property(d GLOBAL PROPERTY SCENEBOT_NEXT_DOMAIN)
+  math(EXPR next "${d} + 1")
+  set_property(GLOBAL PROPERTY SCENEBOT_NEXT_DOMAIN ${next})
+  set(${var} ${d} PARENT_SCOPE)
+endfunction()
+
+# scenebot_gtest(<target> SOURCES ... LIBS ...): one gtest binary, each case discovered as a ctest test.
+function(scenebot_gtest target)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${target} ${T_SOURCES})
+  target_link_libraries(${target} PRIVATE ${T_LIBS} GTest::gtest_main scenebot_test_support)
+  set_target_properties(${target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin/tests)
+  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit)
+endfunction()
+
+# --- transport -------------------------------------------------------------------------------
+add_executable(scenebot-dds-probe transport/dds_probe.cpp)
+target_link_libraries(scenebot-dds-probe PRIVATE scenebot::transport CLI11::CLI11)
+set_target_properties(scenebot-dds-probe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin/tests)
+
+add_executable(transport_interop_test transport/interop_test.cpp)
+target_link_libraries(transport_interop_test PRIVATE GTest::gtest_main scenebot_test_support)
+set_target_properties(transport_interop_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin/tests)
+add_dependencies(transport_interop_test scenebot-dds-probe)
+set(vendor_pairs fastdds_to_fastdds cyclonedds_to_cyclonedds fastdds_to_cyclonedds cyclonedds_to_fastdds)
+foreach(case EveryTypeRoundTripsFieldForField LateJoinerGetsTenOfTenLatched PointCloudStreamLosesNothing)
+  foreach(pair ${vendor_pairs})
+    if((NOT SCENEBOT_WITH_FASTDDS AND pair MATCHES "fastdds") OR (NOT SCENEBOT_WITH_CYCLONEDDS AND pair MATCHES "cyclonedds"))
+      continue()
+    endif()
+    scenebot_next_domain(domain)
+    add_test(NAME transport.${case}.${pair}
+             COMMAND transport_interop_test --gtest_filter=Vendors/Interop.${case}/${pair})
+    set_tests_properties(transport.${case}.${pair} PROPERTIES
+      ENVIRONMENT "SCENEBOT_TEST_DOMAIN=${domain}" LABELS "dds;integration" TIMEOUT 120)
+  endforeach()
+endforeach()
+
+scenebot_gtest(transport_unit_test SOURCES transport/transport_unit_test.cpp LIBS scenebot::common)
+scenebot_gtest(crc_test SOURCES robot/crc_test.cpp LIBS scenebot::transport)
+
+# --- the G1 model ------------------------------------------------------------------------------
+scenebot_gtest(g1_model_test SOURCES common/g1_model_test.cpp LIBS mujoco::mujoco)
+target_compile_definitions(g1_model_test PRIVATE SCENEBOT_ASSET_DIR="${CMAKE_SOURCE_DIR}/common/assets")

@@ -1,0 +1,99 @@
+#include "process.hpp"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <climits>
+#include <stdexcept>
+
+extern char** environ;
+
+namespace scenebot::testing {
+
+Process::Process(std::vector<std::string> argv) {
+  int fds[2];
+  if (pipe2(fds, O_CLOEXEC) != 0) throw std::runtime_error("pipe failed");
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_adddup2(&actions, fds[1], 1);
+  posix_spawn_file_actions_adddup2(&actions, fds[1], 2);
+  std::vector<char*> args;
+  for (auto& a : argv) args.push_back(a.data());
+  args.push_back(nullptr);
+  const int rc = posix_spawn(&pid_, args[0], &actions, nullptr, args.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  close(fds[1]);
+  fd_ = fds[0];
+  if (rc != 0) {
+    close(fd_);
+    throw std::runtime_error("cannot start " + argv[0]);
+  }
+}
+
+Process::~Process() {
+  if (!exited_) {
+    ::kill(pid_, SIGKILL);
+    waitpid(pid_, &status_, 0);
+  }
+  if (fd_ >= 0) close(fd_);
+}
+
+void Process::pump(int timeout_ms) {
+  if (fd_ < 0) return;
+  pollfd p{fd_, POLLIN, 0};
+  if (poll(&p, 1, timeout_ms) <= 0) return;
+  char buf[4096];
+  const ssize_t n = read(fd_, buf, sizeof buf);
+  if (n > 0) {
+    output_.append(buf, static_cast<std::size_t>(n));
+  } else {
+    close(fd_);
+    fd_ = -1;
+  }
+}
+
+bool Process::wait_for_output(const std::string& text, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (output_.find(text) == std::string::npos) {
+    if (std::chrono::steady_clock::now() >= deadline || fd_ < 0) return output_.find(text) != std::string::npos;
+    pump(20);
+  }
+  return true;
+}
+
+int Process::wait(std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!exited_) {
+    pump(20);
+    if (waitpid(pid_, &status_, WNOHANG) == pid_) {
+      exited_ = true;
+      break;
+    }
+    if (std::chrono::steady_clock::now() >= deadline) {
+      ::kill(pid_, SIGKILL);
+      waitpid(pid_, &status_, 0);
+      exited_ = true;
+      while (fd_ >= 0) pump(100);
+      return -9;
+    }
+  }
+  while (fd_ >= 0) pump(100);
+  if (WIFEXITED(status_)) return WEXITSTATUS(status_);
+  return -WTERMSIG(status_);
+}
+
+void Process::kill_now(int signal) { ::kill(pid_, signal); }
+
+std::string bin_dir() {
+  char path[PATH_MAX];
+  const ssize_t n = readlink("/proc/self/exe", path, sizeof path - 1);
+  if (n <= 0) throw std::runtime_error("cannot read /proc/self/exe");
+  std::string exe(path, static_cast<std::size_t>(n));
+  return exe.substr(0, exe.rfind('/'));
+}
+
+}  // namespace scenebot::testing

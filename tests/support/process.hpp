@@ -1,0 +1,39 @@
+#pragma once
+// Child processes for cross-process tests: start, capture stdout+stderr, wait with a deadline
+// (killed past it, so a hung peer fails the test instead of hanging ctest).
+
+#include <chrono>
+#include <string>
+#include <vector>
+
+namespace scenebot::testing {
+
+class Process {
+ public:
+  /// Starts argv[0] (a path) with the given arguments; throws std::runtime_error on failure.
+  explicit Process(std::vector<std::string> argv);
+  Process(const Process&) = delete;
+  Process& operator=(const Process&) = delete;
+  ~Process();
+
+  /// Waits for exit; past the timeout the process is killed and -9 returned. Returns the exit code.
+  int wait(std::chrono::milliseconds timeout);
+  /// Everything the process wrote so far (after wait(): all of it).
+  const std::string& output() const { return output_; }
+  /// Reads output until `text` appears or the timeout passes.
+  bool wait_for_output(const std::string& text, std::chrono::milliseconds timeout);
+  void kill_now(int signal);
+
+ private:
+  void pump(int timeout_ms);
+  int pid_ = -1;
+  int fd_ = -1;
+  int status_ = 0;
+  bool exited_ = false;
+  std::string output_;
+};
+
+/// Directory holding the build's executables (the test binary's own directory).
+std::string bin_dir();
+
+}  // namespace scenebot::testing
