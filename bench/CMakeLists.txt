@@ -1,1 +1,5 @@
-# bench: see docs/STATUS.md
+# bench/: benchmarks (not run by ctest). See bench/README.md.
+
+# Round-trip latency of a LowState-sized sample for every vendor pair, beside ddsperf.
+add_executable(scenebot-bench-transport transport_latency.cpp)
+target_link_libraries(scenebot-bench-transport PRIVATE scenebot::transport CLI11::CLI11 Threads::Threads)

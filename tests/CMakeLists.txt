@@ -50,5 +50,5 @@ scenebot_gtest(transport_unit_test SOURCES transport/transport_unit_test.cpp LIB
 scenebot_gtest(crc_test SOURCES robot/crc_test.cpp LIBS scenebot::transport)
 
 # --- the G1 model ------------------------------------------------------------------------------
-scenebot_gtest(g1_model_test SOURCES common/g1_model_test.cpp LIBS mujoco::mujoco)
+scenebot_gtest(g1_model_test SOURCES common/g1_model_test.cpp LIBS scenebot::sim)
 target_compile_definitions(g1_model_test PRIVATE SCENEBOT_ASSET_DIR="${CMAKE_SOURCE_DIR}/common/assets")

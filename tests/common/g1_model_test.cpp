@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "scenebot/sim/stand_controller.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -292,59 +294,28 @@ TEST(G1Model, FlatSceneIncludesTheRobot) {
   EXPECT_GE(scene->nlight, 1);
 }
 
-// PD hold on the flat floor, 10 s.
-//
-// Gains: the rl_gym kp/kd column of g1_joints.md, tau = kp (q* - q) - kd qdot clamped to tau_max.
-// With these gains alone the G1 is an unstable inverted pendulum on its ankles (2 x 40 N m/rad of
-// ankle stiffness against m g h ~ 33 * 9.81 * 0.7 ~ 230 N m/rad): on this model plain PD falls
-// forward within ~1 s. So the ankle targets get a balance term, a PD on the horizontal centre of
-// mass relative to the centre of the two sole sites (e = com_xy - feet_xy, v = com velocity):
-//   q*_ankle_pitch = q_default + kBalanceP * e_x + kBalanceD * v_x  (pitch + moves the body back)
-//   q*_ankle_roll  = q_default - kBalanceP * e_y - kBalanceD * v_y  (roll + moves the body to +y)
-// This raises the effective ankle stiffness to about kp (1 + kBalanceP * h) ~ 40 * 11 N m/rad.
-constexpr double kBalanceP = 15.0;  // rad per m of CoM error
-constexpr double kBalanceD = 2.0;   // rad per m/s of CoM velocity
-
+// PD hold on the flat floor, 10 s, with scenebot::sim::StandController: the rl_gym kp/kd column
+// of g1_joints.md plus a centre-of-mass balance term on the ankle targets (plain PD falls forward
+// within ~1 s on this model; the controller's header explains why).
 TEST(G1Model, PdHoldWithBalanceStandsTenSeconds) {
   ModelPtr m = Load("g1_flat.xml");
   ASSERT_TRUE(m);
   ASSERT_DOUBLE_EQ(m->opt.timestep, 0.005);
   DataPtr d = DefaultPose(m.get());
   mjData* dd = d.get();
+  const scenebot::sim::StandController stand(m.get());
 
-  const int pelvis = Id(m.get(), mjOBJ_BODY, "pelvis");
   const int torso = Id(m.get(), mjOBJ_BODY, "torso_link");
-  const int lfoot = Id(m.get(), mjOBJ_SITE, "left_foot_site");
-  const int rfoot = Id(m.get(), mjOBJ_SITE, "right_foot_site");
   const int floor = Id(m.get(), mjOBJ_GEOM, "floor");
   const int lsole = Id(m.get(), mjOBJ_GEOM, "left_foot_collision");
   const int rsole = Id(m.get(), mjOBJ_GEOM, "right_foot_collision");
-  ASSERT_TRUE(pelvis >= 0 && torso >= 0 && lfoot >= 0 && rfoot >= 0 && floor >= 0 && lsole >= 0 &&
-              rsole >= 0);
-  constexpr int kLAnklePitch = 4, kLAnkleRoll = 5, kRAnklePitch = 10, kRAnkleRoll = 11;
+  ASSERT_TRUE(torso >= 0 && floor >= 0 && lsole >= 0 && rsole >= 0);
 
   const double z0 = dd->qpos[2];  // free joint position = pelvis origin
   double max_dz = 0, max_tilt_deg = 0, first_fail_t = -1;
   const int steps = static_cast<int>(std::lround(10.0 / m->opt.timestep));
   for (int k = 0; k < steps; ++k) {
-    // Balance term from the current state (positions from the last mj_step's forward pass).
-    mj_subtreeVel(m.get(), dd);
-    const double feet_x = 0.5 * (dd->site_xpos[3 * lfoot] + dd->site_xpos[3 * rfoot]);
-    const double feet_y = 0.5 * (dd->site_xpos[3 * lfoot + 1] + dd->site_xpos[3 * rfoot + 1]);
-    const double ex = dd->subtree_com[3 * pelvis] - feet_x;
-    const double ey = dd->subtree_com[3 * pelvis + 1] - feet_y;
-    const double vx = dd->subtree_linvel[3 * pelvis], vy = dd->subtree_linvel[3 * pelvis + 1];
-    const double pitch_offset = kBalanceP * ex + kBalanceD * vx;
-    const double roll_offset = -(kBalanceP * ey + kBalanceD * vy);
-
-    for (int i = 0; i < kNumJoints; ++i) {
-      double target = kDefaultPose[i];
-      if (i == kLAnklePitch || i == kRAnklePitch) target += pitch_offset;
-      if (i == kLAnkleRoll || i == kRAnkleRoll) target += roll_offset;
-      const double tau =
-          kJoints[i].kp * (target - dd->qpos[7 + i]) - kJoints[i].kd * dd->qvel[6 + i];
-      dd->ctrl[i] = std::clamp(tau, -kJoints[i].tau_max, kJoints[i].tau_max);
-    }
+    stand.apply(m.get(), dd);  // uses positions from the last mj_step's forward pass
     mj_step(m.get(), dd);
 
     const double dz = std::fabs(dd->qpos[2] - z0);
@@ -355,9 +326,9 @@ TEST(G1Model, PdHoldWithBalanceStandsTenSeconds) {
     if (first_fail_t < 0 && (dz > 0.03 || tilt_deg > 10.0)) first_fail_t = dd->time;
     ASSERT_TRUE(std::isfinite(dd->qpos[2])) << "simulation diverged at t=" << dd->time;
   }
-  std::printf("G1 PD hold (rl_gym gains + CoM balance kP=%.1f kD=%.1f), 10 s: max pelvis height "
+  std::printf("G1 PD hold (rl_gym gains + CoM balance), 10 s: max pelvis height "
               "deviation %.4f m, max torso tilt %.2f deg, final pelvis z %.4f m\n",
-              kBalanceP, kBalanceD, max_dz, max_tilt_deg, dd->qpos[2]);
+              max_dz, max_tilt_deg, dd->qpos[2]);
   EXPECT_LT(first_fail_t, 0) << "the robot fell: first at t=" << first_fail_t
                              << " s (pelvis height deviation > 3 cm or torso tilt > 10 deg)";
   EXPECT_LT(max_dz, 0.03) << "pelvis height left the +-3 cm band";
@@ -384,3 +355,21 @@ TEST(G1Model, PdHoldWithBalanceStandsTenSeconds) {
 }
 
 }  // namespace
+
+// The C++ joint table (common/include/scenebot/robot/g1.hpp), used where MuJoCo is not linked
+// (robot_service), must agree with the MJCF.
+TEST(G1Model, CxxJointTableAgreesWithTheModel) {
+  namespace g1 = scenebot::robot::g1;
+  auto m = Load("g1.xml");
+  ASSERT_TRUE(m);
+  for (std::size_t i = 0; i < g1::kNumJoints; ++i) {
+    const auto& spec = g1::kJoints[i];
+    const int j = mj_name2id(m.get(), mjOBJ_JOINT, (std::string(spec.name) + "_joint").c_str());
+    ASSERT_EQ(j, static_cast<int>(i) + 1) << spec.name;  // after the free joint, in motor order
+    EXPECT_NEAR(m->jnt_range[2 * j], spec.lower_rad, 1e-6) << spec.name;
+    EXPECT_NEAR(m->jnt_range[2 * j + 1], spec.upper_rad, 1e-6) << spec.name;
+    EXPECT_NEAR(m->dof_armature[m->jnt_dofadr[j]], spec.armature_kgm2, 1e-9) << spec.name;
+    EXPECT_NEAR(m->actuator_ctrlrange[2 * i + 1], spec.effort_nm, 1e-9) << spec.name;
+    EXPECT_EQ(m->actuator_trnid[2 * i], j) << spec.name;
+  }
+}
