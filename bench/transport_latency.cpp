@@ -68,6 +68,8 @@ struct Options {
   int max_consecutive_losses = 50;
   int domain_base = 150;
   std::string qos = "sensor";
+  std::string ping_mode = "thread";
+  bool listener_mode = false;  // ping_mode == "listener"
   std::vector<std::string> pairs;
   // ddsperf baseline
   bool no_ddsperf = false;
@@ -321,45 +323,145 @@ struct PairResult {
   }
 };
 
-// The echo waiter: the pong subscriber's callback timestamps the echo and wakes the pinging thread.
-class EchoWaiter {
+// Drives the ping side; the pong subscriber's callback calls on_echo().
+//   thread mode:   this thread publishes each ping, then waits on a condition variable that the
+//                  callback signals (what an application's control loop does).
+//   listener mode: the callback publishes the next ping itself (ddsperf's default); this thread only
+//                  steps in when an echo is lost or time is up.
+class Pinger {
  public:
-  void expect(std::uint32_t tick) {
-    std::lock_guard lock(mutex_);
-    expected_ = tick;
-    got_ = false;
+  Pinger(Publisher<LowState>& pub, const Options& o, PairResult& result)
+      : pub_(pub), o_(o), r_(result), timeout_(std::chrono::milliseconds(o.echo_timeout_ms)),
+        total_(static_cast<std::uint32_t>(o.warmup + o.samples)) {
+    fill_sample(sample_, 1);
+    r_.rtt_us.reserve(static_cast<std::size_t>(o.samples));
+    r_.rtt_wake_us.reserve(static_cast<std::size_t>(o.samples));
   }
+
   void on_echo(const LowState& s) {
     const auto now = Clock::now();
-    {
-      std::lock_guard lock(mutex_);
-      if (s.tick != expected_ || got_) {
-        ++late_;
-        return;
-      }
-      got_ = true;
-      at_ = now;
-    }
-    cv_.notify_one();
-  }
-  /// The callback's timestamp of the expected echo, or nothing at `deadline`.
-  std::optional<Clock::time_point> wait(Clock::time_point deadline) {
     std::unique_lock lock(mutex_);
-    if (!cv_.wait_until(lock, deadline, [&] { return got_; })) return std::nullopt;
-    return at_;
+    if (done_ || !outstanding_ || s.tick != sample_.tick) {
+      ++r_.late;
+      return;
+    }
+    outstanding_ = false;
+    echoed_at_ = now;
+    consecutive_losses_ = 0;
+    if (!o_.listener_mode) {
+      lock.unlock();
+      cv_.notify_one();
+      return;
+    }
+    record_locked(now, std::nullopt);
+    if (done_ || sample_.tick >= total_) {
+      done_ = true;
+      lock.unlock();
+      cv_.notify_one();
+      return;
+    }
+    send_locked();
   }
-  int late() const {
-    std::lock_guard lock(mutex_);
-    return late_;
+
+  /// Returns when every ping was sent and answered or lost; throws when the pong side went silent.
+  void run() {
+    const auto pair_deadline = Clock::now() + std::chrono::milliseconds(static_cast<long long>(o_.pair_seconds * 1000));
+    try {
+      o_.listener_mode ? run_listener(pair_deadline) : run_thread(pair_deadline);
+      std::lock_guard lock(mutex_);
+      done_ = true;
+    } catch (...) {
+      std::lock_guard lock(mutex_);
+      done_ = true;  // the callback publishes no more
+      throw;
+    }
   }
 
  private:
-  mutable std::mutex mutex_;
+  void run_thread(Clock::time_point pair_deadline) {
+    const auto period = o_.rate_hz > 0 ? std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / o_.rate_hz))
+                                       : Clock::duration::zero();
+    auto next_send = Clock::now();
+    for (std::uint32_t i = 0; i < total_; ++i) {
+      if (Clock::now() >= pair_deadline) {
+        r_.truncated = true;
+        break;
+      }
+      if (period > Clock::duration::zero()) {
+        next_send += period;
+        std::this_thread::sleep_until(next_send);
+      }
+      std::unique_lock lock(mutex_);
+      send_locked();
+      const bool got = cv_.wait_until(lock, sent_at_ + timeout_, [&] { return !outstanding_; });
+      const auto woke = Clock::now();
+      if (got) {
+        record_locked(echoed_at_, woke);
+      } else {
+        lose_locked();
+      }
+    }
+  }
+
+  void run_listener(Clock::time_point pair_deadline) {
+    std::unique_lock lock(mutex_);
+    send_locked();
+    while (!done_) {
+      cv_.wait_until(lock, std::min(sent_at_ + timeout_, pair_deadline), [&] { return done_; });
+      if (done_) break;
+      const auto now = Clock::now();
+      if (now >= pair_deadline) {
+        r_.truncated = true;
+        done_ = true;
+      } else if (outstanding_ && now >= sent_at_ + timeout_) {
+        lose_locked();
+        if (sample_.tick >= total_) {
+          done_ = true;
+        } else {
+          send_locked();
+        }
+      }
+    }
+  }
+
+  bool measured_locked() const { return sample_.tick > static_cast<std::uint32_t>(o_.warmup); }
+
+  void send_locked() {
+    ++sample_.tick;
+    outstanding_ = true;
+    if (measured_locked()) ++r_.sent;
+    sent_at_ = Clock::now();
+    if (!pub_.publish(sample_)) sent_at_ -= timeout_;  // refused: counts as lost at once
+  }
+
+  void record_locked(Clock::time_point echoed, std::optional<Clock::time_point> woke) {
+    if (!measured_locked()) return;
+    r_.rtt_us.push_back(std::chrono::duration<double, std::micro>(echoed - sent_at_).count());
+    if (woke) r_.rtt_wake_us.push_back(std::chrono::duration<double, std::micro>(*woke - sent_at_).count());
+  }
+
+  void lose_locked() {
+    outstanding_ = false;
+    if (!measured_locked()) return;
+    ++r_.lost;
+    if (++consecutive_losses_ >= o_.max_consecutive_losses) {
+      throw std::runtime_error(std::to_string(consecutive_losses_) +
+                               " echoes in a row lost: the pong side stopped answering");
+    }
+  }
+
+  Publisher<LowState>& pub_;
+  const Options& o_;
+  PairResult& r_;
+  const Clock::duration timeout_;
+  const std::uint32_t total_;
+  std::mutex mutex_;
   std::condition_variable cv_;
-  std::uint32_t expected_ = 0;
-  bool got_ = false;
-  Clock::time_point at_{};
-  int late_ = 0;
+  LowState sample_{};  // its tick numbers the pings 1, 2, ...
+  bool outstanding_ = false;
+  bool done_ = false;
+  int consecutive_losses_ = 0;
+  Clock::time_point sent_at_{}, echoed_at_{};
 };
 
 PairResult run_pair(const Options& o, Vendor ping, Vendor pong, int domain) {
@@ -380,9 +482,9 @@ PairResult run_pair(const Options& o, Vendor ping, Vendor pong, int domain) {
   }
   try {
     auto participant = make_participant(ping, domain);
-    EchoWaiter waiter;
     Publisher<LowState> pub(*participant, kPingTopic, bench_qos(o));
-    Subscriber<LowState> sub(*participant, kPongTopic, bench_qos(o), [&waiter](const LowState& s) { waiter.on_echo(s); });
+    Pinger pinger(pub, o, r);  // outlives the subscriber whose callback uses it
+    Subscriber<LowState> sub(*participant, kPongTopic, bench_qos(o), [&pinger](const LowState& s) { pinger.on_echo(s); });
     Subscriber<scenebot::msg::Health> ready(*participant, kReadyTopic, Qos::latched());
 
     // Handshake: our endpoints matched, and the pong side says its endpoints matched.
@@ -403,53 +505,12 @@ PairResult run_pair(const Options& o, Vendor ping, Vendor pong, int domain) {
     }
     r.setup_s = seconds_since(t0);
 
-    LowState sample;
-    fill_sample(sample, 1);
-    const auto echo_timeout = std::chrono::milliseconds(o.echo_timeout_ms);
-    const auto period = o.rate_hz > 0 ? std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / o.rate_hz))
-                                      : Clock::duration::zero();
-    const auto pair_deadline = Clock::now() + std::chrono::milliseconds(static_cast<long long>(o.pair_seconds * 1000));
-    r.rtt_us.reserve(static_cast<std::size_t>(o.samples));
-    r.rtt_wake_us.reserve(static_cast<std::size_t>(o.samples));
-    std::uint32_t tick = 0;
-    int consecutive_losses = 0;
-    auto next_send = Clock::now();
-    const int total = o.warmup + o.samples;
-    for (int i = 0; i < total; ++i) {
-      if (Clock::now() >= pair_deadline) {
-        r.truncated = true;
-        break;
-      }
-      if (period > Clock::duration::zero()) {
-        next_send += period;
-        std::this_thread::sleep_until(next_send);
-      }
-      sample.tick = ++tick;
-      waiter.expect(tick);
-      const auto sent_at = Clock::now();
-      const bool published = pub.publish(sample);
-      const auto echoed_at = published ? waiter.wait(sent_at + echo_timeout) : std::nullopt;
-      const auto woke_at = Clock::now();
-      const bool measured = i >= o.warmup;
-      if (measured) ++r.sent;
-      if (!echoed_at) {
-        if (measured) ++r.lost;
-        if (measured && ++consecutive_losses >= o.max_consecutive_losses) {
-          throw std::runtime_error(std::to_string(consecutive_losses) + " echoes in a row lost: the pong side stopped answering");
-        }
-        continue;
-      }
-      consecutive_losses = 0;
-      if (!measured) continue;
-      r.rtt_us.push_back(std::chrono::duration<double, std::micro>(*echoed_at - sent_at).count());
-      r.rtt_wake_us.push_back(std::chrono::duration<double, std::micro>(woke_at - sent_at).count());
-    }
-    r.late = waiter.late();
-    r.ok = !r.rtt_us.empty();
-    if (!r.ok) r.error = "no echo measured";
+    pinger.run();
   } catch (const std::exception& e) {
     r.error = e.what();
   }
+  r.ok = r.error.empty() && !r.rtt_us.empty();
+  if (r.error.empty() && !r.ok) r.error = "no echo measured";
   child.stop(3000ms);
   r.rtt = stats_of(r.rtt_us);
   r.wake = stats_of(r.rtt_wake_us);
@@ -802,6 +863,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 228))->capture_default_str();
   app.add_option("--qos", o.qos, "sensor: best effort keep-last-1, like rt/lowstate; command: reliable keep-last-1 (ddsperf then reliable too)")
       ->check(CLI::IsMember({"sensor", "command"}))->capture_default_str();
+  app.add_option("--ping-mode", o.ping_mode,
+                 "thread: the main thread publishes each ping and waits on a condition variable for the echo; "
+                 "listener: the receive callback publishes the next ping (ddsperf's default; needs --rate 0)")
+      ->check(CLI::IsMember({"thread", "listener"}))->capture_default_str();
   app.add_option("--pairs", o.pairs, "only these pairs, e.g. cyclonedds->cyclonedds (default: all four)")->delimiter(',');
   app.add_flag("--no-ddsperf", o.no_ddsperf, "skip the ddsperf baseline");
   app.add_option("--ddsperf", o.ddsperf, "ddsperf executable (from cyclonedds-tools)")->capture_default_str();
@@ -814,6 +879,11 @@ int main(int argc, char** argv) {
   internal->add_option("--domain", o.domain, "echo side's domain")->check(CLI::Range(0, 232));
   internal->add_option("--lifetime", o.lifetime_s, "echo side exits after this many seconds at the latest")->check(CLI::Range(1.0, 3600.0));
   CLI11_PARSE(app, argc, argv);
+  o.listener_mode = o.ping_mode == "listener";
+  if (o.listener_mode && o.rate_hz > 0) {
+    std::cerr << "scenebot-bench-transport: --ping-mode listener pings back to back; it takes no --rate\n";
+    return 2;
+  }
   try {
     return o.pong ? run_pong(o) : run_bench(o);
   } catch (const std::exception& e) {

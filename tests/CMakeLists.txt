@@ -25,7 +25,7 @@ endfunction()
 
 # --- transport -------------------------------------------------------------------------------
 add_executable(scenebot-dds-probe transport/dds_probe.cpp)
-target_link_libraries(scenebot-dds-probe PRIVATE scenebot::transport CLI11::CLI11)
+target_link_libraries(scenebot-dds-probe PRIVATE scenebot::common CLI11::CLI11)
 set_target_properties(scenebot-dds-probe PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin/tests)
 
 add_executable(transport_interop_test transport/interop_test.cpp)
@@ -47,8 +47,11 @@ foreach(case EveryTypeRoundTripsFieldForField LateJoinerGetsTenOfTenLatched Poin
 endforeach()
 
 scenebot_gtest(transport_unit_test SOURCES transport/transport_unit_test.cpp LIBS scenebot::common)
-scenebot_gtest(crc_test SOURCES robot/crc_test.cpp LIBS scenebot::transport)
+scenebot_gtest(crc_test SOURCES robot/crc_test.cpp LIBS scenebot::common)
 
 # --- the G1 model ------------------------------------------------------------------------------
 scenebot_gtest(g1_model_test SOURCES common/g1_model_test.cpp LIBS scenebot::sim)
 target_compile_definitions(g1_model_test PRIVATE SCENEBOT_ASSET_DIR="${CMAKE_SOURCE_DIR}/common/assets")
+
+# --- motion formats ----------------------------------------------------------------------------
+scenebot_gtest(motion_formats_test SOURCES motion/formats_test.cpp LIBS scenebot::common)
