@@ -334,6 +334,7 @@ class Pinger {
       : pub_(pub), o_(o), r_(result), timeout_(std::chrono::milliseconds(o.echo_timeout_ms)),
         total_(static_cast<std::uint32_t>(o.warmup + o.samples)) {
     fill_sample(sample_, 1);
+    sample_.tick = 0;
     r_.rtt_us.reserve(static_cast<std::size_t>(o.samples));
     r_.rtt_wake_us.reserve(static_cast<std::size_t>(o.samples));
   }

@@ -24,9 +24,11 @@ endif()
 add_library(scenebot_common STATIC ${sources})
 add_library(scenebot::common ALIAS scenebot_common)
 target_include_directories(scenebot_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-find_package(libzip REQUIRED)
+# libzip via pkg-config: Debian's libzip CMake config demands the zipcmp/zipmerge/ziptool binaries.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 target_link_libraries(scenebot_common PUBLIC scenebot::msgs Eigen3::Eigen yaml-cpp spdlog::spdlog Threads::Threads
-                      PRIVATE libzip::zip)
+                      PRIVATE PkgConfig::LIBZIP)
 if(SCENEBOT_WITH_FASTDDS)
   target_link_libraries(scenebot_common PRIVATE fastrtps fastcdr)
 endif()
