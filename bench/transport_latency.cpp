@@ -8,6 +8,7 @@
 // One sample is outstanding at a time. The round trip is timed with steady_clock from just before
 // publish() to the start of the ping side's receive callback (where ddsperf takes its timestamp
 // too); the time until the waiting thread has woken up is reported separately ("wake p50").
+// ddsperf prints half round trips; the table shows them doubled.
 // See bench/README.md.
 #include <CLI/CLI.hpp>
 
@@ -65,6 +66,7 @@ struct Options {
   int echo_timeout_ms = 100;
   double match_timeout_s = 10.0;
   double pair_seconds = 10.0;
+  double max_seconds = 60.0;
   int max_consecutive_losses = 50;
   int domain_base = 150;
   std::string qos = "sensor";
@@ -477,7 +479,7 @@ PairResult run_pair(const Options& o, Vendor ping, Vendor pong, int domain) {
                                    "--domain", std::to_string(domain), "--qos", o.qos,
                                    "--match-timeout", std::to_string(o.match_timeout_s),
                                    "--lifetime", std::to_string(lifetime)};
-  if (auto err = child.spawn(argv, environment_without(""), false, true, false, false); !err.empty()) {
+  if (auto err = child.spawn(argv, environment_without({}), false, true, false, false); !err.empty()) {
     r.error = err;
     return r;
   }
@@ -518,6 +520,8 @@ PairResult run_pair(const Options& o, Vendor ping, Vendor pong, int domain) {
   return r;
 }
 
+std::string fmt(double v, int precision = 1);
+
 // --- the ddsperf baseline -----------------------------------------------------------------------------
 
 struct DdsperfResult {
@@ -530,7 +534,10 @@ struct DdsperfResult {
   int intervals_total = 0;
   int intervals_used = 0;
   long long roundtrips = 0;
-  Stats rtt;  // p50/p90/p99: median of the per-second figures; max: the largest; mean: count-weighted
+  // Round trip = 2 x ddsperf's figures, which are half round trips (see below).
+  // p50/p90/p99: median of the per-second figures; max: the largest; mean: count-weighted.
+  Stats rtt;
+  Stats printed;  // ddsperf's own (half round trip) figures, aggregated the same way
 };
 
 // Mirrors domain_xml() in common/src/transport/cyclonedds_backend.cpp for the default TransportConfig.
@@ -562,7 +569,9 @@ DdsperfResult run_ddsperf(const Options& o, int domain, int size) {
   auto pong_argv = common;
   pong_argv.insert(pong_argv.end(), {"-D", std::to_string(o.ddsperf_seconds + 3), "pong"});
   auto ping_argv = common;
-  ping_argv.insert(ping_argv.end(), {"-D", std::to_string(o.ddsperf_seconds), "ping", "size", std::to_string(size)});
+  ping_argv.insert(ping_argv.end(), {"-D", std::to_string(o.ddsperf_seconds), "ping"});
+  if (o.rate_hz > 0) ping_argv.push_back(fmt(o.rate_hz, 0) + "Hz");  // the same pacing as ours
+  ping_argv.insert(ping_argv.end(), {"size", std::to_string(size)});
   for (const auto& a : ping_argv) r.command += (r.command.empty() ? "" : " ") + a;
 
   Child pong, ping;
@@ -575,11 +584,13 @@ DdsperfResult run_ddsperf(const Options& o, int domain, int size) {
     return r;
   }
   std::string out;
-  const bool eof = ping.read_stdout(out, Clock::now() + std::chrono::seconds(o.ddsperf_seconds + 10));
+  const bool eof = ping.read_stdout(out, Clock::now() + std::chrono::seconds(o.ddsperf_seconds + 5));
   ping.stop(eof ? 3000ms : 0ms);
   pong.stop(0ms);  // its -D outlasts the ping on purpose; SIGTERM ends it now
   if (!eof) r.error = "ddsperf ping did not finish in time (killed)";
 
+  // ddsperf 0.10 times each pong from the ping's source timestamp and records (now - sent) / 2, a
+  // one-way estimate; its percentiles cover the first 20000 samples of each second. Its lines read
   // "[pid] 3.000  host:pid size 2092 mean 16.186us min 11.451us 50% 15.419us 90% 15.994us 99% 27.161us
   //  max 2400.709us cnt 30759": one line per second.
   static const std::regex line(
@@ -615,18 +626,21 @@ DdsperfResult run_ddsperf(const Options& o, int domain, int size) {
     r.roundtrips += i.cnt;
     mean_sum += i.mean * double(i.cnt);
   }
-  r.rtt.n = static_cast<std::size_t>(r.roundtrips);
-  r.rtt.p50 = median(p50);
-  r.rtt.p90 = median(p90);
-  r.rtt.p99 = median(p99);
-  r.rtt.mean = r.roundtrips > 0 ? mean_sum / double(r.roundtrips) : NAN;
+  Stats& h = r.printed;
+  h.n = static_cast<std::size_t>(r.roundtrips);
+  h.p50 = median(p50);
+  h.p90 = median(p90);
+  h.p99 = median(p99);
+  h.max = r.rtt.max;
+  h.mean = r.roundtrips > 0 ? mean_sum / double(r.roundtrips) : NAN;
+  r.rtt = {h.n, 2 * h.p50, 2 * h.p90, 2 * h.p99, 2 * h.max, 2 * h.mean};
   r.ok = true;
   return r;
 }
 
 // --- output ---------------------------------------------------------------------------------------------
 
-std::string fmt(double v, int precision = 1) {
+std::string fmt(double v, int precision) {
   if (std::isnan(v)) return "-";
   std::ostringstream s;
   s << std::fixed << std::setprecision(precision) << v;
@@ -705,7 +719,7 @@ void print_report(const Options& o, std::size_t payload, const std::vector<PairR
               << cell(fmt(p.rtt.max), 7) << " | " << cell(fmt(p.wake.p50), 11) << " |\n";
   }
   if (d.ran) {
-    const std::string name = std::string("ddsperf KS ") + std::to_string(d.size) + " B" + (o.qos == "sensor" ? " -u" : "");
+    const std::string name = std::string("ddsperf KS ") + std::to_string(d.size) + " B" + (o.qos == "sensor" ? " -u" : "") + " (2x)";
     std::cout << "| " << std::left << std::setw(26) << name << std::right << " | "
               << cell(d.ok ? std::to_string(d.roundtrips) : "0", 7) << " | " << cell("-", 4) << " | "
               << cell(fmt(d.rtt.p50), 7) << " | " << cell(fmt(d.rtt.p90), 7) << " | " << cell(fmt(d.rtt.p99), 7)
@@ -714,13 +728,17 @@ void print_report(const Options& o, std::size_t payload, const std::vector<PairR
   std::cout << "\n";
   for (const auto& p : pairs) {
     if (!p.error.empty()) std::cout << "error: " << p.name() << " (domain " << p.domain << "): " << p.error << "\n";
-    if (p.truncated) std::cout << "note: " << p.name() << " stopped at --pair-seconds " << o.pair_seconds << " s\n";
+    if (p.truncated) {
+      std::cout << "note: " << p.name() << " was cut short by its time limit (--pair-seconds, --max-seconds) after "
+                << p.sent << " samples\n";
+    }
   }
   if (d.ran) {
     if (!d.error.empty()) std::cout << "error: ddsperf: " << d.error << "\n";
-    std::cout << "ddsperf: `" << d.command << "` (pong alike), domain " << d.domain << "; p50/p90/p99 = median of "
-              << d.intervals_used << " per-second figures (of " << d.intervals_total
-              << ", first dropped as warm-up), max = largest\n";
+    if (d.ok) std::cout << "ddsperf: `" << d.command << "` (pong alike), domain " << d.domain
+              << "; it prints half round trips, shown here doubled (its own p50 " << fmt(d.printed.p50) << " us, p99 "
+              << fmt(d.printed.p99) << " us); p50/p90/p99 = median of " << d.intervals_used << " per-second figures (of "
+              << d.intervals_total << ", first dropped as warm-up), max = largest\n";
   }
   std::cout << "rtt = publish() to the ping side's receive callback; wake = to the waiting thread awake\n\n";
   const PairResult* cc = nullptr;
@@ -765,7 +783,7 @@ bool write_json(const std::string& path, const Options& o, std::size_t payload, 
     j << "{\"ok\": " << (d.ok ? "true" : "false") << ", \"error\": " << json_string(d.error)
       << ", \"command\": " << json_string(d.command) << ", \"domain\": " << d.domain << ", \"size\": " << d.size
       << ", \"intervals_total\": " << d.intervals_total << ", \"intervals_used\": " << d.intervals_used
-      << ", \"rtt\": " << json_stats(d.rtt) << "}";
+      << ", \"rtt\": " << json_stats(d.rtt) << ", \"printed_half_rtt\": " << json_stats(d.printed) << "}";
   }
   j << ",\n  \"ratios\": {\"cyclonedds_p50_over_ddsperf\": " << json_number(v.ratio_p50)
     << ", \"cyclonedds_p99_over_ddsperf\": " << json_number(v.ratio_p99) << "},\n"
@@ -816,7 +834,21 @@ int run_bench(const Options& o) {
     const int domain = o.domain_base + static_cast<int>(i);
     std::cerr << "[" << fmt(seconds_since(t0), 1) << " s] " << scenebot::transport::to_string(ping) << "->"
               << scenebot::transport::to_string(pong) << " on domain " << domain << " ..." << std::endl;
-    results.push_back(run_pair(o, ping, pong, domain));
+    // The run's time budget: what ddsperf needs is kept back; a pair gets at most what is left.
+    const double left = o.max_seconds - seconds_since(t0) - (o.no_ddsperf ? 0.0 : o.ddsperf_seconds + 8.0) - 5.0;
+    if (left < 1.0) {
+      PairResult skipped;
+      skipped.ping = ping;
+      skipped.pong = pong;
+      skipped.domain = domain;
+      skipped.error = "skipped: the run's --max-seconds budget is spent";
+      results.push_back(std::move(skipped));
+      continue;
+    }
+    Options budgeted = o;
+    budgeted.match_timeout_s = std::min(o.match_timeout_s, left);
+    budgeted.pair_seconds = std::min(o.pair_seconds, std::max(0.5, left - 1.0));
+    results.push_back(run_pair(budgeted, ping, pong, domain));
   }
   DdsperfResult d;
   if (!o.no_ddsperf) {
@@ -858,6 +890,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.5, 120.0))->capture_default_str();
   app.add_option("--pair-seconds", o.pair_seconds, "at most this many seconds of pinging per pair (then the pair is cut short)")
       ->check(CLI::Range(0.1, 600.0))->capture_default_str();
+  app.add_option("--max-seconds", o.max_seconds, "time budget of the whole run; pairs beyond it are cut short or skipped")
+      ->check(CLI::Range(5.0, 3600.0))->capture_default_str();
   app.add_option("--max-consecutive-losses", o.max_consecutive_losses, "give a pair up after this many lost echoes in a row")
       ->check(CLI::Range(1, 1000000))->capture_default_str();
   app.add_option("--domain-base", o.domain_base, "DDS domain of the first pair; pairs use base..base+3, ddsperf base+4")

@@ -7,6 +7,7 @@ set(sources
   src/robot/g1_model.cpp
   src/core/config.cpp
   src/core/data.cpp
+  src/core/progress.cpp
   src/motion/motion.cpp
   src/motion/bvh.cpp
   src/motion/g1_csv.cpp
@@ -14,7 +15,8 @@ set(sources
   src/motion/npz.cpp
   src/motion/motion_npz.cpp
   src/motion/holosoma.cpp
-  src/motion/omomo.cpp)
+  src/motion/omomo.cpp
+  src/motion/resample.cpp)
 if(SCENEBOT_WITH_FASTDDS)
   list(APPEND sources src/transport/fastdds_backend.cpp)
 endif()

@@ -1,3 +1,3 @@
-# deploy/: launch files, the launcher, and the `scenebot` command (demo and, later, every stage).
-add_executable(scenebot src/scenebot_main.cpp)
-target_link_libraries(scenebot PRIVATE scenebot::sim scenebot::common CLI11::CLI11)
+# deploy/: launch files, the launcher, and the `scenebot` command (demo and every stage).
+add_executable(scenebot src/scenebot_main.cpp src/cmd_demo.cpp src/cmd_retarget.cpp)
+target_link_libraries(scenebot PRIVATE scenebot::trainer scenebot::sim scenebot::common CLI11::CLI11)

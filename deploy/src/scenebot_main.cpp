@@ -1,180 +1,31 @@
-// scenebot: the project's command-line entry point. `scenebot demo` runs everything that exists
-// so far, end to end, and says what does not exist yet.
+// scenebot: the project's command-line entry point. Every stage is a subcommand.
 #include <CLI/CLI.hpp>
-#include <mujoco/mujoco.h>
 
-#include <atomic>
-#include <chrono>
-#include <cmath>
-#include <cstdio>
-#include <filesystem>
-#include <fstream>
 #include <iostream>
-#include <memory>
-#include <thread>
 
+#include "commands.hpp"
 #include "scenebot/core/config.hpp"
-#include "scenebot/robot/crc.hpp"
-#include "scenebot/robot/g1.hpp"
-#include "scenebot/sim/stand_controller.hpp"
-#include "scenebot/transport/topics.hpp"
-#include "scenebot/transport/transport.hpp"
-
-namespace fs = std::filesystem;
-namespace g1 = scenebot::robot::g1;
-namespace st = scenebot::transport;
-
-namespace {
-
-struct ModelDeleter {
-  void operator()(mjModel* m) const { mj_deleteModel(m); }
-};
-struct DataDeleter {
-  void operator()(mjData* d) const { mj_deleteData(d); }
-};
-
-std::unique_ptr<mjModel, ModelDeleter> load_model(const std::string& path) {
-  char error[1024] = "";
-  mjModel* m = mj_loadXML(path.c_str(), nullptr, error, sizeof error);
-  if (m == nullptr) throw std::runtime_error(path + ": " + error);
-  return std::unique_ptr<mjModel, ModelDeleter>(m);
-}
-
-// Fills a LowState_ from the simulation the way the G1 reports itself: joint q/dq/tau, pelvis IMU.
-void fill_low_state(const mjModel* m, const mjData* d, std::uint32_t tick_ms, unitree_hg::msg::LowState& s) {
-  s = {};
-  s.mode_machine = g1::kModeMachine29Dof;
-  s.tick = tick_ms;
-  for (std::size_t i = 0; i < g1::kNumJoints; ++i) {
-    const int j = static_cast<int>(i) + 1;  // after the free joint
-    auto& ms = s.motor_state[i];
-    ms.mode = 1;
-    ms.q = static_cast<float>(d->qpos[m->jnt_qposadr[j]]);
-    ms.dq = static_cast<float>(d->qvel[m->jnt_dofadr[j]]);
-    ms.tau_est = static_cast<float>(d->ctrl[i]);
-  }
-  for (int k = 0; k < 4; ++k) s.imu_state.quaternion[k] = static_cast<float>(d->qpos[3 + k]);
-  for (int k = 0; k < 3; ++k) s.imu_state.gyroscope[k] = static_cast<float>(d->qvel[3 + k]);
-  scenebot::robot::seal(s);
-}
-
-struct DemoOptions {
-  std::string dds = "cyclonedds";
-  std::string peer_dds;
-  int domain = 0;
-  double seconds = 10.0;
-  std::string out = "demo_out";
-  std::string config;
-};
-
-int run_demo(const DemoOptions& o) {
-  st::TransportConfig transport;
-  if (!o.config.empty()) {
-    const auto yaml = scenebot::config::load_yaml_file(o.config);
-    transport = scenebot::config::transport_from_yaml(yaml["transport"], o.config);
-  }
-  transport.vendor = st::parse_vendor(o.dds);
-  transport.domain_id = o.domain;
-  st::TransportConfig peer = transport;
-  peer.vendor = o.peer_dds.empty()
-                    ? (transport.vendor == st::Vendor::kFastDds ? st::Vendor::kCycloneDds : st::Vendor::kFastDds)
-                    : st::parse_vendor(o.peer_dds);
-  fs::create_directories(o.out);
-
-  std::printf("SceneBot demo: what exists today is the foundation (wire types on both DDS vendors, the\n"
-              "typed transport, Unitree's CRC, our G1 model). Still to come, in order: retargeting,\n"
-              "scene reconstruction, the sim service, training, the deployment services, evaluation.\n\n");
-
-  // 1. the model
-  const std::string model_path = g1::asset_path("g1_flat.xml");
-  auto model = load_model(model_path);
-  std::unique_ptr<mjData, DataDeleter> data(mj_makeData(model.get()));
-  const int key = mj_name2id(model.get(), mjOBJ_KEY, "default");
-  if (key < 0) throw std::runtime_error(model_path + ": no keyframe 'default'");
-  mj_resetDataKeyframe(model.get(), data.get(), key);
-  mj_forward(model.get(), data.get());
-  double mass = 0;
-  for (int b = 0; b < model->nbody; ++b) mass += model->body_mass[b];
-  std::printf("[1/3] G1 model %s\n      %d hinge joints in Unitree motor order, %d actuators, %.2f kg, pelvis at %.3f m\n",
-              model_path.c_str(), model->njnt - 1, model->nu, mass, data->qpos[2]);
-
-  // 2 + 3. stand under the balance-PD hold while the "robot" publishes rt/lowstate on one vendor
-  // and a bridge on the other vendor checks every sample's CRC and joint angles.
-  auto robot_side = st::Participant::create(transport);
-  auto bridge_side = st::Participant::create(peer);
-  st::Publisher<unitree_hg::msg::LowState> low_state(*robot_side, scenebot::topics::kLowState, st::Qos::command(8));
-  std::atomic<int> received{0}, crc_ok{0};
-  std::atomic<float> last_knee{0};
-  st::Subscriber<unitree_hg::msg::LowState> bridge(*bridge_side, scenebot::topics::kLowState, st::Qos::command(8),
-                                                   [&](const unitree_hg::msg::LowState& s) {
-                                                     ++received;
-                                                     if (scenebot::robot::crc_ok(s)) ++crc_ok;
-                                                     last_knee = s.motor_state[3].q;
-                                                   });
-  if (!low_state.wait_for_subscribers(1, std::chrono::seconds(10)) ||
-      !bridge.wait_for_publishers(1, std::chrono::seconds(10))) {
-    throw std::runtime_error("rt/lowstate: the two participants did not discover each other within 10 s");
-  }
-
-  const scenebot::sim::StandController stand(model.get());
-  const double z0 = data->qpos[2];
-  const int steps = static_cast<int>(std::lround(o.seconds / model->opt.timestep));
-  double max_dz = 0;
-  std::ofstream csv(fs::path(o.out) / "stand_pelvis.csv");
-  csv << "t_s,pelvis_z_m,left_knee_rad\n";
-  unitree_hg::msg::LowState state;
-  const auto wall0 = std::chrono::steady_clock::now();
-  for (int k = 0; k < steps; ++k) {
-    stand.apply(model.get(), data.get());
-    mj_step(model.get(), data.get());
-    max_dz = std::max(max_dz, std::fabs(data->qpos[2] - z0));
-    fill_low_state(model.get(), data.get(), static_cast<std::uint32_t>(std::lround(data->time * 1000)), state);
-    low_state.publish(state);
-    if (k % 10 == 0) csv << data->time << "," << data->qpos[2] << "," << data->qpos[7 + 3] << "\n";
-    // Real time, as the robot would: one physics step per 5 ms.
-    std::this_thread::sleep_until(wall0 + std::chrono::microseconds(static_cast<long>((k + 1) * 5000)));
-  }
-  st::detail::wait_until([&] { return received.load() >= steps; }, std::chrono::seconds(2));
-  std::printf("[2/3] Stood %.1f s in MuJoCo 2.2 (dt 0.005) under the balance-PD hold: pelvis moved at most %.1f mm\n",
-              o.seconds, max_dz * 1000);
-  std::printf("[3/3] rt/lowstate %s -> %s on loopback, domain %d: %d of %d samples received, %d with a good CRC\n",
-              std::string(st::to_string(transport.vendor)).c_str(), std::string(st::to_string(peer.vendor)).c_str(),
-              o.domain, received.load(), steps, crc_ok.load());
-  std::printf("\nWrote %s (pelvis height and left knee angle over time, CSV).\n",
-              (fs::path(o.out) / "stand_pelvis.csv").c_str());
-  const bool ok = max_dz < 0.03 && received.load() == steps && crc_ok.load() == steps;
-  std::printf("demo: %s\n", ok ? "ok" : "FAILED");
-  return ok ? 0 : 1;
-}
-
-}  // namespace
+#include "scenebot/motion/motion.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"SceneBot: one learned controller for the Unitree G1 across free space, terrain and objects"};
   app.require_subcommand(1);
-  DemoOptions demo;
-  auto* demo_cmd = app.add_subcommand("demo", "run the whole pipeline that exists so far on loopback DDS");
-  demo_cmd->add_option("--dds", demo.dds, "DDS vendor of the robot side (env SCENEBOT_DDS)")
-      ->envname("SCENEBOT_DDS")
-      ->check(CLI::IsMember({"fastdds", "cyclonedds"}));
-  demo_cmd->add_option("--peer-dds", demo.peer_dds, "DDS vendor of the bridge side (default: the other one)")
-      ->check(CLI::IsMember({"fastdds", "cyclonedds"}));
-  demo_cmd->add_option("--domain", demo.domain, "DDS domain id (env SCENEBOT_DOMAIN)")
-      ->envname("SCENEBOT_DOMAIN")
-      ->check(CLI::Range(0, 232));
-  demo_cmd->add_option("--seconds", demo.seconds, "simulated (and wall-clock) seconds to stand")
-      ->check(CLI::Range(0.1, 600.0));
-  demo_cmd->add_option("-o,--out", demo.out, "output folder");
-  demo_cmd->add_option("--config", demo.config, "YAML file with a `transport:` section")->check(CLI::ExistingFile);
-  CLI11_PARSE(app, argc, argv);
+  int exit_code = 0;
+  scenebot::cli::add_demo_command(app, exit_code);
+  scenebot::cli::add_retarget_command(app, exit_code);
   try {
-    if (*demo_cmd) return run_demo(demo);
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
   } catch (const scenebot::config::ConfigError& e) {
+    std::cerr << "scenebot: " << e.what() << std::endl;
+    return 2;
+  } catch (const scenebot::motion::FormatError& e) {
     std::cerr << "scenebot: " << e.what() << std::endl;
     return 2;
   } catch (const std::exception& e) {
     std::cerr << "scenebot: " << e.what() << std::endl;
     return 1;
   }
-  return 0;
+  return exit_code;
 }

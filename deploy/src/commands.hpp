@@ -1,0 +1,11 @@
+#pragma once
+// The `scenebot` subcommands. Each registers itself on the app; its callback stores the exit code.
+
+#include <CLI/CLI.hpp>
+
+namespace scenebot::cli {
+
+void add_demo_command(CLI::App& app, int& exit_code);
+void add_retarget_command(CLI::App& app, int& exit_code);
+
+}  // namespace scenebot::cli
