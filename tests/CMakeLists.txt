@@ -55,3 +55,6 @@ target_compile_definitions(g1_model_test PRIVATE SCENEBOT_ASSET_DIR="${CMAKE_SOU
 
 # --- motion formats ----------------------------------------------------------------------------
 scenebot_gtest(motion_formats_test SOURCES motion/formats_test.cpp LIBS scenebot::common)
+
+# --- retargeting ---------------------------------------------------------------------------------
+scenebot_gtest(retarget_synthetic_test SOURCES retarget/retarget_synthetic_test.cpp LIBS scenebot::trainer)
