@@ -2,4 +2,4 @@
 
 # Round-trip latency of a LowState-sized sample for every vendor pair, beside ddsperf.
 add_executable(scenebot-bench-transport transport_latency.cpp)
-target_link_libraries(scenebot-bench-transport PRIVATE scenebot::transport CLI11::CLI11 Threads::Threads)
+target_link_libraries(scenebot-bench-transport PRIVATE scenebot::common CLI11::CLI11 Threads::Threads)

@@ -39,4 +39,3 @@ if(SCENEBOT_WITH_CYCLONEDDS)
 endif()
 target_compile_definitions(scenebot_common PRIVATE SCENEBOT_ASSET_DIR="${CMAKE_CURRENT_SOURCE_DIR}/assets"
                                                    SCENEBOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-add_library(scenebot::transport ALIAS scenebot_common)  # old name, until bench/ is updated

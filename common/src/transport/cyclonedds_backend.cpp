@@ -105,17 +105,22 @@ const dds_topic_descriptor_t* descriptor(const msg::CycloneTypeOps& ops) {
   return static_cast<const dds_topic_descriptor_t*>(ops.descriptor);
 }
 
+// Fixed-size types (no sequence, no string) own no heap memory: their C samples need neither
+// clearing nor freeing, and a reader can take them into its own buffer instead of a loan (both
+// walks of the type cost about 1.2 us per sample for LowState_).
+bool fixed_size(const msg::CycloneTypeOps& ops) { return (descriptor(ops)->m_flagset & DDS_TOPIC_FIXED_SIZE) != 0; }
+
 class CycloneWriter final : public WriterImpl {
  public:
   CycloneWriter(dds_entity_t writer, const msg::CycloneTypeOps& ops)
-      : writer_(writer), ops_(ops), sample_(ops.sample_size) {}
+      : writer_(writer), ops_(ops), fixed_size_(fixed_size(ops)), sample_(ops.sample_size) {}
   ~CycloneWriter() override { dds_delete(writer_); }
   bool write(const void* neutral) override {
     std::lock_guard lock(mutex_);
-    std::memset(sample_.data(), 0, sample_.size());
+    if (!fixed_size_) std::memset(sample_.data(), 0, sample_.size());
     ops_.to_wire(neutral, sample_.data());
     const dds_return_t rc = dds_write(writer_, sample_.data());
-    dds_sample_free(sample_.data(), descriptor(ops_), DDS_FREE_CONTENTS);
+    if (!fixed_size_) dds_sample_free(sample_.data(), descriptor(ops_), DDS_FREE_CONTENTS);
     return rc == DDS_RETCODE_OK;
   }
   int matched() const override {
@@ -127,6 +132,7 @@ class CycloneWriter final : public WriterImpl {
  private:
   dds_entity_t writer_;
   const msg::CycloneTypeOps& ops_;
+  const bool fixed_size_;
   std::mutex mutex_;
   std::vector<unsigned char> sample_;
 };
@@ -134,7 +140,8 @@ class CycloneWriter final : public WriterImpl {
 class CycloneReader final : public ReaderImpl {
  public:
   CycloneReader(const msg::CycloneTypeOps& ops, std::function<void()> on_data)
-      : ops_(ops), on_data_(std::move(on_data)) {}
+      : ops_(ops), on_data_(std::move(on_data)), fixed_size_(fixed_size(ops)),
+        own_sample_(fixed_size_ ? ops.sample_size : 0) {}
   ~CycloneReader() override {
     if (reader_ > 0) dds_delete(reader_);  // waits for a listener call in flight
   }
@@ -142,13 +149,13 @@ class CycloneReader final : public ReaderImpl {
   bool take(void* neutral) override {
     std::lock_guard lock(mutex_);
     while (true) {
-      void* samples[1] = {nullptr};
+      void* samples[1] = {fixed_size_ ? own_sample_.data() : nullptr};  // null: a loan
       dds_sample_info_t info[1];
-      const dds_return_t n = dds_take(reader_, samples, info, 1, 1);  // loaned
+      const dds_return_t n = dds_take(reader_, samples, info, 1, 1);
       if (n <= 0) return false;
       const bool valid = info[0].valid_data;
       if (valid) ops_.from_wire(samples[0], neutral);
-      dds_return_loan(reader_, samples, n);
+      if (!fixed_size_) dds_return_loan(reader_, samples, n);
       if (valid) return true;
     }
   }
@@ -164,6 +171,8 @@ class CycloneReader final : public ReaderImpl {
   dds_entity_t reader_ = 0;
   const msg::CycloneTypeOps& ops_;
   std::function<void()> on_data_;
+  const bool fixed_size_;
+  std::vector<unsigned char> own_sample_;
   std::mutex mutex_;
 };
 
