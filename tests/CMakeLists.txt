@@ -58,3 +58,28 @@ scenebot_gtest(motion_formats_test SOURCES motion/formats_test.cpp LIBS scenebot
 
 # --- retargeting ---------------------------------------------------------------------------------
 scenebot_gtest(retarget_synthetic_test SOURCES retarget/retarget_synthetic_test.cpp LIBS scenebot::trainer)
+scenebot_gtest(retarget_data_test SOURCES retarget/retarget_data_test.cpp LIBS scenebot::trainer)
+
+# --- simulation service ------------------------------------------------------------------------
+# sim.SimRobot.*: the simulated G1 in process. sim.wire.*: scenebot-sim as a separate process over
+# loopback DDS, once per vendor pair (the service on one vendor, the test on the other).
+add_executable(sim_service_test sim/sim_service_test.cpp)
+target_link_libraries(sim_service_test PRIVATE scenebot::sim GTest::gtest_main scenebot_test_support)
+set_target_properties(sim_service_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin/tests)
+add_dependencies(sim_service_test scenebot-sim)
+gtest_discover_tests(sim_service_test TEST_PREFIX "sim." TEST_FILTER "SimRobot.*" DISCOVERY_TIMEOUT 30
+                     PROPERTIES LABELS unit)
+if(SCENEBOT_WITH_FASTDDS AND SCENEBOT_WITH_CYCLONEDDS)
+  foreach(pair "cyclonedds;fastdds" "fastdds;cyclonedds")
+    list(GET pair 0 sim_vendor)
+    list(GET pair 1 test_vendor)
+    foreach(case TracksCommandAndDropsBadCrc LockstepAdvancesOneStepPerCommand)
+      scenebot_next_domain(domain)
+      set(name sim.wire.${case}.sim_${sim_vendor}_test_${test_vendor})
+      add_test(NAME ${name} COMMAND sim_service_test --gtest_filter=SimServiceWire.${case})
+      set_tests_properties(${name} PROPERTIES
+        ENVIRONMENT "SCENEBOT_TEST_DOMAIN=${domain};SCENEBOT_TEST_SIM_DDS=${sim_vendor};SCENEBOT_TEST_PEER_DDS=${test_vendor}"
+        LABELS "dds;integration" TIMEOUT 120)
+    endforeach()
+  endforeach()
+endif()

@@ -51,7 +51,7 @@ HumanMotion human_from_robot(const mjModel* model, RobotMotion& robot) {
   h.joint_names = {"Hips", "LeftUpLeg", "LeftLeg", "LeftFoot", "LeftToe", "RightUpLeg", "RightLeg", "RightFoot",
                    "RightToe", "Spine1", "Neck", "Head", "LeftArm", "LeftForeArm", "LeftHand", "RightArm",
                    "RightForeArm", "RightHand"};
-  const int pelvis = body("pelvis"), torso = body("torso_link");
+  const int torso = body("torso_link");
   for (int f = 0; f < robot.num_frames(); ++f) {
     // keep the soles on the ground: set the root height so the default-pose foot stays at z 0
     scenebot::sim::set_qpos(model, d.get(), robot, f);
@@ -61,7 +61,9 @@ HumanMotion human_from_robot(const mjModel* model, RobotMotion& robot) {
     scenebot::sim::set_qpos(model, d.get(), robot, f);
     mj_kinematics(model, d.get());
     std::vector<Eigen::Vector3d> p;
-    p.push_back(world(pelvis, Eigen::Vector3d::Zero()));
+    // mocap puts the pelvis joint at the hip-joint centre, not at the G1's pelvis origin
+    p.push_back(0.5 * (world(body("left_hip_roll_link"), Eigen::Vector3d::Zero()) +
+                       world(body("right_hip_roll_link"), Eigen::Vector3d::Zero())));
     for (const char* side : {"left", "right"}) {
       const std::string s(side);
       p.push_back(world(body((s + "_hip_roll_link").c_str()), Eigen::Vector3d::Zero()));
@@ -76,7 +78,7 @@ HumanMotion human_from_robot(const mjModel* model, RobotMotion& robot) {
       const std::string s(side);
       p.push_back(world(body((s + "_shoulder_roll_link").c_str()), Eigen::Vector3d::Zero()));
       p.push_back(world(body((s + "_elbow_link").c_str()), Eigen::Vector3d::Zero()));
-      p.push_back(world(body((s + "_wrist_yaw_link").c_str()), Eigen::Vector3d::Zero()));
+      p.push_back(world(body((s + "_wrist_roll_link").c_str()), Eigen::Vector3d::Zero()));
     }
     h.positions.push_back(p);
   }

@@ -28,28 +28,32 @@ enum class FrameKind { kNone, kPelvis, kChest, kLeftFoot, kRightFoot };
 
 // One robot body pulled towards a keypoint (position) and/or a bone-direction frame (rotation).
 // Stage 1 (orientation) then stage 2 (position), as GMR; weights are 1/m and 1/rad.
+// `base` >= 0 makes the position target relative: the robot's base point plus the human's bone
+// vector (base keypoint -> keypoint) scaled to the robot's limb, so arms keep their own lengths
+// even though the G1's torso is proportionally longer than a human's.
 struct BodyTarget {
   const char* body;
   int keypoint;  // -1: no position target
   FrameKind frame;
   double pos_w1, rot_w1, pos_w2, rot_w2;
+  int base;      // index into kTargets, or -1
 };
 
 constexpr BodyTarget kTargets[] = {
-    {"pelvis", kPelvis, FrameKind::kPelvis, 10, 10, 10, 5},
-    {"left_hip_roll_link", kLeftHip, FrameKind::kNone, 0, 0, 1, 0},
-    {"left_knee_link", kLeftKnee, FrameKind::kNone, 0, 0, 4, 0},
-    {"left_ankle_roll_link", kLeftAnkle, FrameKind::kLeftFoot, 3, 5, 10, 3},
-    {"right_hip_roll_link", kRightHip, FrameKind::kNone, 0, 0, 1, 0},
-    {"right_knee_link", kRightKnee, FrameKind::kNone, 0, 0, 4, 0},
-    {"right_ankle_roll_link", kRightAnkle, FrameKind::kRightFoot, 3, 5, 10, 3},
-    {"torso_link", -1, FrameKind::kChest, 0, 8, 0, 5},
-    {"left_shoulder_roll_link", kLeftShoulder, FrameKind::kNone, 0, 0, 1, 0},
-    {"left_elbow_link", kLeftElbow, FrameKind::kNone, 0, 0, 3, 0},
-    {"left_wrist_yaw_link", kLeftWrist, FrameKind::kNone, 0, 0, 5, 0},
-    {"right_shoulder_roll_link", kRightShoulder, FrameKind::kNone, 0, 0, 1, 0},
-    {"right_elbow_link", kRightElbow, FrameKind::kNone, 0, 0, 3, 0},
-    {"right_wrist_yaw_link", kRightWrist, FrameKind::kNone, 0, 0, 5, 0},
+    {"pelvis", kPelvis, FrameKind::kPelvis, 10, 10, 3, 5, -1},
+    {"left_hip_roll_link", kLeftHip, FrameKind::kNone, 0, 0, 1, 0, -1},
+    {"left_knee_link", kLeftKnee, FrameKind::kNone, 0, 0, 4, 0, -1},
+    {"left_ankle_roll_link", kLeftAnkle, FrameKind::kLeftFoot, 3, 5, 10, 3, -1},
+    {"right_hip_roll_link", kRightHip, FrameKind::kNone, 0, 0, 1, 0, -1},
+    {"right_knee_link", kRightKnee, FrameKind::kNone, 0, 0, 4, 0, -1},
+    {"right_ankle_roll_link", kRightAnkle, FrameKind::kRightFoot, 3, 5, 10, 3, -1},
+    {"torso_link", -1, FrameKind::kChest, 0, 8, 0, 5, -1},
+    {"left_shoulder_roll_link", kLeftShoulder, FrameKind::kNone, 0, 0, 1, 0, -1},
+    {"left_elbow_link", kLeftElbow, FrameKind::kNone, 0, 0, 4, 0, 8},
+    {"left_wrist_roll_link", kLeftWrist, FrameKind::kNone, 0, 0, 5, 0, 9},
+    {"right_shoulder_roll_link", kRightShoulder, FrameKind::kNone, 0, 0, 1, 0, -1},
+    {"right_elbow_link", kRightElbow, FrameKind::kNone, 0, 0, 4, 0, 11},
+    {"right_wrist_roll_link", kRightWrist, FrameKind::kNone, 0, 0, 5, 0, 12},
 };
 constexpr int kNumTargets = static_cast<int>(std::size(kTargets));
 
@@ -81,15 +85,21 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-// Foot plants from ankle speed with hysteresis; plants shorter than `min_frames` are dropped.
+// Foot plants: the ankle is slow (speed hysteresis) and at its local support height (the lowest
+// it gets within +-0.5 s, so box tops count as support and a heel-off does not); plants shorter
+// than `min_frames` are dropped.
 std::vector<bool> detect_stance(const std::vector<Vector3d>& ankle, double fps, const RetargetOptions& o) {
   const int n = static_cast<int>(ankle.size());
+  const int window = std::max(1, static_cast<int>(0.5 * fps));
   std::vector<bool> stance(static_cast<std::size_t>(n), false);
   bool planted = false;
   for (int f = 0; f < n; ++f) {
     const int a = std::max(0, f - 1), b = std::min(n - 1, f + 1);
     const double speed = b > a ? (ankle[static_cast<std::size_t>(b)] - ankle[static_cast<std::size_t>(a)]).norm() * fps / (b - a) : 0.0;
-    planted = planted ? speed < o.stance_exit_speed_m_s : speed < o.stance_enter_speed_m_s;
+    double support = ankle[static_cast<std::size_t>(f)].z();
+    for (int k = std::max(0, f - window); k <= std::min(n - 1, f + window); ++k) support = std::min(support, ankle[static_cast<std::size_t>(k)].z());
+    const bool low = ankle[static_cast<std::size_t>(f)].z() - support < o.stance_height_m;
+    planted = low && (planted ? speed < o.stance_exit_speed_m_s : speed < o.stance_enter_speed_m_s);
     stance[static_cast<std::size_t>(f)] = planted;
   }
   for (int f = 0; f < n;) {
@@ -147,9 +157,14 @@ struct Retargeter::Impl {
   double lower[g1::kNumJoints], upper[g1::kNumJoints], q_default[g1::kNumJoints];
   FootGeoms feet;
   double robot_leg_m = 0;         // hip roll -> knee -> ankle roll, default pose
+  double robot_arm_m = 0;         // shoulder roll -> elbow -> wrist roll (the wrist joint), default pose
   double robot_ankle_height_m = 0;  // ankle-roll origin above the ground, default pose
-  RowJac jacp, jacr;
+  RowJac jp[kNumTargets], jr[kNumTargets], jac;
+  Vector3d point[kNumTargets];
+  double limb_scale = 1.0;  // robot arm / (scaled) human arm, per clip
   int default_key = 0;
+  double last_error[kNumTargets] = {};
+  Vector3d point_offset[kNumTargets];  // body frame
 
   Impl(const mjModel* model, RetargetOptions options) : m(model), o(options), feet(foot_geoms(model)) {
     if (m->nq != kNq || m->nv != kNv || m->jnt_type[0] != mjJNT_FREE) {
@@ -172,12 +187,21 @@ struct Retargeter::Impl {
       const int b = sim::require_id(m, mjOBJ_BODY, name);
       return Vector3d(d->xpos[3 * b], d->xpos[3 * b + 1], d->xpos[3 * b + 2]);
     };
+    // The human pelvis keypoint is the hip-joint centre; the G1's pelvis origin sits ~13 cm above
+    // its hip joints. Track the pelvis at the midpoint of its hip-roll joints instead.
+    for (auto& off : point_offset) off.setZero();
+    point_offset[0] = 0.5 * (pos("left_hip_roll_link") + pos("right_hip_roll_link")) - pos("pelvis");  // default pose: pelvis frame = world
     robot_leg_m = (pos("left_hip_roll_link") - pos("left_knee_link")).norm() +
                   (pos("left_knee_link") - pos("left_ankle_roll_link")).norm();
     const double sole = std::min(box_bottom(m, d.get(), feet.geom[0]), box_bottom(m, d.get(), feet.geom[1]));
     robot_ankle_height_m = pos("left_ankle_roll_link").z() - sole;
-    jacp.resize(3, kNv);
-    jacr.resize(3, kNv);
+    for (int t = 0; t < kNumTargets; ++t) {
+      jp[t].resize(3, kNv);
+      jr[t].resize(3, kNv);
+    }
+    jac.resize(3, kNv);
+    robot_arm_m = (pos("left_shoulder_roll_link") - pos("left_elbow_link")).norm() +
+                  (pos("left_elbow_link") - pos("left_wrist_roll_link")).norm();
   }
 
   void clamp_joints(double* qpos) const {
@@ -199,31 +223,44 @@ struct Retargeter::Impl {
       residual = 0;
       int counted = 0;
       for (int t = 0; t < kNumTargets; ++t) {
+        // the tracked point: the body origin plus its offset (the pelvis is tracked at its hip centre)
+        const int b = body_id[t];
+        Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> rot(d->xmat + 9 * b);
+        point[t] = Vector3d(d->xpos[3 * b], d->xpos[3 * b + 1], d->xpos[3 * b + 2]) + rot * point_offset[t];
+        mj_jac(m, d.get(), jp[t].data(), jr[t].data(), point[t].data(), b);
+      }
+      for (int t = 0; t < kNumTargets; ++t) {
         const BodyTarget& bt = kTargets[t];
         double wp = stage2 ? bt.pos_w2 : bt.pos_w1;
         double wr = stage2 ? bt.rot_w2 : bt.rot_w1;
         const bool foot = bt.frame == FrameKind::kLeftFoot || bt.frame == FrameKind::kRightFoot;
         if (foot && planted[bt.frame == FrameKind::kLeftFoot ? 0 : 1]) {
-          wp *= 3.0;  // a planted foot must not slide
+          wp *= 10.0;  // a planted foot must not slide
           wr *= 2.0;
         }
-        if (wp == 0 && wr == 0) continue;
-        const int b = body_id[t];
-        mj_jacBody(m, d.get(), jacp.data(), jacr.data(), b);
         if (wp > 0 && bt.keypoint >= 0) {
-          const Vector3d e = kp[static_cast<std::size_t>(bt.keypoint)] - Vector3d(d->xpos[3 * b], d->xpos[3 * b + 1], d->xpos[3 * b + 2]);
-          h.noalias() += (wp * wp) * jacp.transpose() * jacp;
-          g.noalias() += (wp * wp) * jacp.transpose() * e;
+          Vector3d e;
+          if (bt.base < 0) {
+            e = kp[static_cast<std::size_t>(bt.keypoint)] - point[t];
+            jac = jp[t];
+          } else {
+            const Vector3d bone = kp[static_cast<std::size_t>(bt.keypoint)] - kp[static_cast<std::size_t>(kTargets[bt.base].keypoint)];
+            e = point[bt.base] + limb_scale * bone - point[t];
+            jac = jp[t] - jp[bt.base];
+          }
+          h.noalias() += (wp * wp) * jac.transpose() * jac;
+          g.noalias() += (wp * wp) * jac.transpose() * e;
           if (stage2) {
             residual += e.norm();
             ++counted;
+            last_error[t] = e.norm();
           }
         }
         if (wr > 0 && bt.frame != FrameKind::kNone) {
-          const double* q = d->xquat + 4 * b;
+          const double* q = d->xquat + 4 * body_id[t];
           const Vector3d e = rotation_error(frames[static_cast<std::size_t>(bt.frame)], Quaterniond(q[0], q[1], q[2], q[3]));
-          h.noalias() += (wr * wr) * jacr.transpose() * jacr;
-          g.noalias() += (wr * wr) * jacr.transpose() * e;
+          h.noalias() += (wr * wr) * jr[t].transpose() * jr[t];
+          g.noalias() += (wr * wr) * jr[t].transpose() * e;
         }
       }
       for (std::size_t j = 0; j < g1::kNumJoints; ++j) {
@@ -234,7 +271,25 @@ struct Retargeter::Impl {
         g(v) += ws * ws * (q_prev ? q_prev[joint_qpos[j]] - q : 0.0) + o.posture_weight * o.posture_weight * (q_default[j] - q);
       }
       h.diagonal().array() += o.damping;
-      const Eigen::Matrix<double, kNv, 1> dq = h.ldlt().solve(g);
+      Eigen::Matrix<double, kNv, 1> dq = h.ldlt().solve(g);
+      // Joints at a limit that the step would push further are held there and the step solved
+      // again (one active-set pass): otherwise clamping eats the step and planted feet drift.
+      bool locked = false;
+      for (std::size_t j = 0; j < g1::kNumJoints; ++j) {
+        const int v = joint_dof[j];
+        const double q = d->qpos[joint_qpos[j]];
+        if ((q <= lower[j] + 1e-9 && dq(v) < 0) || (q >= upper[j] - 1e-9 && dq(v) > 0)) {
+          h.row(v).setZero();
+          h.col(v).setZero();
+          h(v, v) = 1.0;
+          g(v) = 0.0;
+          locked = true;
+        }
+      }
+      if (locked) dq = h.ldlt().solve(g);
+      // trust region: a Gauss-Newton step beyond 0.3 rad (or m) per coordinate is not trusted
+      const double biggest = dq.cwiseAbs().maxCoeff();
+      if (biggest > 0.3) dq *= 0.3 / biggest;
       mj_integratePos(m, d->qpos, dq.data(), 1.0);
       clamp_joints(d->qpos);
       if (counted > 0) residual /= counted;
@@ -273,6 +328,13 @@ struct Retargeter::Impl {
     for (auto& p : kp) {
       for (auto& x : p) x *= scale;
     }
+    double arm = 0;
+    for (const auto& p : kp) {
+      arm += (p[kLeftShoulder] - p[kLeftElbow]).norm() + (p[kLeftElbow] - p[kLeftWrist]).norm();
+      arm += (p[kRightShoulder] - p[kRightElbow]).norm() + (p[kRightElbow] - p[kRightWrist]).norm();
+    }
+    arm /= 2.0 * n;
+    limb_scale = arm > 0.05 ? robot_arm_m / arm : 1.0;
 
     // foot plants (from the human ankles), and the human's standing ankle height
     std::array<std::vector<bool>, 2> stance;
@@ -301,9 +363,9 @@ struct Retargeter::Impl {
       }
     }
 
-    // per plant: hold the foot at its mean position, flat, with the mean heading
+    // per plant: hold the foot flat where the plant began, with the heading it began with
     std::array<std::vector<Vector3d>, 2> anchor;
-    std::array<std::vector<double>, 2> anchor_yaw, foot_pitch;
+    std::array<std::vector<double>, 2> anchor_yaw, foot_pitch, swing_yaw, swing_pitch;
     std::array<double, 2> rest_elevation{};
     for (int s = 0; s < 2; ++s) {
       const auto ss = static_cast<std::size_t>(s);
@@ -322,27 +384,26 @@ struct Retargeter::Impl {
       }
       rest_elevation[ss] = median(elev_planted.empty() ? elev_all : elev_planted);
       for (std::size_t f = 0; f < nn; ++f) foot_pitch[ss][f] = rest_elevation[ss] - foot_pitch[ss][f];
+      swing_yaw[ss] = anchor_yaw[ss];
+      swing_pitch[ss] = foot_pitch[ss];
       for (std::size_t f = 0; f < nn;) {
         if (!stance[ss][f]) {
           anchor[ss][f] = kp[f][static_cast<std::size_t>(ankle)];
           ++f;
           continue;
         }
+        // hold the foot where the plant began; a human foot that drifts further than
+        // `stance_release_m` from there has really moved: end the plant
+        const Vector3d start = kp[f][static_cast<std::size_t>(ankle)];
+        const double yaw = anchor_yaw[ss][f];
         std::size_t e = f;
-        Vector3d mean = Vector3d::Zero();
-        double cy = 0, sy = 0;
-        while (e < nn && stance[ss][e]) {
-          mean += kp[e][static_cast<std::size_t>(ankle)];
-          cy += std::cos(anchor_yaw[ss][e]);
-          sy += std::sin(anchor_yaw[ss][e]);
+        while (e < nn && stance[ss][e] && (kp[e][static_cast<std::size_t>(ankle)] - start).norm() < o.stance_release_m) {
+          anchor[ss][e] = start;
+          anchor_yaw[ss][e] = yaw;
+          foot_pitch[ss][e] = 0.0;
           ++e;
         }
-        mean /= static_cast<double>(e - f);
-        for (std::size_t k = f; k < e; ++k) {
-          anchor[ss][k] = mean;
-          anchor_yaw[ss][k] = std::atan2(sy, cy);
-          foot_pitch[ss][k] = 0.0;
-        }
+        for (std::size_t k = e; k < nn && stance[ss][k]; ++k) stance[ss][k] = false;
         f = e;
       }
     }
@@ -354,7 +415,20 @@ struct Retargeter::Impl {
     out.joint_pos.resize(nn);
     std::vector<double> prev(static_cast<std::size_t>(kNq));
     double residual_sum = 0;
-    for (std::size_t f = 0; f < nn; ++f) {
+    int released_frames = 0;
+    std::array<double, kNumTargets> body_error_sum{};
+    // Ends foot `s`'s plant at frame f: from there the foot follows the human again.
+    auto release = [&](int s, std::size_t f) {
+      const auto ss = static_cast<std::size_t>(s);
+      const int ankle = s == 0 ? kLeftAnkle : kRightAnkle;
+      for (std::size_t k = f; k < nn && stance[ss][k]; ++k) {
+        stance[ss][k] = false;
+        anchor[ss][k] = kp[k][static_cast<std::size_t>(ankle)];
+        anchor_yaw[ss][k] = swing_yaw[ss][k];
+        foot_pitch[ss][k] = swing_pitch[ss][k];
+      }
+    };
+    auto solve_frame = [&](std::size_t f) {
       auto targets = kp[f];
       const std::array<bool, 2> planted{o.lock_stance_feet && stance[0][f], o.lock_stance_feet && stance[1][f]};
       if (o.lock_stance_feet) {
@@ -385,8 +459,28 @@ struct Retargeter::Impl {
         d->qpos[5] = pq.y();
         d->qpos[6] = pq.z();
         iterations = o.first_frame_iterations;
+      } else {
+        std::copy(prev.begin(), prev.end(), d->qpos);
       }
-      residual_sum += solve(targets, frames, planted, f == 0 ? nullptr : prev.data(), iterations);
+      return solve(targets, frames, planted, f == 0 ? nullptr : prev.data(), iterations);
+    };
+
+    constexpr int kAnkleTarget[2] = {3, 6};  // kTargets rows of the two ankles
+    for (std::size_t f = 0; f < nn; ++f) {
+      double residual = solve_frame(f);
+      // A plant the robot cannot hold (its joint limits or proportions differ from the
+      // human's) is ended rather than dragged along: the foot then follows the human.
+      bool released = false;
+      for (int s = 0; s < 2; ++s) {
+        if (o.lock_stance_feet && stance[static_cast<std::size_t>(s)][f] && last_error[kAnkleTarget[s]] > o.stance_hold_m) {
+          release(s, f);
+          released = true;
+          ++released_frames;
+        }
+      }
+      if (released) residual = solve_frame(f);
+      residual_sum += residual;
+      for (int t = 0; t < kNumTargets; ++t) body_error_sum[static_cast<std::size_t>(t)] += last_error[t];
       std::copy(d->qpos, d->qpos + kNq, prev.begin());
       write_frame(m, d->qpos, out, f);
       if (o.progress) o.progress(static_cast<int>(f) + 1, n);
@@ -415,12 +509,17 @@ struct Retargeter::Impl {
       report->max_stance_slide_m = q.max_stance_slide_m;
       report->lowest_sole_m = lowest;
       report->mean_keypoint_error_m = residual_sum / n;
+      report->body_error_m.clear();
+      for (int t = 0; t < kNumTargets; ++t) {
+        if (kTargets[t].keypoint >= 0) report->body_error_m.emplace_back(kTargets[t].body, body_error_sum[static_cast<std::size_t>(t)] / n);
+      }
       double jitter = 0;
       for (std::size_t f = 1; f + 1 < nn; ++f) {
         jitter += (out.joint_pos[f + 1] - 2 * out.joint_pos[f] + out.joint_pos[f - 1]).cwiseAbs().mean();
       }
       report->jitter_rad_s2 = n > 2 ? jitter / (n - 2) * o.fps * o.fps : 0.0;
       report->stance = stance;
+      report->released_plants = released_frames;
       report->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     }
     return out;

@@ -294,7 +294,8 @@ BvhClip parse_bvh(std::string_view text, const std::string& source) {
 BvhClip read_bvh(const std::string& path) { return parse_bvh(detail::read_file(path), path); }
 
 HumanMotion bvh_to_human(const BvhClip& clip, const BvhImport& options) {
-  if (!std::isfinite(options.scale) || options.scale <= 0) throw std::invalid_argument("bvh_to_human: scale must be positive");
+  if (!std::isfinite(options.scale) || options.scale <= 0)
+    throw std::invalid_argument("bvh_to_human: scale must be positive");
   if (!std::isfinite(clip.frame_time_s) || clip.frame_time_s <= 0) {
     throw std::invalid_argument("bvh_to_human: frame time must be positive");
   }
@@ -310,8 +311,8 @@ HumanMotion bvh_to_human(const BvhClip& clip, const BvhImport& options) {
     num_channels += static_cast<Eigen::Index>(clip.joints[j].channels.size());
   }
   if (clip.motion.cols() != num_channels) {
-    throw std::invalid_argument("bvh_to_human: motion has " + std::to_string(clip.motion.cols()) + " columns, joints have " +
-                                std::to_string(num_channels) + " channels");
+    throw std::invalid_argument("bvh_to_human: motion has " + std::to_string(clip.motion.cols()) +
+                                " columns, joints have " + std::to_string(num_channels) + " channels");
   }
 
   HumanMotion out;
@@ -347,12 +348,24 @@ HumanMotion bvh_to_human(const BvhClip& clip, const BvhImport& options) {
       for (std::size_t k = 0; k < joint.channels.size(); ++k) {
         const double v = clip.motion(f, first_channel[j] + static_cast<Eigen::Index>(k));
         switch (joint.channels[k]) {
-          case BvhChannel::kXpos: t.x() = v; break;
-          case BvhChannel::kYpos: t.y() = v; break;
-          case BvhChannel::kZpos: t.z() = v; break;
-          case BvhChannel::kXrot: r = r * Eigen::AngleAxisd(v * kDeg, Eigen::Vector3d::UnitX()); break;
-          case BvhChannel::kYrot: r = r * Eigen::AngleAxisd(v * kDeg, Eigen::Vector3d::UnitY()); break;
-          case BvhChannel::kZrot: r = r * Eigen::AngleAxisd(v * kDeg, Eigen::Vector3d::UnitZ()); break;
+          case BvhChannel::kXpos:
+            t.x() = v;
+            break;
+          case BvhChannel::kYpos:
+            t.y() = v;
+            break;
+          case BvhChannel::kZpos:
+            t.z() = v;
+            break;
+          case BvhChannel::kXrot:
+            r = r * Eigen::AngleAxisd(v * kDeg, Eigen::Vector3d::UnitX());
+            break;
+          case BvhChannel::kYrot:
+            r = r * Eigen::AngleAxisd(v * kDeg, Eigen::Vector3d::UnitY());
+            break;
+          case BvhChannel::kZrot:
+            r = r * Eigen::AngleAxisd(v * kDeg, Eigen::Vector3d::UnitZ());
+            break;
         }
       }
       if (joint.parent < 0) {
@@ -374,6 +387,8 @@ HumanMotion bvh_to_human(const BvhClip& clip, const BvhImport& options) {
       orientations.push_back(Eigen::Quaterniond(to_world * rot_w[j]).normalized());
     }
   }
+  // Finite channels can still overflow in the sums (offsets near 1e308): refuse rather than return inf.
+  out.validate("bvh_to_human");
   return out;
 }
 

@@ -60,7 +60,8 @@ RobotMotion parse_g1_csv(std::string_view text, const std::string& source, doubl
         if (ec != std::errc() || stop != b || !std::isfinite(row[col])) {
           const std::string where = "column " + std::to_string(col + 1) + ": ";
           if (tok.empty()) fail(source, line, where + "empty value");
-          if (ec == std::errc::result_out_of_range) fail(source, line, where + "number " + detail::quote(tok) + " out of range");
+          if (ec == std::errc::result_out_of_range)
+            fail(source, line, where + "number " + detail::quote(tok) + " out of range");
           if (ec != std::errc() || stop != b) fail(source, line, where + "bad number " + detail::quote(tok));
           fail(source, line, where + "value " + detail::quote(tok) + " is not finite");
         }
@@ -73,8 +74,9 @@ RobotMotion parse_g1_csv(std::string_view text, const std::string& source, doubl
     }
     Eigen::Quaterniond quat(row[6], row[3], row[4], row[5]);  // file order x y z w
     if (!detail::normalize_unit(quat)) {
-      fail(source, line, "root quaternion norm " + std::to_string(quat.norm()) + " is not 1 (tolerance " +
-                             std::to_string(detail::kUnitQuatTolerance) + ")");
+      fail(source, line,
+           "root quaternion norm " + std::to_string(quat.norm()) + " is not 1 (tolerance " +
+               std::to_string(detail::kUnitQuatTolerance) + ")");
     }
     motion.root_pos_w.emplace_back(row[0], row[1], row[2]);
     motion.root_quat_w.push_back(quat);
@@ -85,7 +87,9 @@ RobotMotion parse_g1_csv(std::string_view text, const std::string& source, doubl
   return motion;
 }
 
-RobotMotion read_g1_csv(const std::string& path, double fps) { return parse_g1_csv(detail::read_file(path), path, fps); }
+RobotMotion read_g1_csv(const std::string& path, double fps) {
+  return parse_g1_csv(detail::read_file(path), path, fps);
+}
 
 void write_g1_csv(const RobotMotion& motion, const std::string& path) {
   motion.validate(path);
@@ -94,7 +98,7 @@ void write_g1_csv(const RobotMotion& motion, const std::string& path) {
   char buf[32];
   auto put = [&](double v, char sep) {
     const auto [stop, ec] = std::to_chars(buf, buf + sizeof buf, v);  // shortest round-trip form
-    (void)ec;  // 32 bytes always hold a double
+    (void)ec;                                                         // 32 bytes always hold a double
     out.append(buf, stop);
     out.push_back(sep);
   };

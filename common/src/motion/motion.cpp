@@ -18,7 +18,8 @@ bool unit(const Eigen::Quaterniond& q) {
 }
 
 void check_fps(double fps, const std::string& source) {
-  if (!std::isfinite(fps) || fps <= 0.0) throw FormatError(source + ": fps " + std::to_string(fps) + " is not positive");
+  if (!std::isfinite(fps) || fps <= 0.0)
+    throw FormatError(source + ": fps " + std::to_string(fps) + " is not positive");
 }
 
 }  // namespace
@@ -37,7 +38,8 @@ void HumanMotion::validate(const std::string& source) const {
   if (positions.empty()) throw FormatError(source + ": no frames");
   if (!parents.empty()) {
     if (parents.size() != nj) {
-      throw FormatError(source + ": " + std::to_string(parents.size()) + " parents for " + std::to_string(nj) + " joints");
+      throw FormatError(source + ": " + std::to_string(parents.size()) + " parents for " + std::to_string(nj) +
+                        " joints");
     }
     for (std::size_t j = 0; j < nj; ++j) {
       // Parents come first: forward kinematics in joint order is then always valid.

@@ -97,7 +97,8 @@ RobotMotion read_motion_npz(const std::string& path) {
     const NpyArray& quat = numeric(arrays, path, "body_quat_w", {n, 0, 4});
     const std::size_t bodies = pos.shape[1];
     if (bodies == 0 || quat.shape[1] != bodies) {
-      fail(path, "body_quat_w", "shape " + shape_text(quat.shape) + " does not match body_pos_w " + shape_text(pos.shape));
+      fail(path, "body_quat_w",
+           "shape " + shape_text(quat.shape) + " does not match body_pos_w " + shape_text(pos.shape));
     }
     for (std::size_t f = 0; f < n; ++f) {
       const double* p = pos.data.data() + f * bodies * 3;  // body 0 is the root
@@ -117,9 +118,11 @@ void write_motion_npz(const RobotMotion& motion, const BodyTrajectories& bodies,
   auto bad = [&path](const std::string& why) { throw std::invalid_argument(path + ": write_motion_npz: " + why); };
   if (nb == 0) bad("no bodies");
   auto check_frames = [&](const auto& v, const char* name) {
-    if (v.size() != n) bad(std::string(name) + " has " + std::to_string(v.size()) + " frames, motion " + std::to_string(n));
+    if (v.size() != n)
+      bad(std::string(name) + " has " + std::to_string(v.size()) + " frames, motion " + std::to_string(n));
     for (std::size_t f = 0; f < n; ++f) {
-      if (v[f].size() != nb) bad(std::string(name) + " frame " + std::to_string(f) + " has " + std::to_string(v[f].size()) + " bodies");
+      if (v[f].size() != nb)
+        bad(std::string(name) + " frame " + std::to_string(f) + " has " + std::to_string(v[f].size()) + " bodies");
     }
   };
   check_frames(bodies.pos_w, "pos_w");

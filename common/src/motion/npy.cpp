@@ -32,12 +32,18 @@ struct Dtype {
 
 /// The supported dtype of a descr, or false.
 bool dtype_of(std::string_view descr, Dtype& out) {
-  if (descr == "<f4") out = {Kind::kFloat, 4};
-  else if (descr == "<f8") out = {Kind::kFloat, 8};
-  else if (descr == "<i4") out = {Kind::kInt, 4};
-  else if (descr == "<i8") out = {Kind::kInt, 8};
-  else if (descr == "|u1" || descr == "<u1") out = {Kind::kUInt, 1};
-  else if (descr == "|b1") out = {Kind::kBool, 1};
+  if (descr == "<f4")
+    out = {Kind::kFloat, 4};
+  else if (descr == "<f8")
+    out = {Kind::kFloat, 8};
+  else if (descr == "<i4")
+    out = {Kind::kInt, 4};
+  else if (descr == "<i8")
+    out = {Kind::kInt, 8};
+  else if (descr == "|u1" || descr == "<u1")
+    out = {Kind::kUInt, 1};
+  else if (descr == "|b1")
+    out = {Kind::kBool, 1};
   else if (descr.size() > 2 && descr.substr(0, 2) == "<U") {
     std::size_t n = 0;
     for (const char c : descr.substr(2)) {
@@ -282,7 +288,8 @@ NpyArray parse_npy(const std::uint8_t* bytes, std::size_t size, const std::strin
 
   const std::size_t data_at = header_at + header_len;
   std::size_t count = 0;
-  if (!element_count(out.shape, count) || (count != 0 && dt.item_size > std::numeric_limits<std::size_t>::max() / count)) {
+  if (!element_count(out.shape, count) ||
+      (count != 0 && dt.item_size > std::numeric_limits<std::size_t>::max() / count)) {
     fail(header_at, "shape " + shape_literal(out.shape) + " overflows");
   }
   const std::size_t want = count * dt.item_size, have = size - data_at;
@@ -400,7 +407,7 @@ std::vector<std::uint8_t> encode_npy(const NpyArray& array) {
         bad("string " + std::to_string(e) + " has " + std::to_string(cps.size()) + " characters, dtype " + array.dtype +
             " holds " + std::to_string(dt.chars));
       }
-      std::memcpy(p + e * dt.item_size, cps.data(), 4 * cps.size());
+      if (!cps.empty()) std::memcpy(p + e * dt.item_size, cps.data(), 4 * cps.size());
     }
     return out;
   }

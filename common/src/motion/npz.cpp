@@ -59,7 +59,8 @@ std::map<std::string, NpyArray> read_npz(const std::string& path) {
     if (ends_with(name, "/")) continue;  // directory entries hold nothing
     const std::string source = path + ":" + name;
     if (!ends_with(name, ".npy")) throw FormatError(source + ": byte 0: entry is not a .npy array");
-    if (st.size > kMaxEntryBytes) throw FormatError(source + ": byte 0: entry of " + std::to_string(st.size) + " bytes is too large");
+    if (st.size > kMaxEntryBytes)
+      throw FormatError(source + ": byte 0: entry of " + std::to_string(st.size) + " bytes is too large");
 
     std::vector<std::uint8_t> bytes(static_cast<std::size_t>(st.size));
     std::unique_ptr<zip_file_t, ZipFileClose> file(zip_fopen_index(zip.get(), index, 0));

@@ -36,7 +36,8 @@ std::vector<std::uint8_t> read_entry(zip_t* zip, const std::string& name, const 
   if (zip_stat(zip, name.c_str(), 0, &st) != 0 || (st.valid & ZIP_STAT_SIZE) == 0) {
     throw FormatError(path + ": no entry '" + name + "'");
   }
-  if (st.size > kMaxEntryBytes) throw FormatError(source + ": byte 0: entry of " + std::to_string(st.size) + " bytes is too large");
+  if (st.size > kMaxEntryBytes)
+    throw FormatError(source + ": byte 0: entry of " + std::to_string(st.size) + " bytes is too large");
   std::vector<std::uint8_t> bytes(static_cast<std::size_t>(st.size));
   std::unique_ptr<zip_file_t, ZipFileClose> file(zip_fopen(zip, name.c_str(), 0));
   if (!file) throw FormatError(source + ": byte 0: cannot open entry: " + zip_strerror(zip));
@@ -79,42 +80,91 @@ class Unpickler {
       at_ = i_;
       const std::uint8_t op = byte();
       switch (op) {
-        case 0x80: byte(); break;                                 // PROTO
-        case 0x95: take(8); break;                                // FRAME
-        case 'c': {                                               // GLOBAL module\nname\n
+        case 0x80:  // PROTO
+          byte();
+          break;
+        case 0x95:  // FRAME
+          take(8);
+          break;
+        case 'c': {  // GLOBAL module\nname\n
           std::string name = line();
           name += "." + line();
           push(make(Value::kGlobal, 0, name));
           break;
         }
-        case 'q': memo_[byte()] = top(); break;                   // BINPUT
-        case 'r': memo_[uint(4)] = top(); break;                  // LONG_BINPUT
-        case 0x94: memo_[memo_.size()] = top(); break;            // MEMOIZE
-        case 'h': push(get(byte())); break;                       // BINGET
-        case 'j': push(get(uint(4))); break;                      // LONG_BINGET
-        case '(': push(make(Value::kMark)); break;                // MARK
-        case 'X': push(make(Value::kString, 0, str(uint(4)))); break;   // BINUNICODE
-        case 0x8c: push(make(Value::kString, 0, str(byte()))); break;   // SHORT_BINUNICODE
-        case 'K': push(make(Value::kInt, byte())); break;         // BININT1
-        case 'M': push(make(Value::kInt, static_cast<long long>(uint(2)))); break;  // BININT2
-        case 'J': push(make(Value::kInt, static_cast<std::int32_t>(uint(4)))); break;  // BININT
-        case ')': push(tuple(0)); break;                          // EMPTY_TUPLE
-        case 0x85: push(tuple(1)); break;                         // TUPLE1
-        case 0x86: push(tuple(2)); break;                         // TUPLE2
-        case 0x87: push(tuple(3)); break;                         // TUPLE3
-        case 't': push(tuple(since_mark())); pop_mark(); break;   // TUPLE
-        case 'N': case 0x88: case 0x89: case '}': case ']':       // None, True, False, {}, []
+        case 'q':  // BINPUT
+          memo_[byte()] = top();
+          break;
+        case 'r':  // LONG_BINPUT
+          memo_[uint(4)] = top();
+          break;
+        case 0x94:  // MEMOIZE
+          memo_[memo_.size()] = top();
+          break;
+        case 'h':  // BINGET
+          push(get(byte()));
+          break;
+        case 'j':  // LONG_BINGET
+          push(get(uint(4)));
+          break;
+        case '(':  // MARK
+          push(make(Value::kMark));
+          break;
+        case 'X':  // BINUNICODE
+          push(make(Value::kString, 0, str(uint(4))));
+          break;
+        case 0x8c:  // SHORT_BINUNICODE
+          push(make(Value::kString, 0, str(byte())));
+          break;
+        case 'K':  // BININT1
+          push(make(Value::kInt, byte()));
+          break;
+        case 'M':  // BININT2
+          push(make(Value::kInt, static_cast<long long>(uint(2))));
+          break;
+        case 'J':  // BININT
+          push(make(Value::kInt, static_cast<std::int32_t>(uint(4))));
+          break;
+        case ')':  // EMPTY_TUPLE
+          push(tuple(0));
+          break;
+        case 0x85:  // TUPLE1
+          push(tuple(1));
+          break;
+        case 0x86:  // TUPLE2
+          push(tuple(2));
+          break;
+        case 0x87:  // TUPLE3
+          push(tuple(3));
+          break;
+        case 't': {  // TUPLE
+          ValuePtr t = tuple(since_mark());
+          pop_mark();
+          push(std::move(t));
+          break;
+        }
+        case 'N':
+        case 0x88:
+        case 0x89:
+        case '}':
+        case ']':  // None, True, False, {}, []
           push(make(Value::kOther));
           break;
-        case 's': pop(); pop(); break;                            // SETITEM (the dict stays)
-        case 'a': pop(); break;                                   // APPEND
-        case 'u': case 'e': {                                     // SETITEMS, APPENDS
+        case 's':  // SETITEM (the dict stays)
+          pop();
+          pop();
+          break;
+        case 'a':  // APPEND
+          pop();
+          break;
+        case 'u':
+        case 'e': {  // SETITEMS, APPENDS
           const std::size_t n = since_mark();
           for (std::size_t k = 0; k < n; ++k) pop();
           pop_mark();
           break;
         }
-        case 'Q': {                                               // BINPERSID
+        case 'Q': {  // BINPERSID
           ValuePtr pid = pop();
           if (pid->kind != Value::kTuple) fail("persistent id is not a tuple");
           auto v = std::make_shared<Value>(*pid);
@@ -122,7 +172,7 @@ class Unpickler {
           push(v);
           break;
         }
-        case 'R': {                                               // REDUCE
+        case 'R': {  // REDUCE
           ValuePtr args = pop();
           ValuePtr callable = pop();
           if (callable->kind == Value::kGlobal && callable->text == "torch._utils._rebuild_tensor_v2") {
@@ -131,7 +181,7 @@ class Unpickler {
           push(make(Value::kOther));
           break;
         }
-        case '.':                                                 // STOP
+        case '.':  // STOP
           if (!found_) fail("the pickle holds no tensor");
           return ref_;
         default:
@@ -242,7 +292,8 @@ class Unpickler {
     ref_.numel = pid.items[4]->integer;
     if (args.items[1]->kind != Value::kInt) fail("tensor storage offset is not an integer");
     ref_.offset = args.items[1]->integer;
-    if (!ints(*args.items[2], ref_.shape) || !ints(*args.items[3], ref_.stride)) fail("tensor size or stride malformed");
+    if (!ints(*args.items[2], ref_.shape) || !ints(*args.items[3], ref_.stride))
+      fail("tensor size or stride malformed");
     found_ = true;
   }
 
@@ -259,12 +310,12 @@ class Unpickler {
 
 const std::vector<std::string>& smplh_joint_names() {
   static const std::vector<std::string> kNames = {
-      "Pelvis", "L_Hip", "L_Knee", "L_Ankle", "L_Toe", "R_Hip", "R_Knee", "R_Ankle", "R_Toe", "Torso",
-      "Spine", "Chest", "Neck", "Head", "L_Thorax", "L_Shoulder", "L_Elbow", "L_Wrist", "L_Index1",
-      "L_Index2", "L_Index3", "L_Middle1", "L_Middle2", "L_Middle3", "L_Pinky1", "L_Pinky2", "L_Pinky3",
-      "L_Ring1", "L_Ring2", "L_Ring3", "L_Thumb1", "L_Thumb2", "L_Thumb3", "R_Thorax", "R_Shoulder",
-      "R_Elbow", "R_Wrist", "R_Index1", "R_Index2", "R_Index3", "R_Middle1", "R_Middle2", "R_Middle3",
-      "R_Pinky1", "R_Pinky2", "R_Pinky3", "R_Ring1", "R_Ring2", "R_Ring3", "R_Thumb1", "R_Thumb2", "R_Thumb3",
+      "Pelvis",   "L_Hip",    "L_Knee",   "L_Ankle",   "L_Toe",     "R_Hip",     "R_Knee",     "R_Ankle",    "R_Toe",
+      "Torso",    "Spine",    "Chest",    "Neck",      "Head",      "L_Thorax",  "L_Shoulder", "L_Elbow",    "L_Wrist",
+      "L_Index1", "L_Index2", "L_Index3", "L_Middle1", "L_Middle2", "L_Middle3", "L_Pinky1",   "L_Pinky2",   "L_Pinky3",
+      "L_Ring1",  "L_Ring2",  "L_Ring3",  "L_Thumb1",  "L_Thumb2",  "L_Thumb3",  "R_Thorax",   "R_Shoulder", "R_Elbow",
+      "R_Wrist",  "R_Index1", "R_Index2", "R_Index3",  "R_Middle1", "R_Middle2", "R_Middle3",  "R_Pinky1",   "R_Pinky2",
+      "R_Pinky3", "R_Ring1",  "R_Ring2",  "R_Ring3",   "R_Thumb1",  "R_Thumb2",  "R_Thumb3",
   };
   return kNames;
 }
@@ -347,8 +398,8 @@ HumanMotion read_omomo_pt(const std::string& path, ObjectTrack* object, double f
                            at(f, kObjectQuatCol + 2));
       if (!p.allFinite()) throw FormatError(path + ": frame " + std::to_string(f) + ": object position not finite");
       if (!detail::normalize_unit(q)) {
-        throw FormatError(path + ": frame " + std::to_string(f) + ": object quaternion norm " + std::to_string(q.norm()) +
-                          " is not 1");
+        throw FormatError(path + ": frame " + std::to_string(f) + ": object quaternion norm " +
+                          std::to_string(q.norm()) + " is not 1");
       }
       track.pos_w.push_back(p);
       track.quat_w.push_back(q);

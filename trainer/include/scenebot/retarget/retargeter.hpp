@@ -46,6 +46,9 @@ struct RetargetOptions {
   bool ground_align = true;        ///< no sole below the ground; stance ankles at standing height
   double stance_enter_speed_m_s = 0.25;  ///< human ankle speed (scaled) below which a foot is planted
   double stance_exit_speed_m_s = 0.45;   ///< ... and above which it lifts off (hysteresis)
+  double stance_height_m = 0.03;         ///< ... and within this of its local support height
+  double stance_release_m = 0.06;        ///< a plant ends when the human ankle leaves its spot by this
+  double stance_hold_m = 0.008;          ///< ... or when the IK cannot hold the robot's ankle within this
   int stance_min_frames = 3;             ///< shorter plants are ignored
   std::function<void(int done, int total)> progress;  ///< called per output frame (may be empty)
 };
@@ -61,9 +64,11 @@ struct RetargetReport {
   double max_stance_slide_m = 0;
   double lowest_sole_m = 0;              ///< lowest sole point over the clip (0 = on the ground)
   double mean_keypoint_error_m = 0;      ///< IK residual over the position targets
+  std::vector<std::pair<std::string, double>> body_error_m;  ///< mean residual per robot body
   double jitter_rad_s2 = 0;              ///< mean |joint acceleration|
   double seconds = 0;                    ///< wall time of the retarget
-  /// stance[foot][frame]: 0 left, 1 right
+  int released_plants = 0;               ///< plants ended because the robot could not hold them
+  /// stance[foot][frame]: 0 left, 1 right (the plants that were held)
   std::array<std::vector<bool>, 2> stance;
 };
 
