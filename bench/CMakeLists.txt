@@ -3,3 +3,7 @@
 # Round-trip latency of a LowState-sized sample for every vendor pair, beside ddsperf.
 add_executable(scenebot-bench-transport transport_latency.cpp)
 target_link_libraries(scenebot-bench-transport PRIVATE scenebot::common CLI11::CLI11 Threads::Threads)
+
+# Retargeted frames per second on one thread, beside the bare MuJoCo cost of one IK iteration.
+add_executable(scenebot-bench-retarget retarget_speed.cpp)
+target_link_libraries(scenebot-bench-retarget PRIVATE scenebot::trainer CLI11::CLI11)

@@ -59,6 +59,8 @@ scenebot_gtest(motion_formats_test SOURCES motion/formats_test.cpp LIBS scenebot
 # --- retargeting ---------------------------------------------------------------------------------
 scenebot_gtest(retarget_synthetic_test SOURCES retarget/retarget_synthetic_test.cpp LIBS scenebot::trainer)
 scenebot_gtest(retarget_data_test SOURCES retarget/retarget_data_test.cpp LIBS scenebot::trainer)
+scenebot_gtest(retarget_cli_test SOURCES retarget/retarget_cli_test.cpp LIBS scenebot::common)
+add_dependencies(retarget_cli_test scenebot)
 
 # --- simulation service ------------------------------------------------------------------------
 # sim.SimRobot.*: the simulated G1 in process. sim.wire.*: scenebot-sim as a separate process over

@@ -14,6 +14,10 @@
 #include <thread>
 
 #include "scenebot/core/config.hpp"
+#include "scenebot/core/data.hpp"
+#include "scenebot/retarget/motion_io.hpp"
+#include "scenebot/retarget/retargeter.hpp"
+#include "scenebot/sim/mujoco.hpp"
 #include "scenebot/robot/crc.hpp"
 #include "scenebot/robot/g1.hpp"
 #include "scenebot/sim/stand_controller.hpp"
@@ -67,6 +71,38 @@ struct DemoOptions {
   std::string config;
 };
 
+// Retargets the LAFAN1 walk excerpt and the holosoma climb from the shared data to the G1.
+bool demo_retarget(const std::string& out_dir) {
+  namespace rt = scenebot::retarget;
+  struct Clip {
+    const char* relative;
+    const char* output;
+  };
+  const Clip clips[] = {{"lafan1_bvh/walk1_subject1_excerpt18.bvh", "walk1_excerpt_g1.npz"},
+                        {"holosoma/climb/mocap_climb_seq_1/mocap_climb_seq_1_joint_positions_f0-2422.npy", "climb_g1.csv"}};
+  const auto model = scenebot::sim::load_model(g1::asset_path("g1.xml"));
+  bool ok = true;
+  for (const Clip& c : clips) {
+    const auto path = scenebot::data::shared_data_file(c.relative);
+    if (!path) {
+      std::printf("[4/4] retarget: %s not found, skipped (set SCENEBOT_DATA to the shared data folder)\n", c.relative);
+      continue;
+    }
+    const rt::LoadedMotion in = rt::load_motion(*path);
+    rt::Retargeter retargeter(model.get());
+    rt::RetargetReport r;
+    const auto robot = retargeter.retarget(*in.human, &r);
+    const std::string out = (fs::path(out_dir) / c.output).string();
+    rt::save_robot_motion(robot, out, model.get());
+    std::printf("[4/4] Retargeted %s (%s) -> %s: %d frames at 50 Hz in %.0f ms, scale %.3f, %d joint-limit violations,\n"
+                "      planted feet slide %.2f mm/frame (max %.2f), lowest sole %+.1f mm\n",
+                c.relative, rt::to_string(r.skeleton), out.c_str(), r.frames, r.seconds * 1000, r.scale,
+                r.joint_limit_violations, r.mean_stance_slide_m * 1000, r.max_stance_slide_m * 1000, r.lowest_sole_m * 1000);
+    ok = ok && r.joint_limit_violations == 0 && r.max_stance_slide_m < 0.01;
+  }
+  return ok;
+}
+
 int run_demo(const DemoOptions& o) {
   st::TransportConfig transport;
   if (!o.config.empty()) {
@@ -82,7 +118,7 @@ int run_demo(const DemoOptions& o) {
   fs::create_directories(o.out);
 
   std::printf("SceneBot demo: what exists today is the foundation (wire types on both DDS vendors, the\n"
-              "typed transport, Unitree's CRC, our G1 model). Still to come, in order: retargeting,\n"
+              "typed transport, Unitree's CRC, our G1 model) and retargeting. Still to come, in order:\n"
               "scene reconstruction, the sim service, training, the deployment services, evaluation.\n\n");
 
   // 1. the model
@@ -95,7 +131,7 @@ int run_demo(const DemoOptions& o) {
   mj_forward(model.get(), data.get());
   double mass = 0;
   for (int b = 0; b < model->nbody; ++b) mass += model->body_mass[b];
-  std::printf("[1/3] G1 model %s\n      %d hinge joints in Unitree motor order, %d actuators, %.2f kg, pelvis at %.3f m\n",
+  std::printf("[1/4] G1 model %s\n      %d hinge joints in Unitree motor order, %d actuators, %.2f kg, pelvis at %.3f m\n",
               model_path.c_str(), model->njnt - 1, model->nu, mass, data->qpos[2]);
 
   // 2 + 3. stand under the balance-PD hold while the "robot" publishes rt/lowstate on one vendor
@@ -135,14 +171,15 @@ int run_demo(const DemoOptions& o) {
     std::this_thread::sleep_until(wall0 + std::chrono::microseconds(static_cast<long>((k + 1) * 5000)));
   }
   st::detail::wait_until([&] { return received.load() >= steps; }, std::chrono::seconds(2));
-  std::printf("[2/3] Stood %.1f s in MuJoCo 2.2 (dt 0.005) under the balance-PD hold: pelvis moved at most %.1f mm\n",
+  std::printf("[2/4] Stood %.1f s in MuJoCo 2.2 (dt 0.005) under the balance-PD hold: pelvis moved at most %.1f mm\n",
               o.seconds, max_dz * 1000);
-  std::printf("[3/3] rt/lowstate %s -> %s on loopback, domain %d: %d of %d samples received, %d with a good CRC\n",
+  std::printf("[3/4] rt/lowstate %s -> %s on loopback, domain %d: %d of %d samples received, %d with a good CRC\n",
               std::string(st::to_string(transport.vendor)).c_str(), std::string(st::to_string(peer.vendor)).c_str(),
               o.domain, received.load(), steps, crc_ok.load());
   std::printf("\nWrote %s (pelvis height and left knee angle over time, CSV).\n",
               (fs::path(o.out) / "stand_pelvis.csv").c_str());
-  const bool ok = max_dz < 0.03 && received.load() == steps && crc_ok.load() == steps;
+  const bool retarget_ok = demo_retarget(o.out);
+  const bool ok = max_dz < 0.03 && received.load() == steps && crc_ok.load() == steps && retarget_ok;
   std::printf("demo: %s\n", ok ? "ok" : "FAILED");
   return ok ? 0 : 1;
 }

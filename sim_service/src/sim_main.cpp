@@ -49,8 +49,8 @@ constexpr auto kMaxLag = std::chrono::milliseconds(100);
 
 struct Options {
   std::string scene = scenebot::robot::g1::asset_path("g1_flat.xml");
-  std::string dds;       // empty: config file or the transport default
-  int domain = -1;       // -1: config file or the transport default
+  std::string dds;  // empty: config file or the transport default
+  int domain = -1;  // -1: config file or the transport default
   std::string config;
   int rate_hz = kPhysicsHz;
   bool lockstep = false;
@@ -96,13 +96,15 @@ class CommandQueue {
 
 std::uint64_t now_ns() {
   return static_cast<std::uint64_t>(
-      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+          .count());
 }
 
 int run(const Options& o) {
   st::TransportConfig transport;
   if (!o.config.empty()) {
-    transport = scenebot::config::transport_from_yaml(scenebot::config::load_yaml_file(o.config)["transport"], o.config);
+    transport =
+        scenebot::config::transport_from_yaml(scenebot::config::load_yaml_file(o.config)["transport"], o.config);
   }
   if (!o.dds.empty()) transport.vendor = st::parse_vendor(o.dds);
   if (o.domain >= 0) transport.domain_id = o.domain;
@@ -115,14 +117,16 @@ int run(const Options& o) {
   auto participant = st::Participant::create(transport);
   st::Publisher<unitree_hg::msg::LowState> low_state(*participant, scenebot::topics::kLowState, st::Qos::sensor());
   st::Publisher<unitree_hg::msg::IMUState> torso_imu(*participant, scenebot::topics::kSecondaryImu, st::Qos::sensor());
-  st::Publisher<scenebot::msg::GroundTruth> ground_truth(*participant, scenebot::topics::kGroundTruth, st::Qos::sensor());
+  st::Publisher<scenebot::msg::GroundTruth> ground_truth(*participant, scenebot::topics::kGroundTruth,
+                                                         st::Qos::sensor());
   // reliable: matches best-effort and reliable health monitors alike
   st::Publisher<scenebot::msg::Health> health(*participant, scenebot::topics::kHealth, st::Qos::command());
   // real time polls the newest commands once per step; lock-step takes every command as it arrives
   CommandQueue queue;
   std::optional<st::Subscriber<LowCmd>> low_cmd;
   if (o.lockstep) {
-    low_cmd.emplace(*participant, scenebot::topics::kLowCmd, st::Qos::sensor(), [&queue](const LowCmd& c) { queue.push(c); });
+    low_cmd.emplace(*participant, scenebot::topics::kLowCmd, st::Qos::sensor(),
+                    [&queue](const LowCmd& c) { queue.push(c); });
   } else {
     low_cmd.emplace(*participant, scenebot::topics::kLowCmd, st::Qos::sensor());
   }
@@ -133,8 +137,7 @@ int run(const Options& o) {
   std::printf("scenebot-sim: dds %s, domain %d, %s, lowstate every %d physics step(s) (%d Hz of sim time), band %s",
               std::string(st::to_string(transport.vendor)).c_str(), transport.domain_id,
               o.lockstep ? "lock-step (one 0.005 s step per LowCmd)" : "real time", publish_every,
-              kPhysicsHz / publish_every,
-              o.band ? "on" : "off");
+              kPhysicsHz / publish_every, o.band ? "on" : "off");
   if (o.band && o.band_release_s > 0) std::printf(" (released at %.2f s)", o.band_release_s);
   std::printf("\nscenebot-sim: running");
   if (o.seconds > 0) std::printf(" for %g s", o.seconds);
@@ -179,8 +182,9 @@ int run(const Options& o) {
   };
 
   const auto wall0 = Clock::now();
-  const auto end = o.seconds > 0 ? wall0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o.seconds))
-                                 : Clock::time_point::max();
+  const auto end = o.seconds > 0
+                       ? wall0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o.seconds))
+                       : Clock::time_point::max();
   auto next_health = wall0;
   auto next_step = wall0;
   auto last_activity = wall0;
@@ -214,12 +218,13 @@ int run(const Options& o) {
   send_health(4);  // finalized
   const double wall_s = std::chrono::duration<double>(Clock::now() - wall0).count();
   const auto& c = robot.command_counts();
-  std::printf("scenebot-sim: %llu steps, %.3f s simulated in %.3f s wall, lowstate published %llu (%.1f Hz), "
-              "real-time overruns %llu, instability resets %d\n",
-              static_cast<unsigned long long>(steps), robot.time_s(), wall_s,
-              static_cast<unsigned long long>(low_state.published()),
-              wall_s > 0 ? static_cast<double>(low_state.published()) / wall_s : 0.0,
-              static_cast<unsigned long long>(overruns), robot.instability_resets());
+  std::printf(
+      "scenebot-sim: %llu steps, %.3f s simulated in %.3f s wall, lowstate published %llu (%.1f Hz), "
+      "real-time overruns %llu, instability resets %d\n",
+      static_cast<unsigned long long>(steps), robot.time_s(), wall_s,
+      static_cast<unsigned long long>(low_state.published()),
+      wall_s > 0 ? static_cast<double>(low_state.published()) / wall_s : 0.0, static_cast<unsigned long long>(overruns),
+      robot.instability_resets());
   std::printf("scenebot-sim: lowcmd received %llu, applied %llu, bad crc %llu, bad value %llu\n",
               static_cast<unsigned long long>(c.received), static_cast<unsigned long long>(c.applied),
               static_cast<unsigned long long>(c.bad_crc), static_cast<unsigned long long>(c.bad_value));
@@ -258,7 +263,8 @@ int main(int argc, char** argv) {
             } catch (const std::exception&) {
               return std::string("not an integer");
             }
-            return r > 0 && kPhysicsHz % r == 0 ? std::string() : std::string("must divide 200 (physics steps per second)");
+            return r > 0 && kPhysicsHz % r == 0 ? std::string()
+                                                : std::string("must divide 200 (physics steps per second)");
           },
           "DIVIDES 200"));
   auto* lockstep = app.add_flag("--lockstep", o.lockstep, "advance one physics step per received LowCmd (tests)");
@@ -269,7 +275,8 @@ int main(int argc, char** argv) {
   app.add_option("--band-release-s", o.band_release_s, "release the band at this sim time (0: only on SIGUSR1)")
       ->needs(band)
       ->check(CLI::NonNegativeNumber);
-  app.add_option("--seconds", o.seconds, "wall-clock run time, 0 = until SIGINT/SIGTERM")->check(CLI::NonNegativeNumber);
+  app.add_option("--seconds", o.seconds, "wall-clock run time, 0 = until SIGINT/SIGTERM")
+      ->check(CLI::Range(0.0, 1e7));
   CLI11_PARSE(app, argc, argv);
 
   std::signal(SIGINT, on_stop);

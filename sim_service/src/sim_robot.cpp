@@ -52,7 +52,8 @@ std::string SimRobot::resolve_scene(const std::string& path) {
     if (!fs::is_regular_file(xml, ec)) throw std::runtime_error(path + ": scene folder without scene.xml");
     return xml.string();
   }
-  if (!fs::is_regular_file(path, ec)) throw std::runtime_error(path + ": no such scene (a folder with scene.xml, or an .xml file)");
+  if (!fs::is_regular_file(path, ec))
+    throw std::runtime_error(path + ": no such scene (a folder with scene.xml, or an .xml file)");
   return path;
 }
 
@@ -67,7 +68,8 @@ SimRobot::SimRobot(const std::string& scene, SimRobotOptions options)
     if (!(band.kp_n_per_m > 0) || !(band.kd_n_s_per_m >= 0) || !(band.kp_rot_nm_per_rad >= 0) ||
         !(band.kd_rot_nm_s_per_rad >= 0) || !std::isfinite(band.lift_m) || !(band.release_after_s >= 0) ||
         !std::isfinite(band.release_after_s)) {
-      throw std::invalid_argument("elastic band: kp must be > 0, kd, kp_rot, kd_rot, release_after_s >= 0, lift finite");
+      throw std::invalid_argument(
+          "elastic band: kp must be > 0, kd, kp_rot, kd_rot, release_after_s >= 0, lift finite");
     }
     // anchor above the start, raised by the static sag of the robot's weight
     double robot_mass = 0;
@@ -162,9 +164,14 @@ CommandVerdict SimRobot::apply(const unitree_hg::msg::LowCmd& cmd) {
   ++counts_.received;
   const CommandVerdict verdict = check(cmd);
   switch (verdict) {
-    case CommandVerdict::kBadCrc: ++counts_.bad_crc; return verdict;
-    case CommandVerdict::kBadValue: ++counts_.bad_value; return verdict;
-    case CommandVerdict::kApplied: break;
+    case CommandVerdict::kBadCrc:
+      ++counts_.bad_crc;
+      return verdict;
+    case CommandVerdict::kBadValue:
+      ++counts_.bad_value;
+      return verdict;
+    case CommandVerdict::kApplied:
+      break;
   }
   ++counts_.applied;
   for (std::size_t i = 0; i < g1::kNumJoints; ++i) {
@@ -215,7 +222,8 @@ void SimRobot::update_contacts() {
     const int scene_body = robot1 ? b2 : b1;
     const auto it = std::find(key_link_body_.begin(), key_link_body_.end(), link_body);
     if (it == key_link_body_.end()) continue;
-    const auto index = 2 * static_cast<std::size_t>(it - key_link_body_.begin()) + (m->body_weldid[scene_body] == 0 ? 0 : 1);
+    const auto index =
+        2 * static_cast<std::size_t>(it - key_link_body_.begin()) + (m->body_weldid[scene_body] == 0 ? 0 : 1);
     double force[6];
     mj_contactForce(m, d, c, force);
     contacts_[index] = 1;

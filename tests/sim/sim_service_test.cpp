@@ -73,9 +73,8 @@ std::string read_text(const std::string& path) {
 class TempDir {
  public:
   TempDir()
-      : path_(fs::temp_directory_path() /
-              ("scenebot_sim_test_" + std::to_string(::getpid()) + "_" +
-               testing::UnitTest::GetInstance()->current_test_info()->name())) {
+      : path_(fs::temp_directory_path() / ("scenebot_sim_test_" + std::to_string(::getpid()) + "_" +
+                                           testing::UnitTest::GetInstance()->current_test_info()->name())) {
     fs::remove_all(path_);
     fs::create_directories(path_);
   }
@@ -105,7 +104,8 @@ bool contains_regex(const std::string& text, const std::string& pattern) {
 }
 
 std::string replace_all(std::string s, const std::string& from, const std::string& to) {
-  for (std::size_t at = s.find(from); at != std::string::npos; at = s.find(from, at + to.size())) s.replace(at, from.size(), to);
+  for (std::size_t at = s.find(from); at != std::string::npos; at = s.find(from, at + to.size()))
+    s.replace(at, from.size(), to);
   return s;
 }
 
@@ -131,7 +131,8 @@ TEST(SimRobot, ElbowReachesTargetWhileOtherJointsStayLimp) {
       if (i != kLeftElbow) max_other_tau = std::max(max_other_tau, double(std::fabs(s.motor_state[i].tau_est)));
     }
   }
-  std::printf("elbow within 0.05 rad of 1.0 after %.3f s sim, worst error after that %.4f rad\n", reached_s, worst_after);
+  std::printf("elbow within 0.05 rad of 1.0 after %.3f s sim, worst error after that %.4f rad\n", reached_s,
+              worst_after);
   EXPECT_GE(reached_s, 0.0) << "elbow never got within 0.05 rad of 1.0";
   EXPECT_LE(reached_s, 1.0);
   EXPECT_LT(worst_after, 0.05);
@@ -260,8 +261,13 @@ TEST(SimRobot, StandsUnderLowCmdAndReportsContactsAndImu) {
     LowCmd cmd{};
     cmd.mode_machine = g1::kModeMachine29Dof;
     for (std::size_t i = 0; i < g1::kNumJoints; ++i) {
-      cmd.motor_cmd[i] = {1, static_cast<float>(q_star[i]), 0.0f, 0.0f, static_cast<float>(g1::kJoints[i].hold_kp),
-                          static_cast<float>(g1::kJoints[i].hold_kd), 0};
+      cmd.motor_cmd[i] = {1,
+                          static_cast<float>(q_star[i]),
+                          0.0f,
+                          0.0f,
+                          static_cast<float>(g1::kJoints[i].hold_kp),
+                          static_cast<float>(g1::kJoints[i].hold_kd),
+                          0};
     }
     scenebot::robot::seal(cmd);
     ASSERT_EQ(robot.apply(cmd), CommandVerdict::kApplied);
@@ -401,8 +407,8 @@ struct SimCounts {
 SimCounts parse_counts(const std::string& out) {
   SimCounts c;
   if (const auto at = out.find("lowcmd received "); at != std::string::npos) {
-    std::sscanf(out.c_str() + at, "lowcmd received %ld, applied %ld, bad crc %ld, bad value %ld", &c.received, &c.applied,
-                &c.bad_crc, &c.bad_value);
+    std::sscanf(out.c_str() + at, "lowcmd received %ld, applied %ld, bad crc %ld, bad value %ld", &c.received,
+                &c.applied, &c.bad_crc, &c.bad_value);
   }
   for (std::size_t at = out.find("scenebot-sim: "); at != std::string::npos; at = out.find("scenebot-sim: ", at + 1)) {
     if (std::sscanf(out.c_str() + at, "scenebot-sim: %ld steps", &c.steps) == 1) break;
@@ -476,11 +482,11 @@ TEST(SimServiceWire, TracksCommandAndDropsBadCrc) {
 
   // matched both ways: a LowState proves sim -> us; the joint moving proves us -> sim
   ASSERT_TRUE(publish_at_500hz(commands, good, 20s, [&] { return log.read([](auto& l) { return l.received > 0; }); }))
-      << "no LowState within 20 s\n" << sim.output();
+      << "no LowState within 20 s\n"
+      << sim.output();
   const auto first_state = std::chrono::steady_clock::now();
-  const bool reached = publish_at_500hz(commands, good, 10s, [&] {
-    return log.read([](auto& l) { return std::fabs(l.elbow_q - 1.0f) < 0.05f; });
-  });
+  const bool reached = publish_at_500hz(
+      commands, good, 10s, [&] { return log.read([](auto& l) { return std::fabs(l.elbow_q - 1.0f) < 0.05f; }); });
   const double reach_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - first_state).count();
   ASSERT_TRUE(reached) << "elbow at " << log.read([](auto& l) { return l.elbow_q; }) << "\n" << sim.output();
   // settle 0.3 s, then hold for 1 s: it stays there
@@ -498,18 +504,20 @@ TEST(SimServiceWire, TracksCommandAndDropsBadCrc) {
   ASSERT_FALSE(scenebot::robot::crc_ok(bad));
   log.reset_range();
   long bad_sent = 0;
-  publish_at_500hz(commands, bad, 1000ms, [] { return false; }, &bad_sent);
+  publish_at_500hz(
+      commands, bad, 1000ms, [] { return false; }, &bad_sent);
   const auto [received_end, crc_ok_end, bad_min, bad_max] =
       log.read([](auto& l) { return std::tuple(l.received, l.crc_ok, l.elbow_min, l.elbow_max); });
 
   sim.kill_now(SIGINT);
   const int rc = sim.wait(15s);
   const SimCounts c = parse_counts(sim.output());
-  std::printf("sim %s, test %s: elbow within 0.05 of 1.0 %.2f s after the first LowState; hold [%.4f, %.4f]; "
-              "LowStates %ld, CRC ok %ld (%.0f Hz while holding); bad-CRC phase: sent %ld, elbow [%.4f, %.4f]; sim: "
-              "lowcmd received %ld, applied %ld, bad crc %ld\n",
-              sim_dds.c_str(), env_or("SCENEBOT_TEST_PEER_DDS", "fastdds").c_str(), reach_s, hold_min, hold_max,
-              received_end, crc_ok_end, hold_rate_hz, bad_sent, bad_min, bad_max, c.received, c.applied, c.bad_crc);
+  std::printf(
+      "sim %s, test %s: elbow within 0.05 of 1.0 %.2f s after the first LowState; hold [%.4f, %.4f]; "
+      "LowStates %ld, CRC ok %ld (%.0f Hz while holding); bad-CRC phase: sent %ld, elbow [%.4f, %.4f]; sim: "
+      "lowcmd received %ld, applied %ld, bad crc %ld\n",
+      sim_dds.c_str(), env_or("SCENEBOT_TEST_PEER_DDS", "fastdds").c_str(), reach_s, hold_min, hold_max, received_end,
+      crc_ok_end, hold_rate_hz, bad_sent, bad_min, bad_max, c.received, c.applied, c.bad_crc);
   SCOPED_TRACE("sim output:\n" + sim.output());
   EXPECT_EQ(rc, 0);
   EXPECT_LT(reach_s, 5.0);

@@ -40,8 +40,8 @@ struct ElasticBand {
   double kd_n_s_per_m = 1000.0;
   double kp_rot_nm_per_rad = 1000.0;
   double kd_rot_nm_s_per_rad = 100.0;
-  double lift_m = 0.0;            ///< extra height of the anchor above the sag-compensated start
-  double release_after_s = 0.0;   ///< sim time at which it lets go by itself; 0 = only release_band()
+  double lift_m = 0.0;           ///< extra height of the anchor above the sag-compensated start
+  double release_after_s = 0.0;  ///< sim time at which it lets go by itself; 0 = only release_band()
 };
 
 struct SimRobotOptions {
@@ -51,8 +51,8 @@ struct SimRobotOptions {
 /// Why a LowCmd was not applied.
 enum class CommandVerdict : std::uint8_t {
   kApplied,
-  kBadCrc,       ///< crc does not match the contents (the robot drops these)
-  kBadValue,     ///< a non-finite q/dq/tau/kp/kd, or a negative kp/kd, on an enabled motor 0..28
+  kBadCrc,    ///< crc does not match the contents (the robot drops these)
+  kBadValue,  ///< a non-finite q/dq/tau/kp/kd, or a negative kp/kd, on an enabled motor 0..28
 };
 
 /// Counters of LowCmds seen by apply().
@@ -152,7 +152,7 @@ class SimRobot final {
   std::array<double, 3> band_anchor_w_{};
   std::array<double, 4> band_anchor_quat_{};
   std::array<double, 6> free_dof_damping_{};  // the scene's own, restored on release
-  std::array<std::uint8_t, 10> contacts_{};  // of the last step (or the start state)
+  std::array<std::uint8_t, 10> contacts_{};   // of the last step (or the start state)
   std::array<float, 10> contact_force_n_{};
   CommandCounts counts_;
 };
