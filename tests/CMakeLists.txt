@@ -85,3 +85,7 @@ if(SCENEBOT_WITH_FASTDDS AND SCENEBOT_WITH_CYCLONEDDS)
     endforeach()
   endforeach()
 endif()
+
+# --- scene reconstruction ----------------------------------------------------------------------
+find_package(nlohmann_json 3 REQUIRED)
+scenebot_gtest(scene_test SOURCES scene/scene_test.cpp LIBS scenebot::trainer nlohmann_json::nlohmann_json)

@@ -1,0 +1,579 @@
+// Hindsight scene reconstruction: interaction graph, terrain, object, labels (see scene.hpp).
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+
+#include "scenebot/scene/scene.hpp"
+#include "scenebot/sim/motion_kinematics.hpp"
+#include "scenebot/sim/mujoco.hpp"
+
+namespace scenebot::scene {
+namespace {
+
+using Eigen::Vector2d;
+using Eigen::Vector3d;
+
+// Where each key link touches things, in its body frame: the palm, the sole centre, the seat.
+struct KeyPoint {
+  const char* body;
+  Vector3d offset;
+};
+// The sole and hand points are the model's sites; the seat is under the pelvis (G1 buttocks).
+constexpr int kNumExtra = 4;  // knees and elbows: links that must not pass through terrain
+
+struct Tracks {
+  std::vector<std::array<Vector3d, kNumLinks>> point;                 // key-link contact points
+  std::vector<std::array<Eigen::Matrix3d, 2>> hand_rot;               // wrist frames
+  std::vector<std::array<Vector3d, kNumExtra>> extra;                 // knees, elbows
+  std::vector<std::array<std::array<Vector3d, 4>, 2>> sole_corners;   // per foot
+};
+
+Tracks track(const mjModel* m, const motion::RobotMotion& motion) {
+  const int site[kNumLinks - 1] = {sim::require_id(m, mjOBJ_SITE, "left_hand_site"),
+                                   sim::require_id(m, mjOBJ_SITE, "right_hand_site"),
+                                   sim::require_id(m, mjOBJ_SITE, "left_foot_site"),
+                                   sim::require_id(m, mjOBJ_SITE, "right_foot_site")};
+  const int pelvis = sim::require_id(m, mjOBJ_BODY, "pelvis");
+  const int wrist[2] = {sim::require_id(m, mjOBJ_BODY, "left_wrist_yaw_link"),
+                        sim::require_id(m, mjOBJ_BODY, "right_wrist_yaw_link")};
+  const int extra[kNumExtra] = {sim::require_id(m, mjOBJ_BODY, "left_knee_link"),
+                                sim::require_id(m, mjOBJ_BODY, "right_knee_link"),
+                                sim::require_id(m, mjOBJ_BODY, "left_elbow_link"),
+                                sim::require_id(m, mjOBJ_BODY, "right_elbow_link")};
+  const int sole[2] = {sim::require_id(m, mjOBJ_GEOM, "left_foot_collision"),
+                       sim::require_id(m, mjOBJ_GEOM, "right_foot_collision")};
+  sim::DataPtr d = sim::make_data(m);
+  Tracks t;
+  const auto n = static_cast<std::size_t>(motion.num_frames());
+  t.point.resize(n);
+  t.hand_rot.resize(n);
+  t.extra.resize(n);
+  t.sole_corners.resize(n);
+  auto rot_of = [](const double* xmat) { return Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(xmat).eval(); };
+  for (std::size_t f = 0; f < n; ++f) {
+    sim::set_qpos(m, d.get(), motion, static_cast<int>(f));
+    mj_kinematics(m, d.get());
+    for (int l = 0; l < 4; ++l) t.point[f][static_cast<std::size_t>(l)] = Vector3d(d->site_xpos + 3 * site[l]);
+    // seat point: 10 cm below the pelvis origin, along the pelvis' own down axis
+    t.point[f][kPelvisLink] = Vector3d(d->xpos + 3 * pelvis) + rot_of(d->xmat + 9 * pelvis) * Vector3d(0, 0, -0.10);
+    for (int h = 0; h < 2; ++h) t.hand_rot[f][static_cast<std::size_t>(h)] = rot_of(d->xmat + 9 * wrist[h]);
+    for (int e = 0; e < kNumExtra; ++e) t.extra[f][static_cast<std::size_t>(e)] = Vector3d(d->xpos + 3 * extra[e]);
+    for (int s = 0; s < 2; ++s) {
+      const Vector3d c(d->geom_xpos + 3 * sole[s]);
+      const Eigen::Matrix3d r = rot_of(d->geom_xmat + 9 * sole[s]);
+      const double* h = m->geom_size + 3 * sole[s];
+      int k = 0;
+      for (double sx : {-1.0, 1.0}) {
+        for (double sy : {-1.0, 1.0}) t.sole_corners[f][static_cast<std::size_t>(s)][static_cast<std::size_t>(k++)] = c + r * Vector3d(sx * h[0], sy * h[1], -h[2]);
+      }
+    }
+  }
+  return t;
+}
+
+// Speed and acceleration of a track by central differences.
+void derivatives(const std::vector<Vector3d>& p, double fps, std::vector<double>& speed, std::vector<double>& accel) {
+  const int n = static_cast<int>(p.size());
+  speed.assign(p.size(), 0.0);
+  accel.assign(p.size(), 0.0);
+  for (int f = 0; f < n; ++f) {
+    const int a = std::max(0, f - 1), b = std::min(n - 1, f + 1);
+    const auto fa = static_cast<std::size_t>(a), fb = static_cast<std::size_t>(b), ff = static_cast<std::size_t>(f);
+    if (b > a) speed[ff] = (p[fb] - p[fa]).norm() * fps / (b - a);
+    if (f > 0 && f < n - 1) accel[ff] = (p[fb] - 2 * p[ff] + p[fa]).norm() * fps * fps;
+  }
+}
+
+// Intervals where a predicate holds with hysteresis: enters on `enter`, stays while `stay`.
+template <class Enter, class Stay>
+std::vector<std::pair<int, int>> intervals(int n, int min_frames, Enter enter, Stay stay) {
+  std::vector<std::pair<int, int>> out;
+  int f = 0;
+  while (f < n) {
+    if (!enter(f)) {
+      ++f;
+      continue;
+    }
+    int e = f + 1;
+    while (e < n && stay(e)) ++e;
+    if (e - f >= min_frames) out.emplace_back(f, e);
+    f = e;
+  }
+  return out;
+}
+
+Vector3d mean_point(const std::vector<Vector3d>& p, int b, int e) {
+  Vector3d s = Vector3d::Zero();
+  for (int f = b; f < e; ++f) s += p[static_cast<std::size_t>(f)];
+  return s / std::max(1, e - b);
+}
+
+bool inside_xy(const TerrainBox& box, const Vector2d& p, double margin = 0.0) {
+  return p.x() > box.min.x() - margin && p.x() < box.max.x() + margin && p.y() > box.min.y() - margin &&
+         p.y() < box.max.y() + margin;
+}
+
+}  // namespace
+
+const char* link_name(int link) {
+  static const char* const kNames[kNumLinks] = {"left_wrist", "right_wrist", "left_foot", "right_foot", "pelvis"};
+  return link >= 0 && link < kNumLinks ? kNames[link] : "?";
+}
+
+double ElevationMap::at(double x, double y) const {
+  const int i = static_cast<int>(std::floor((x - origin.x()) / resolution_m));
+  const int j = static_cast<int>(std::floor((y - origin.y()) / resolution_m));
+  if (i < 0 || j < 0 || i >= nx || j >= ny) return 0.0;
+  return height_m[static_cast<std::size_t>(j * nx + i)];
+}
+
+Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, const SceneConfig& c) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  motion.validate("reconstruct");
+  if (motion.num_frames() < 2) throw std::invalid_argument("reconstruct: the motion has fewer than 2 frames");
+  const int n = motion.num_frames();
+  const auto nn = static_cast<std::size_t>(n);
+  const double fps = motion.fps;
+  const int min_frames = std::max(2, static_cast<int>(std::lround(c.min_contact_s * fps)));
+  const Tracks t = track(m, motion);
+
+  Reconstruction r;
+  r.fps = fps;
+  r.frames = n;
+  r.link_points = t.point;
+
+  std::array<std::vector<Vector3d>, kNumLinks> p;
+  std::array<std::vector<double>, kNumLinks> speed, accel;
+  for (int l = 0; l < kNumLinks; ++l) {
+    const auto ll = static_cast<std::size_t>(l);
+    p[ll].resize(nn);
+    for (std::size_t f = 0; f < nn; ++f) p[ll][f] = t.point[f][ll];
+    derivatives(p[ll], fps, speed[ll], accel[ll]);
+  }
+  std::vector<double> sole_z(nn);
+  for (std::size_t f = 0; f < nn; ++f) sole_z[f] = std::min(p[kLeftFoot][f].z(), p[kRightFoot][f].z());
+
+  // --- object: both hands hold their distance while the pair travels ------------------------
+  std::vector<double> separation(nn);
+  for (std::size_t f = 0; f < nn; ++f) separation[f] = (p[kLeftWrist][f] - p[kRightWrist][f]).norm();
+  const int grasp_min = std::max(2, static_cast<int>(std::lround(c.grasp_min_s * fps)));
+  std::vector<std::pair<int, int>> grasps;
+  for (int f = 0; f < n;) {
+    const double s0 = separation[static_cast<std::size_t>(f)];
+    if (s0 < c.grasp_separation_min_m || s0 > c.grasp_separation_max_m) {
+      ++f;
+      continue;
+    }
+    // grow while the separation stays within tolerance of its running median-ish anchor
+    int e = f + 1;
+    double lo = s0, hi = s0;
+    while (e < n) {
+      const double s = separation[static_cast<std::size_t>(e)];
+      if (std::max(hi, s) - std::min(lo, s) > c.grasp_separation_tolerance_m) break;
+      lo = std::min(lo, s);
+      hi = std::max(hi, s);
+      ++e;
+    }
+    if (e - f >= grasp_min) {
+      std::vector<Vector3d> mid(static_cast<std::size_t>(e - f));
+      for (int k = f; k < e; ++k) mid[static_cast<std::size_t>(k - f)] = 0.5 * (p[kLeftWrist][static_cast<std::size_t>(k)] + p[kRightWrist][static_cast<std::size_t>(k)]);
+      double travel = 0, lift = 0;
+      for (const auto& q : mid) {
+        travel = std::max(travel, (q - mid.front()).norm());
+        lift = std::max(lift, q.z() - mid.front().z());
+      }
+      // carried: it travels and is lifted (hands sliding over a box top do neither much)
+      if (travel >= c.grasp_min_travel_m && lift >= c.grasp_min_lift_m) grasps.emplace_back(f, e);
+      f = e;
+    } else {
+      ++f;
+    }
+  }
+  // keep the longest grasp as the object (one rigid object per clip)
+  std::optional<std::pair<int, int>> grasp;
+  for (const auto& g : grasps) {
+    if (!grasp || g.second - g.first > grasp->second - grasp->first) grasp = g;
+  }
+  if (grasp) {
+    const auto [gb, ge] = *grasp;
+    // Force closure: the hands closed in on the object along the line between them, so their
+    // contact normals oppose within the friction cone. The retarget does not track hand
+    // orientation, so the normal is read from the approach: how the left hand moved relative to
+    // the right one over the 0.3 s before the grasp. Hands that came down on it from above
+    // (a vertical approach) press nothing together and cannot lift it.
+    // Force closure: the hands closed in on the object along the line between them (by at least
+    // 2 cm over the 0.8 s before the grasp), so their contact normals oppose within the friction
+    // cone. The retarget does not track hand orientation, so the normal is read from that
+    // approach. Hands that keep their distance all along (arms swinging while walking, a body
+    // moving as one) or come down from above press nothing together and hold no object.
+    const double cone = std::atan(c.friction);
+    const int k0 = std::max(0, gb - static_cast<int>(0.8 * fps));
+    const auto fb = static_cast<std::size_t>(gb), f0 = static_cast<std::size_t>(k0);
+    const Vector3d sep_now = p[kLeftWrist][fb] - p[kRightWrist][fb];
+    const Vector3d closing = (p[kLeftWrist][f0] - p[kRightWrist][f0]) - sep_now;  // how far the hands came together
+    const bool closure = closing.norm() >= 0.02 &&
+                         std::acos(std::clamp(closing.normalized().dot(sep_now.normalized()), -1.0, 1.0)) < cone;
+    for (int h = 0; h < 2; ++h) {
+      Edge e;
+      e.link = h == 0 ? kLeftWrist : kRightWrist;
+      e.scene = kObject;
+      e.begin = gb;
+      e.end = ge;
+      e.position_w = mean_point(p[static_cast<std::size_t>(e.link)], gb, ge);
+      if (!closure) {
+        e.pruned = true;
+        e.prune_reason = "no force closure: the hands did not close in on each other within the friction cone";
+      }
+      r.edges.push_back(e);
+    }
+    if (closure) {
+      ObjectModel obj;
+      obj.grasp_begin = gb;
+      obj.grasp_end = ge;
+      obj.mass_kg = c.object_mass_kg;
+      std::vector<double> seps(separation.begin() + gb, separation.begin() + ge);
+      std::nth_element(seps.begin(), seps.begin() + static_cast<long>(seps.size() / 2), seps.end());
+      const double width = seps[seps.size() / 2];
+      // grasped at mid height from where it rested: twice the grasp height above the support
+      const Vector3d start_mid = 0.5 * (p[kLeftWrist][static_cast<std::size_t>(gb)] + p[kRightWrist][static_cast<std::size_t>(gb)]);
+      const double support_z = std::max(0.0, sole_z[static_cast<std::size_t>(gb)]);
+      const double height = std::clamp(2.0 * (start_mid.z() - support_z), 0.1, 1.0);
+      obj.size_m = Vector3d(c.object_depth_m, width, height);
+      obj.pos_w.resize(nn);
+      obj.quat_w.resize(nn);
+      for (std::size_t f = 0; f < nn; ++f) {
+        const auto k = static_cast<std::size_t>(std::clamp(static_cast<int>(f), gb, ge - 1));
+        const Vector3d a = p[kLeftWrist][k], b = p[kRightWrist][k];
+        const Vector3d y = (a - b).normalized();  // object y: right hand -> left hand
+        Vector3d z = Vector3d::UnitZ() - Vector3d::UnitZ().dot(y) * y;
+        z = z.norm() > 1e-6 ? z.normalized() : Vector3d::UnitX();
+        Eigen::Matrix3d rot;
+        rot.col(0) = y.cross(z);
+        rot.col(1) = y;
+        rot.col(2) = z;
+        obj.pos_w[f] = 0.5 * (a + b);
+        obj.quat_w[f] = Eigen::Quaterniond(rot).normalized();
+      }
+      obj.plate_normal_obj = {Vector3d(0, -1, 0), Vector3d(0, 1, 0)};  // plates on the +y and -y faces
+      r.object = obj;
+    }
+  }
+  auto in_grasp = [&](int link, int f) {
+    return r.object && (link == kLeftWrist || link == kRightWrist) && f >= r.object->grasp_begin && f < r.object->grasp_end;
+  };
+
+  // --- terrain edges: a link at rest in the world ---------------------------------------------
+  const int window = std::max(1, static_cast<int>(c.support_window_s * fps));
+  for (int l = 0; l < kNumLinks; ++l) {
+    const auto ll = static_cast<std::size_t>(l);
+    const bool foot = l == kLeftFoot || l == kRightFoot;
+    auto supported = [&](int f) {
+      if (in_grasp(l, f)) return false;
+      if (foot) {  // at its lowest height nearby: a heel-off or a held-up foot is no contact
+        double lowest = p[ll][static_cast<std::size_t>(f)].z();
+        for (int k = std::max(0, f - window); k <= std::min(n - 1, f + window); ++k) lowest = std::min(lowest, p[ll][static_cast<std::size_t>(k)].z());
+        return p[ll][static_cast<std::size_t>(f)].z() - lowest < c.support_tolerance_m;
+      }
+      if (l == kPelvisLink) {  // sitting: the pelvis low over the feet and behind them (a squat is above them)
+        const auto ff = static_cast<std::size_t>(f);
+        const Vector2d feet = 0.5 * (p[kLeftFoot][ff].head<2>() + p[kRightFoot][ff].head<2>());
+        return p[ll][ff].z() - sole_z[ff] < c.seat_max_pelvis_over_feet_m &&
+               (p[ll][ff].head<2>() - feet).norm() > c.seat_min_pelvis_behind_feet_m;
+      }
+      return true;
+    };
+    const auto spans = intervals(
+        n, min_frames,
+        [&](int f) { const auto ff = static_cast<std::size_t>(f); return speed[ll][ff] < c.contact_speed_m_s && accel[ll][ff] < c.contact_accel_m_s2 && supported(f); },
+        [&](int f) { return speed[ll][static_cast<std::size_t>(f)] < c.release_speed_m_s && supported(f); });
+    for (const auto& [b, e] : spans) {
+      Edge edge;
+      edge.link = l;
+      edge.scene = kTerrain;
+      edge.begin = b;
+      edge.end = e;
+      edge.position_w = mean_point(p[ll], b, e);
+      if (l == kLeftWrist || l == kRightWrist) {
+        // a still hand is a support only while the body moves relative to it (a hanging arm is not)
+        double travel = 0;
+        const Vector3d p0 = p[kPelvisLink][static_cast<std::size_t>(b)];
+        for (int f = b; f < e; ++f) travel = std::max(travel, (p[kPelvisLink][static_cast<std::size_t>(f)] - p0).norm());
+        if (travel < c.hand_support_body_travel_m) continue;
+      }
+      if (edge.position_w.z() < c.ground_height_m) continue;  // the floor
+      r.edges.push_back(edge);
+    }
+  }
+
+  // --- terrain: a square plateau per terrain edge, similar neighbours merged --------------------
+  // Plateaus come from feet and seats; a hand's height depends on arm proportions the retarget
+  // cannot match, so a hand only labels a contact on a plateau the feet or pelvis built.
+  auto is_hand = [](int link) { return link == kLeftWrist || link == kRightWrist; };
+  std::vector<int> terrain_edges;
+  for (int i = 0; i < static_cast<int>(r.edges.size()); ++i) {
+    const Edge& e = r.edges[static_cast<std::size_t>(i)];
+    if (e.scene == kTerrain && !e.pruned && !is_hand(e.link)) terrain_edges.push_back(i);
+  }
+  auto patch = [&](const Edge& e) {
+    return e.link == kPelvisLink ? c.seat_patch_m : (e.link == kLeftFoot || e.link == kRightFoot ? c.foot_patch_m : c.hand_patch_m);
+  };
+  std::vector<int> parent(terrain_edges.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  std::function<int(int)> root = [&](int i) { return parent[static_cast<std::size_t>(i)] == i ? i : parent[static_cast<std::size_t>(i)] = root(parent[static_cast<std::size_t>(i)]); };
+  for (std::size_t i = 0; i < terrain_edges.size(); ++i) {
+    for (std::size_t j = i + 1; j < terrain_edges.size(); ++j) {
+      const Edge& a = r.edges[static_cast<std::size_t>(terrain_edges[i])];
+      const Edge& b = r.edges[static_cast<std::size_t>(terrain_edges[j])];
+      if ((a.link == kPelvisLink) != (b.link == kPelvisLink)) continue;  // a seat is its own box
+      const double gap = (a.position_w.head<2>() - b.position_w.head<2>()).cwiseAbs().maxCoeff() - 0.5 * (patch(a) + patch(b));
+      if (std::abs(a.position_w.z() - b.position_w.z()) < c.merge_height_m && gap < c.merge_gap_m) {
+        parent[static_cast<std::size_t>(root(static_cast<int>(i)))] = root(static_cast<int>(j));
+      }
+    }
+  }
+  std::vector<int> box_of(terrain_edges.size(), -1);
+  for (std::size_t i = 0; i < terrain_edges.size(); ++i) {
+    const int rt = root(static_cast<int>(i));
+    if (box_of[static_cast<std::size_t>(rt)] < 0) {
+      box_of[static_cast<std::size_t>(rt)] = static_cast<int>(r.terrain.size());
+      r.terrain.emplace_back();
+      r.terrain.back().min = Vector2d::Constant(1e9);
+      r.terrain.back().max = Vector2d::Constant(-1e9);
+    }
+    TerrainBox& box = r.terrain[static_cast<std::size_t>(box_of[static_cast<std::size_t>(rt)])];
+    const Edge& e = r.edges[static_cast<std::size_t>(terrain_edges[i])];
+    const double half = 0.5 * patch(e);
+    box.min = box.min.cwiseMin(e.position_w.head<2>() - Vector2d::Constant(half));
+    box.max = box.max.cwiseMax(e.position_w.head<2>() + Vector2d::Constant(half));
+    box.seat = e.link == kPelvisLink;
+    box.edges.push_back(terrain_edges[i]);
+  }
+  for (std::size_t b = 0; b < r.terrain.size(); ++b) {
+    TerrainBox& box = r.terrain[b];
+    std::vector<double> tops;
+    for (int ei : box.edges) tops.push_back(r.edges[static_cast<std::size_t>(ei)].position_w.z());
+    std::nth_element(tops.begin(), tops.begin() + static_cast<long>(tops.size() / 2), tops.end());
+    box.top_m = tops[tops.size() / 2];
+    for (int ei : box.edges) r.edges[static_cast<std::size_t>(ei)].support = static_cast<int>(b);
+  }
+
+  // --- carving: links not touching a box must not be inside it ---------------------------------
+  // A link inside a plateau outside the plateau's contact interval prunes the contacts whose own
+  // square holds it (the paper's "would collide outside their interaction interval"); a point
+  // inside the merged box but under no contact's square cuts the nearest box side past it.
+  auto rebuild = [&](TerrainBox& box) {
+    box.min = Vector2d::Constant(1e9);
+    box.max = Vector2d::Constant(-1e9);
+    std::vector<double> tops;
+    for (int ei : box.edges) {
+      const Edge& e = r.edges[static_cast<std::size_t>(ei)];
+      if (e.pruned) continue;
+      const double half = 0.5 * patch(e);
+      box.min = box.min.cwiseMin(e.position_w.head<2>() - Vector2d::Constant(half));
+      box.max = box.max.cwiseMax(e.position_w.head<2>() + Vector2d::Constant(half));
+      tops.push_back(e.position_w.z());
+    }
+    if (tops.empty()) return;
+    std::nth_element(tops.begin(), tops.begin() + static_cast<long>(tops.size() / 2), tops.end());
+    box.top_m = tops[tops.size() / 2];
+  };
+  for (std::size_t b = 0; b < r.terrain.size(); ++b) {
+    TerrainBox& box = r.terrain[b];
+    for (int pass = 0; pass < 32; ++pass) {
+      bool changed = false;
+      for (std::size_t f = 0; f < nn; ++f) {
+        // probes: the sole centres (a toe over a box edge while stepping down is not a collision
+        // the 5 cm grid could resolve), hands, seat point, knees and elbows
+        std::vector<std::pair<int, Vector3d>> probes;  // (link or -1, point)
+        probes.emplace_back(kLeftFoot, p[kLeftFoot][f]);
+        probes.emplace_back(kRightFoot, p[kRightFoot][f]);
+        probes.emplace_back(kLeftWrist, p[kLeftWrist][f]);
+        probes.emplace_back(kRightWrist, p[kRightWrist][f]);
+        probes.emplace_back(kPelvisLink, p[kPelvisLink][f]);
+        for (const auto& q : t.extra[f]) probes.emplace_back(-1, q);
+        for (const auto& [link, q] : probes) {
+          if (!inside_xy(box, q.head<2>()) || q.z() > box.top_m - c.carve_margin_m) continue;
+          // a link landing on or leaving its own contact (within approach_s of it) is touching
+          bool touching = false, pruned_one = false;
+          const int approach = static_cast<int>(c.approach_s * fps);
+          for (int ei : box.edges) {
+            const Edge& e = r.edges[static_cast<std::size_t>(ei)];
+            if (e.pruned || e.link != link) continue;
+            const int fi = static_cast<int>(f);
+            if (fi >= e.begin && fi < e.end) touching = true;
+            // landing or leaving: only a shallow dip below the top is the same contact
+            if (fi >= e.begin - approach && fi < e.end + approach && box.top_m - q.z() < c.approach_depth_m) touching = true;
+          }
+          if (touching) continue;
+          // first try to cut the box side that loses the least area past the point, keeping every
+          // live contact at least 3 cm inside
+          double best_area = -1;
+          TerrainBox best = box;
+          for (int side = 0; side < 4; ++side) {
+            TerrainBox trial = box;
+            if (side == 0) trial.min.x() = q.x() + c.carve_margin_m;
+            if (side == 1) trial.max.x() = q.x() - c.carve_margin_m;
+            if (side == 2) trial.min.y() = q.y() + c.carve_margin_m;
+            if (side == 3) trial.max.y() = q.y() - c.carve_margin_m;
+            bool keeps = (trial.max - trial.min).minCoeff() > 0;
+            for (int ei : box.edges) {
+              const Edge& e = r.edges[static_cast<std::size_t>(ei)];
+              if (!e.pruned && !inside_xy(trial, e.position_w.head<2>(), -0.03)) keeps = false;
+            }
+            const double area = (trial.max - trial.min).cwiseMax(0.0).prod();
+            if (keeps && area > best_area) {
+              best_area = area;
+              best = trial;
+            }
+          }
+          if (best_area > 0) {
+            box.min = best.min;
+            box.max = best.max;
+            changed = true;
+            continue;
+          }
+          // no cut keeps the contacts: the contacts whose square holds the point collide outside
+          // their interval and are pruned
+          for (int ei : box.edges) {
+            Edge& e = r.edges[static_cast<std::size_t>(ei)];
+            if (e.pruned || (q.head<2>() - e.position_w.head<2>()).cwiseAbs().maxCoeff() > 0.5 * patch(e)) continue;
+            e.pruned = true;
+            e.prune_reason = std::string("its plateau would hold ") + (link >= 0 ? link_name(link) : "a knee or elbow") +
+                             " inside the terrain at frame " + std::to_string(f);
+            pruned_one = true;
+          }
+          if (!pruned_one) {
+            // between the contacts' squares, yet no cut keeps them all: give up the nearest contact
+            int nearest = -1;
+            double best_d = 1e9;
+            for (int ei : box.edges) {
+              const Edge& e = r.edges[static_cast<std::size_t>(ei)];
+              const double dist = (q.head<2>() - e.position_w.head<2>()).norm();
+              if (!e.pruned && dist < best_d) {
+                best_d = dist;
+                nearest = ei;
+              }
+            }
+            if (nearest >= 0) {
+              Edge& e = r.edges[static_cast<std::size_t>(nearest)];
+              e.pruned = true;
+              e.prune_reason = std::string("its merged plateau would hold ") + (link >= 0 ? link_name(link) : "a knee or elbow") +
+                               " inside the terrain at frame " + std::to_string(f);
+              pruned_one = true;
+            }
+          }
+          if (pruned_one) {
+            rebuild(box);
+            changed = true;
+          }
+        }
+      }
+      if (!changed) break;
+    }
+  }
+  // boxes left without contacts go
+  std::vector<TerrainBox> kept;
+  for (std::size_t b = 0; b < r.terrain.size(); ++b) {
+    TerrainBox box = r.terrain[b];
+    std::vector<int> live;
+    for (int ei : box.edges) {
+      if (!r.edges[static_cast<std::size_t>(ei)].pruned) live.push_back(ei);
+    }
+    for (int ei : box.edges) r.edges[static_cast<std::size_t>(ei)].support = live.empty() ? -1 : static_cast<int>(kept.size());
+    if (live.empty() || (box.max - box.min).minCoeff() <= 0) continue;
+    box.edges = live;
+    kept.push_back(box);
+  }
+  r.terrain = std::move(kept);
+
+  // hands on the plateaus
+  for (Edge& e : r.edges) {
+    if (e.scene != kTerrain || e.pruned || !is_hand(e.link)) continue;
+    for (std::size_t b = 0; b < r.terrain.size(); ++b) {
+      if (inside_xy(r.terrain[b], e.position_w.head<2>(), 0.05) && std::abs(e.position_w.z() - r.terrain[b].top_m) < 0.05) e.support = static_cast<int>(b);
+    }
+    if (e.support < 0) {
+      e.pruned = true;
+      e.prune_reason = "no plateau under the hand";
+    }
+  }
+
+  // --- labels ----------------------------------------------------------------------------------
+  r.labels.assign(nn, {});
+  for (const Edge& e : r.edges) {
+    if (e.pruned) continue;
+    for (int f = e.begin; f < e.end; ++f) r.labels[static_cast<std::size_t>(f)][static_cast<std::size_t>(2 * e.link + e.scene)] = 1;
+  }
+
+  // --- elevation map (from the boxes) ------------------------------------------------------------
+  Vector2d lo = Vector2d::Constant(1e9), hi = Vector2d::Constant(-1e9);
+  for (const auto& pts : t.point) {
+    for (const auto& q : pts) {
+      lo = lo.cwiseMin(q.head<2>());
+      hi = hi.cwiseMax(q.head<2>());
+    }
+  }
+  for (const auto& box : r.terrain) {
+    lo = lo.cwiseMin(box.min);
+    hi = hi.cwiseMax(box.max);
+  }
+  lo -= Vector2d::Constant(0.5);
+  hi += Vector2d::Constant(0.5);
+  ElevationMap& em = r.elevation;
+  em.resolution_m = c.resolution_m;
+  em.origin = lo;
+  em.nx = static_cast<int>(std::ceil((hi.x() - lo.x()) / c.resolution_m));
+  em.ny = static_cast<int>(std::ceil((hi.y() - lo.y()) / c.resolution_m));
+  em.height_m.assign(static_cast<std::size_t>(em.nx) * static_cast<std::size_t>(em.ny), 0.0f);
+  for (int j = 0; j < em.ny; ++j) {
+    for (int i = 0; i < em.nx; ++i) {
+      const Vector2d centre = lo + c.resolution_m * Vector2d(i + 0.5, j + 0.5);
+      float h = 0.0f;
+      for (const auto& box : r.terrain) {
+        if (inside_xy(box, centre)) h = std::max(h, static_cast<float>(box.top_m));
+      }
+      em.height_m[static_cast<std::size_t>(j * em.nx + i)] = h;
+    }
+  }
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return r;
+}
+
+Feasibility check_feasibility(const mjModel* m, const motion::RobotMotion& motion, const Reconstruction& scene) {
+  const Tracks t = track(m, motion);
+  Feasibility out;
+  auto terrain_height = [&](const Vector2d& xy) {
+    double h = 0;
+    for (const auto& box : scene.terrain) {
+      if (inside_xy(box, xy)) h = std::max(h, box.top_m);
+    }
+    return h;
+  };
+  for (const Edge& e : scene.edges) {
+    if (e.pruned || e.scene != kTerrain || (e.link != kLeftFoot && e.link != kRightFoot)) continue;
+    for (int f = e.begin; f < e.end; ++f) {
+      const Vector3d& q = t.point[static_cast<std::size_t>(f)][static_cast<std::size_t>(e.link)];
+      out.max_support_residual_m = std::max(out.max_support_residual_m, std::abs(q.z() - terrain_height(q.head<2>())));
+      ++out.checked_contacts;
+    }
+  }
+  for (std::size_t f = 0; f < t.point.size(); ++f) {
+    auto probe = [&](int link, const Vector3d& q) {
+      if (link >= 0 && scene.labels[f][static_cast<std::size_t>(2 * link + kTerrain)]) return;
+      for (const auto& box : scene.terrain) {
+        if (inside_xy(box, q.head<2>()) && box.top_m - q.z() > out.max_penetration_m) {
+          out.max_penetration_m = box.top_m - q.z();
+          out.worst_frame = static_cast<int>(f);
+          out.worst_link = link >= 0 ? link_name(link) : "knee or elbow";
+        }
+      }
+    };
+    for (int l = 0; l < kNumLinks; ++l) probe(l, t.point[f][static_cast<std::size_t>(l)]);
+    for (const auto& q : t.extra[f]) probe(-1, q);
+  }
+  return out;
+}
+
+}  // namespace scenebot::scene
