@@ -7,3 +7,7 @@ target_link_libraries(scenebot-bench-transport PRIVATE scenebot::common CLI11::C
 # Retargeted frames per second on one thread, beside the bare MuJoCo cost of one IK iteration.
 add_executable(scenebot-bench-retarget retarget_speed.cpp)
 target_link_libraries(scenebot-bench-retarget PRIVATE scenebot::trainer CLI11::CLI11)
+
+# Scene reconstruction time against clip duration, beside one forward-kinematics pass.
+add_executable(scenebot-bench-reconstruct reconstruct_speed.cpp)
+target_link_libraries(scenebot-bench-reconstruct PRIVATE scenebot::trainer CLI11::CLI11)

@@ -8,6 +8,7 @@ set(sources
   src/core/config.cpp
   src/core/data.cpp
   src/core/progress.cpp
+  src/core/image.cpp
   src/motion/motion.cpp
   src/motion/bvh.cpp
   src/motion/g1_csv.cpp
@@ -31,6 +32,9 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 target_link_libraries(scenebot_common PUBLIC scenebot::msgs Eigen3::Eigen yaml-cpp spdlog::spdlog Threads::Threads
                       PRIVATE PkgConfig::LIBZIP)
+# PNG files for pictures (src/core/image.cpp)
+find_package(PNG REQUIRED)
+target_link_libraries(scenebot_common PRIVATE PNG::PNG)
 if(SCENEBOT_WITH_FASTDDS)
   target_link_libraries(scenebot_common PRIVATE fastrtps fastcdr)
 endif()

@@ -89,3 +89,7 @@ endif()
 # --- scene reconstruction ----------------------------------------------------------------------
 find_package(nlohmann_json 3 REQUIRED)
 scenebot_gtest(scene_test SOURCES scene/scene_test.cpp LIBS scenebot::trainer nlohmann_json::nlohmann_json)
+
+# --- pictures ------------------------------------------------------------------------------------
+scenebot_gtest(image_test SOURCES core/image_test.cpp LIBS scenebot::common)
+scenebot_gtest(render_test SOURCES sim/render_test.cpp LIBS scenebot::sim)

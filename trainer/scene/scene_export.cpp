@@ -10,6 +10,10 @@
 #include <stdexcept>
 
 #include "scenebot/core/config.hpp"
+#include "scenebot/core/image.hpp"
+#include "scenebot/sim/motion_kinematics.hpp"
+#include "scenebot/sim/mujoco.hpp"
+#include "scenebot/sim/render.hpp"
 #include "scenebot/motion/formats.hpp"
 #include "scenebot/robot/g1.hpp"
 #include "scenebot/scene/scene.hpp"
@@ -149,6 +153,83 @@ std::string object_csv(const Reconstruction& r) {
   return x.str();
 }
 
+// The frame a picture shows: the middle of the first terrain contact above the floor, else of
+// the grasp, else the middle of the clip.
+int picture_frame(const Reconstruction& r) {
+  for (const Edge& e : r.edges) {
+    if (!e.pruned && e.scene == kTerrain) return (e.begin + e.end) / 2;
+  }
+  if (r.object) return (r.object->grasp_begin + r.object->grasp_end) / 2;
+  return r.frames / 2;
+}
+
+// elevation.png, contacts.png and render.png; rendering needs EGL, the two plots do not.
+std::vector<std::string> write_pictures(const Reconstruction& r, const motion::RobotMotion& m, const fs::path& dir,
+                                        std::string& note) {
+  std::vector<std::string> written;
+  std::vector<core::MapMarker> markers;
+  for (const Edge& e : r.edges) {
+    if (e.pruned) continue;
+    markers.push_back({e.position_w.x(), e.position_w.y(), e.scene == kTerrain ? core::Rgb{230, 120, 30} : core::Rgb{40, 110, 220},
+                       3, e.scene == kTerrain ? "terrain contact" : "object contact"});
+  }
+  const ElevationMap& em = r.elevation;
+  core::write_png(core::plot_heightmap(em.height_m, em.nx, em.ny, em.resolution_m, em.origin.x(), em.origin.y(),
+                                       "Reconstructed terrain (elevation, m)", markers),
+                  (dir / "elevation.png").string());
+  written.push_back((dir / "elevation.png").string());
+
+  std::vector<std::string> rows;
+  std::vector<std::vector<std::uint8_t>> timeline(kNumLinks, std::vector<std::uint8_t>(r.labels.size(), 0));
+  for (int l = 0; l < kNumLinks; ++l) {
+    rows.emplace_back(link_name(l));
+    for (std::size_t f = 0; f < r.labels.size(); ++f) {
+      if (r.labels[f][static_cast<std::size_t>(2 * l + kObject)]) {
+        timeline[static_cast<std::size_t>(l)][f] = 2;
+      } else if (r.labels[f][static_cast<std::size_t>(2 * l + kTerrain)]) {
+        timeline[static_cast<std::size_t>(l)][f] = 1;
+      }
+    }
+  }
+  core::write_png(core::plot_timeline(rows, timeline, r.fps, "Contact labels"), (dir / "contacts.png").string());
+  written.push_back((dir / "contacts.png").string());
+
+  try {
+    const auto scene = sim::load_model((dir / "scene.xml").string());
+    auto data = sim::make_data(scene.get());
+    const int f = std::clamp(picture_frame(r), 0, r.frames - 1);
+    sim::set_qpos(scene.get(), data.get(), m, f);
+    if (r.object) {
+      const int adr = scene->jnt_qposadr[sim::require_id(scene.get(), mjOBJ_JOINT, "object_joint")];
+      const auto ff = static_cast<std::size_t>(f);
+      for (int k = 0; k < 3; ++k) data->qpos[adr + k] = r.object->pos_w[ff][k];
+      data->qpos[adr + 3] = r.object->quat_w[ff].w();
+      data->qpos[adr + 4] = r.object->quat_w[ff].x();
+      data->qpos[adr + 5] = r.object->quat_w[ff].y();
+      data->qpos[adr + 6] = r.object->quat_w[ff].z();
+    }
+    mj_forward(scene.get(), data.get());
+    std::vector<sim::Marker> spheres;
+    for (int l = 0; l < kNumLinks; ++l) {
+      const auto& lab = r.labels[static_cast<std::size_t>(f)];
+      if (!lab[static_cast<std::size_t>(2 * l)] && !lab[static_cast<std::size_t>(2 * l + 1)]) continue;
+      const Eigen::Vector3d& q = r.link_points[static_cast<std::size_t>(f)][static_cast<std::size_t>(l)];
+      spheres.push_back({{q.x(), q.y(), q.z()}, 0.035,
+                         lab[static_cast<std::size_t>(2 * l + 1)] ? std::array<float, 4>{0.15f, 0.45f, 0.9f, 1.0f}
+                                                                  : std::array<float, 4>{0.95f, 0.5f, 0.1f, 1.0f}});
+    }
+    sim::OffscreenRenderer renderer(scene.get(), 800, 600);
+    std::vector<std::uint8_t> rgb;
+    const auto& root = m.root_pos_w[static_cast<std::size_t>(f)];
+    renderer.render(data.get(), sim::RenderCamera::framing({root.x(), root.y(), root.z()}, 1.6), spheres, rgb);
+    core::write_png(core::Image::from_rgb(renderer.width(), renderer.height(), std::move(rgb)), (dir / "render.png").string());
+    written.push_back((dir / "render.png").string());
+  } catch (const std::runtime_error& e) {
+    note = std::string("render.png skipped: ") + e.what();
+  }
+  return written;
+}
+
 }  // namespace
 
 std::vector<std::string> export_scene(const Reconstruction& r, const motion::RobotMotion& m, const std::string& dir,
@@ -170,6 +251,9 @@ std::vector<std::string> export_scene(const Reconstruction& r, const motion::Rob
   const std::string motion_path = (fs::path(dir) / "motion.csv").string();
   motion::write_g1_csv(m, motion_path);
   written.push_back(motion_path);
+  std::string note;
+  for (auto& f : write_pictures(r, m, dir, note)) written.push_back(std::move(f));
+  if (!note.empty()) std::fprintf(stderr, "%s\n", note.c_str());
   return written;
 }
 
