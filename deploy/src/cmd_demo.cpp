@@ -15,7 +15,9 @@
 
 #include "scenebot/core/config.hpp"
 #include "scenebot/core/data.hpp"
+#include "scenebot/motion/resample.hpp"
 #include "scenebot/retarget/motion_io.hpp"
+#include "scenebot/scene/scene.hpp"
 #include "scenebot/retarget/retargeter.hpp"
 #include "scenebot/sim/mujoco.hpp"
 #include "scenebot/robot/crc.hpp"
@@ -85,7 +87,7 @@ bool demo_retarget(const std::string& out_dir) {
   for (const Clip& c : clips) {
     const auto path = scenebot::data::shared_data_file(c.relative);
     if (!path) {
-      std::printf("[4/4] retarget: %s not found, skipped (set SCENEBOT_DATA to the shared data folder)\n", c.relative);
+      std::printf("[4/5] retarget: %s not found, skipped (set SCENEBOT_DATA to the shared data folder)\n", c.relative);
       continue;
     }
     const rt::LoadedMotion in = rt::load_motion(*path);
@@ -94,11 +96,50 @@ bool demo_retarget(const std::string& out_dir) {
     const auto robot = retargeter.retarget(*in.human, &r);
     const std::string out = (fs::path(out_dir) / c.output).string();
     rt::save_robot_motion(robot, out, model.get());
-    std::printf("[4/4] Retargeted %s (%s) -> %s: %d frames at 50 Hz in %.0f ms, scale %.3f, %d joint-limit violations,\n"
+    std::printf("[4/5] Retargeted %s (%s) -> %s: %d frames at 50 Hz in %.0f ms, scale %.3f, %d joint-limit violations,\n"
                 "      planted feet slide %.2f mm/frame (max %.2f), lowest sole %+.1f mm\n",
                 c.relative, rt::to_string(r.skeleton), out.c_str(), r.frames, r.seconds * 1000, r.scale,
                 r.joint_limit_violations, r.mean_stance_slide_m * 1000, r.max_stance_slide_m * 1000, r.lowest_sole_m * 1000);
     ok = ok && r.joint_limit_violations == 0 && r.max_stance_slide_m < 0.01;
+  }
+  return ok;
+}
+
+// Reconstructs the scenes of the climb (boxes) and the OMOMO box carry (an object).
+bool demo_reconstruct(const std::string& out_dir) {
+  namespace sc = scenebot::scene;
+  struct Clip {
+    const char* relative;
+    const char* folder;
+  };
+  const Clip clips[] = {{"holosoma/climb/mocap_climb_seq_1/mocap_climb_seq_1_joint_positions_f0-2422.npy", "climb_scene"},
+                        {"holosoma/g1_wbt_npz/sub3_largebox_003_mj_w_obj.npz", "box_carry_scene"}};
+  const auto model = scenebot::sim::load_model(g1::asset_path("g1.xml"));
+  bool ok = true;
+  for (const Clip& c : clips) {
+    const auto path = scenebot::data::shared_data_file(c.relative);
+    if (!path) {
+      std::printf("[5/5] reconstruct: %s not found, skipped (set SCENEBOT_DATA)\n", c.relative);
+      continue;
+    }
+    const scenebot::retarget::LoadedMotion in = scenebot::retarget::load_motion(*path);
+    scenebot::motion::RobotMotion robot;
+    if (in.human) {
+      scenebot::retarget::Retargeter retargeter(model.get());
+      robot = retargeter.retarget(*in.human);
+    } else {
+      robot = scenebot::motion::resample(*in.robot, 50.0);
+    }
+    const sc::Reconstruction r = sc::reconstruct(model.get(), robot);
+    const std::string dir = (fs::path(out_dir) / c.folder).string();
+    sc::export_scene(r, robot, dir, {});
+    int contacts = 0;
+    for (const auto& e : r.edges) contacts += !e.pruned;
+    std::printf("[5/5] Reconstructed the scene of %s -> %s/: %d contacts, %zu terrain box(es)%s%s, %.1f ms\n",
+                c.relative, dir.c_str(), contacts, r.terrain.size(), r.object ? ", an object of width " : "",
+                r.object ? (std::to_string(r.object->size_m.y()).substr(0, 4) + " m").c_str() : "", r.seconds * 1000);
+    for (const auto& b : r.terrain) std::printf("      box %.2f x %.2f m, top %.3f m\n", b.max.x() - b.min.x(), b.max.y() - b.min.y(), b.top_m);
+    ok = ok && (in.human ? !r.terrain.empty() : r.object.has_value());
   }
   return ok;
 }
@@ -118,8 +159,8 @@ int run_demo(const DemoOptions& o) {
   fs::create_directories(o.out);
 
   std::printf("SceneBot demo: what exists today is the foundation (wire types on both DDS vendors, the\n"
-              "typed transport, Unitree's CRC, our G1 model) and retargeting. Still to come, in order:\n"
-              "scene reconstruction, the sim service, training, the deployment services, evaluation.\n\n");
+              "typed transport, Unitree's CRC, our G1 model), retargeting and hindsight scene reconstruction.\n"
+              "Still to come, in order: the training environment, training, the deployment services, evaluation.\n\n");
 
   // 1. the model
   const std::string model_path = g1::asset_path("g1_flat.xml");
@@ -131,7 +172,7 @@ int run_demo(const DemoOptions& o) {
   mj_forward(model.get(), data.get());
   double mass = 0;
   for (int b = 0; b < model->nbody; ++b) mass += model->body_mass[b];
-  std::printf("[1/4] G1 model %s\n      %d hinge joints in Unitree motor order, %d actuators, %.2f kg, pelvis at %.3f m\n",
+  std::printf("[1/5] G1 model %s\n      %d hinge joints in Unitree motor order, %d actuators, %.2f kg, pelvis at %.3f m\n",
               model_path.c_str(), model->njnt - 1, model->nu, mass, data->qpos[2]);
 
   // 2 + 3. stand under the balance-PD hold while the "robot" publishes rt/lowstate on one vendor
@@ -171,14 +212,14 @@ int run_demo(const DemoOptions& o) {
     std::this_thread::sleep_until(wall0 + std::chrono::microseconds(static_cast<long>((k + 1) * 5000)));
   }
   st::detail::wait_until([&] { return received.load() >= steps; }, std::chrono::seconds(2));
-  std::printf("[2/4] Stood %.1f s in MuJoCo 2.2 (dt 0.005) under the balance-PD hold: pelvis moved at most %.1f mm\n",
+  std::printf("[2/5] Stood %.1f s in MuJoCo 2.2 (dt 0.005) under the balance-PD hold: pelvis moved at most %.1f mm\n",
               o.seconds, max_dz * 1000);
-  std::printf("[3/4] rt/lowstate %s -> %s on loopback, domain %d: %d of %d samples received, %d with a good CRC\n",
+  std::printf("[3/5] rt/lowstate %s -> %s on loopback, domain %d: %d of %d samples received, %d with a good CRC\n",
               std::string(st::to_string(transport.vendor)).c_str(), std::string(st::to_string(peer.vendor)).c_str(),
               o.domain, received.load(), steps, crc_ok.load());
   std::printf("\nWrote %s (pelvis height and left knee angle over time, CSV).\n",
               (fs::path(o.out) / "stand_pelvis.csv").c_str());
-  const bool retarget_ok = demo_retarget(o.out);
+  const bool retarget_ok = demo_retarget(o.out) && demo_reconstruct(o.out);
   const bool ok = max_dz < 0.03 && received.load() == steps && crc_ok.load() == steps && retarget_ok;
   std::printf("demo: %s\n", ok ? "ok" : "FAILED");
   return ok ? 0 : 1;
