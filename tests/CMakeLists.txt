@@ -14,13 +14,18 @@ function(scenebot_next_domain var)
   set(${var} ${d} PARENT_SCOPE)
 endfunction()
 
-# scenebot_gtest(<target> SOURCES ... LIBS ...): one gtest binary, each case discovered as a ctest test.
+# scenebot_gtest(<target> SOURCES ... LIBS ... [FILTER gtest-filter]): one gtest binary, each case
+# discovered as a ctest test (FILTER leaves out helper cases that only child processes run).
 function(scenebot_gtest target)
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "" "FILTER" "SOURCES;LIBS" ${ARGN})
   add_executable(${target} ${T_SOURCES})
   target_link_libraries(${target} PRIVATE ${T_LIBS} GTest::gtest_main scenebot_test_support)
   set_target_properties(${target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin/tests)
-  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit)
+  if(T_FILTER)
+    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 30 TEST_FILTER ${T_FILTER} PROPERTIES LABELS unit)
+  else()
+    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit)
+  endif()
 endfunction()
 
 # --- transport -------------------------------------------------------------------------------
@@ -92,4 +97,4 @@ scenebot_gtest(scene_test SOURCES scene/scene_test.cpp LIBS scenebot::trainer nl
 
 # --- pictures ------------------------------------------------------------------------------------
 scenebot_gtest(image_test SOURCES core/image_test.cpp LIBS scenebot::common)
-scenebot_gtest(render_test SOURCES sim/render_test.cpp LIBS scenebot::sim)
+scenebot_gtest(render_test SOURCES sim/render_test.cpp LIBS scenebot::sim FILTER -RenderNoEgl.Child)
