@@ -540,21 +540,11 @@ struct DdsperfResult {
   Stats printed;  // ddsperf's own (half round trip) figures, aggregated the same way
 };
 
-// Mirrors domain_xml() in common/src/transport/cyclonedds_backend.cpp for the default TransportConfig.
+// The configuration our Cyclone backend uses, for ddsperf.
 std::string cyclone_xml_like_ours(int domain) {
-  const scenebot::transport::TransportConfig c;
-  std::string peers;
-  for (const auto& p : c.peers) peers += "<Peer address=\"" + p + "\"/>";
-  const std::string buffer = std::to_string(c.socket_buffer_bytes) + "B";
-  return "<CycloneDDS><Domain id=\"" + std::to_string(domain) + "\">"
-         "<General><Interfaces><NetworkInterface address=\"" + c.interface_address +
-         "\"/></Interfaces><AllowMulticast>false</AllowMulticast></General>"
-         "<Discovery><ParticipantIndex>auto</ParticipantIndex>"
-         "<MaxAutoParticipantIndex>" + std::to_string(c.max_participants - 1) + "</MaxAutoParticipantIndex>"
-         "<Peers>" + peers + "</Peers>"
-         "<SPDPInterval>" + std::to_string(c.announce_period.count()) + "ms</SPDPInterval></Discovery>"
-         "<Internal><SocketReceiveBufferSize min=\"" + buffer + "\"/>"
-         "<SocketSendBufferSize min=\"" + buffer + "\"/></Internal></Domain></CycloneDDS>";
+  scenebot::transport::TransportConfig c;
+  c.domain_id = domain;
+  return scenebot::transport::cyclone_config_xml(c);
 }
 
 DdsperfResult run_ddsperf(const Options& o, int domain, int size) {

@@ -123,13 +123,7 @@ bool demo_reconstruct(const std::string& out_dir) {
       continue;
     }
     const scenebot::retarget::LoadedMotion in = scenebot::retarget::load_motion(*path);
-    scenebot::motion::RobotMotion robot;
-    if (in.human) {
-      scenebot::retarget::Retargeter retargeter(model.get());
-      robot = retargeter.retarget(*in.human);
-    } else {
-      robot = scenebot::motion::resample(*in.robot, 50.0);
-    }
+    const scenebot::motion::RobotMotion robot = scenebot::retarget::to_robot_motion(in, model.get());
     const sc::Reconstruction r = sc::reconstruct(model.get(), robot);
     const std::string dir = (fs::path(out_dir) / c.folder).string();
     sc::export_scene(r, robot, dir, {});

@@ -26,13 +26,7 @@ int run_reconstruct(const ReconstructArgs& a) {
   const sc::SceneConfig config = a.config.empty() ? sc::SceneConfig{} : sc::load_scene_config(a.config);
   const auto model = scenebot::sim::load_model(scenebot::robot::g1::asset_path("g1.xml"));
   const auto in = scenebot::retarget::load_motion(a.input, a.format, a.input_fps);
-  scenebot::motion::RobotMotion robot;
-  if (in.human) {
-    scenebot::retarget::Retargeter retargeter(model.get());
-    robot = retargeter.retarget(*in.human);
-  } else {
-    robot = scenebot::motion::resample(*in.robot, 50.0);
-  }
+  const scenebot::motion::RobotMotion robot = scenebot::retarget::to_robot_motion(in, model.get());
   const sc::Reconstruction r = sc::reconstruct(model.get(), robot, config);
   const auto files = sc::export_scene(r, robot, a.output, config);
   const sc::Feasibility feas = sc::check_feasibility(model.get(), robot, r);

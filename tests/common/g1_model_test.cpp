@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include "scenebot/sim/mujoco.hpp"
 #include "scenebot/sim/stand_controller.hpp"
 
 #include <algorithm>
@@ -70,14 +71,8 @@ constexpr std::array<double, kNumJoints> kDefaultPose = {
     -0.1, 0, 0, 0.3, -0.2, 0,  -0.1, 0, 0, 0.3, -0.2, 0,  0, 0, 0,
     0, 0, 0, 0, 0, 0, 0,       0, 0, 0, 0, 0, 0, 0};
 
-struct ModelDeleter {
-  void operator()(mjModel* m) const { mj_deleteModel(m); }
-};
-struct DataDeleter {
-  void operator()(mjData* d) const { mj_deleteData(d); }
-};
-using ModelPtr = std::unique_ptr<mjModel, ModelDeleter>;
-using DataPtr = std::unique_ptr<mjData, DataDeleter>;
+using scenebot::sim::DataPtr;
+using scenebot::sim::ModelPtr;
 
 ModelPtr Load(const char* file) {
   const std::string path = std::string(SCENEBOT_ASSET_DIR) + "/" + file;

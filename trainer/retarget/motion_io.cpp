@@ -7,6 +7,8 @@
 #include <stdexcept>
 
 #include "scenebot/motion/formats.hpp"
+#include "scenebot/motion/resample.hpp"
+#include "scenebot/retarget/retargeter.hpp"
 #include "scenebot/sim/motion_kinematics.hpp"
 
 namespace scenebot::retarget {
@@ -45,6 +47,16 @@ LoadedMotion load_motion(const std::string& path, std::string format, double fps
     throw std::invalid_argument(path + ": unknown motion format '" + format + "' (bvh, csv, npz, npy, pt)");
   }
   return out;
+}
+
+motion::RobotMotion to_robot_motion(const LoadedMotion& loaded, const mjModel* model, double fps) {
+  if (loaded.human) {
+    RetargetOptions options;
+    options.fps = fps;
+    Retargeter retargeter(model, options);
+    return retargeter.retarget(*loaded.human);
+  }
+  return motion::resample(*loaded.robot, fps);
 }
 
 void save_robot_motion(const motion::RobotMotion& m, const std::string& path, const mjModel* model) {

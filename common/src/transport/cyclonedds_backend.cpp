@@ -16,20 +16,6 @@ namespace {
 
 std::string cyclone_error(dds_return_t rc) { return std::string(dds_strretcode(rc)); }
 
-std::string domain_xml(const TransportConfig& c) {
-  std::string peers;
-  for (const auto& p : c.peers) peers += "<Peer address=\"" + p + "\"/>";
-  const std::string buffer = std::to_string(c.socket_buffer_bytes) + "B";
-  return "<General><Interfaces><NetworkInterface address=\"" + c.interface_address +
-         "\"/></Interfaces><AllowMulticast>false</AllowMulticast></General>"
-         "<Discovery><ParticipantIndex>auto</ParticipantIndex>"
-         "<MaxAutoParticipantIndex>" + std::to_string(c.max_participants - 1) + "</MaxAutoParticipantIndex>"
-         "<Peers>" + peers + "</Peers>"
-         "<SPDPInterval>" + std::to_string(c.announce_period.count()) + "ms</SPDPInterval></Discovery>"
-         "<Internal><SocketReceiveBufferSize min=\"" + buffer + "\"/>"
-         "<SocketSendBufferSize min=\"" + buffer + "\"/></Internal>";
-}
-
 // Cyclone keeps one configuration per domain and process: the first participant's wins.
 class DomainRegistry {
  public:
@@ -41,7 +27,7 @@ class DomainRegistry {
     std::lock_guard lock(mutex_);
     auto& entry = domains_[config.domain_id];
     if (entry.users++ > 0) return;
-    const std::string xml = domain_xml(config);
+    const std::string xml = cyclone_config_xml(config);
     entry.handle = dds_create_domain(static_cast<dds_domainid_t>(config.domain_id), xml.c_str());
     if (entry.handle < 0) {
       const dds_return_t rc = entry.handle;

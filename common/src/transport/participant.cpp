@@ -59,6 +59,21 @@ void TransportConfig::validate() const {
   if (announce_period.count() < 10) fail("announce_period must be at least 10 ms");
 }
 
+std::string cyclone_config_xml(const TransportConfig& c) {
+  std::string peers;
+  for (const auto& p : c.peers) peers += "<Peer address=\"" + p + "\"/>";
+  const std::string buffer = std::to_string(c.socket_buffer_bytes) + "B";
+  return "<CycloneDDS><Domain id=\"" + std::to_string(c.domain_id) + "\">"
+         "<General><Interfaces><NetworkInterface address=\"" + c.interface_address +
+         "\"/></Interfaces><AllowMulticast>false</AllowMulticast></General>"
+         "<Discovery><ParticipantIndex>auto</ParticipantIndex>"
+         "<MaxAutoParticipantIndex>" + std::to_string(c.max_participants - 1) + "</MaxAutoParticipantIndex>"
+         "<Peers>" + peers + "</Peers>"
+         "<SPDPInterval>" + std::to_string(c.announce_period.count()) + "ms</SPDPInterval></Discovery>"
+         "<Internal><SocketReceiveBufferSize min=\"" + buffer + "\"/>"
+         "<SocketSendBufferSize min=\"" + buffer + "\"/></Internal></Domain></CycloneDDS>";
+}
+
 namespace detail {
 bool wait_until(const std::function<bool()>& done, std::chrono::milliseconds timeout) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;

@@ -68,6 +68,10 @@ struct TransportConfig {
   void validate() const;
 };
 
+/// The Cyclone DDS configuration (CYCLONEDDS_URI XML) the Cyclone backend builds from `config`,
+/// for running Cyclone's own tools (ddsperf) with the same settings.
+std::string cyclone_config_xml(const TransportConfig& config);
+
 namespace detail {
 
 class WriterImpl {

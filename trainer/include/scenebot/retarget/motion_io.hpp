@@ -22,6 +22,10 @@ struct LoadedMotion {
 /// 120, OMOMO 30; BVH and npz carry their own). Throws FormatError / std::invalid_argument.
 LoadedMotion load_motion(const std::string& path, std::string format = {}, double fps = 0);
 
+/// The G1 motion of a loaded file at `fps`: human inputs retargeted (default options), robot
+/// inputs resampled.
+motion::RobotMotion to_robot_motion(const LoadedMotion& loaded, const mjModel* model, double fps = 50.0);
+
 /// Writes a robot motion by extension: .csv (Unitree's 36 columns) or .npz (BeyondMimic layout,
 /// with every body's trajectory from forward kinematics on `model`).
 void save_robot_motion(const motion::RobotMotion& motion, const std::string& path, const mjModel* model);
