@@ -94,6 +94,7 @@ endif()
 # --- scene reconstruction ----------------------------------------------------------------------
 find_package(nlohmann_json 3 REQUIRED)
 scenebot_gtest(scene_test SOURCES scene/scene_test.cpp LIBS scenebot::trainer nlohmann_json::nlohmann_json)
+target_compile_definitions(scene_test PRIVATE SCENEBOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 # --- pictures ------------------------------------------------------------------------------------
 scenebot_gtest(image_test SOURCES core/image_test.cpp LIBS scenebot::common)

@@ -296,3 +296,26 @@ TEST_F(Scene, OmomoBoxCentreFollowsTheTrueObject) {
   // do not tell how far the box extends above them (see the issue note).
   EXPECT_LT(full / n, 0.20);
 }
+
+TEST(SceneConfig, ShippedFileHoldsTheDefaultsAndBadKeysNameFileAndLine) {
+  const std::string shipped = std::string(SCENEBOT_SOURCE_DIR) + "/deploy/config/scene.yaml";
+  const sc::SceneConfig c = sc::load_scene_config(shipped);
+  const sc::SceneConfig d;
+  EXPECT_EQ(c.contact_speed_m_s, d.contact_speed_m_s);
+  EXPECT_EQ(c.merge_gap_m, d.merge_gap_m);
+  EXPECT_EQ(c.object_depth_m, d.object_depth_m);
+  char tmpl[] = "/tmp/scenebot_scene_cfg_XXXXXX";
+  const int fd = mkstemp(tmpl);
+  close(fd);
+  std::ofstream(tmpl) << "scene:\n  friction: 0.5\n  frobnicate: 3\n";
+  try {
+    sc::load_scene_config(tmpl);
+    FAIL() << "unknown key accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find(std::string(tmpl) + ":3"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("scene.frobnicate"), std::string::npos) << e.what();
+  }
+  std::ofstream(tmpl) << "scene:\n  friction: lots\n";
+  EXPECT_THROW(sc::load_scene_config(tmpl), std::exception);
+  std::remove(tmpl);
+}
