@@ -126,6 +126,40 @@ TEST_F(Scene, CarriedBoxIsRebuiltBetweenTheHands) {
   EXPECT_TRUE(r.terrain.empty());
 }
 
+// Sitting on a chair: thighs level, shins upright, for 2 s; the soles stay on the floor.
+TEST_F(Scene, ChairBecomesASeatUnderThePelvis) {
+  RobotMotion m;
+  m.fps = 50;
+  auto d = scenebot::sim::make_data(model_.get());
+  const int sole = scenebot::sim::require_id(model_.get(), mjOBJ_GEOM, "left_foot_collision");
+  for (int f = 0; f < 150; ++f) {
+    scenebot::motion::JointVector q = default_pose();
+    for (int leg : {0, 6}) {
+      q[leg + 0] = -1.45;  // hip pitch: thigh forward
+      q[leg + 3] = 1.45;   // knee: shin down
+      q[leg + 4] = 0.0;
+    }
+    m.joint_pos.push_back(q);
+    m.root_pos_w.emplace_back(0.0, 0.0, 1.0);
+    m.root_quat_w.emplace_back(Eigen::Quaterniond::Identity());
+    // lower the root until the soles touch the floor
+    scenebot::sim::set_qpos(model_.get(), d.get(), m, f);
+    mj_kinematics(model_.get(), d.get());
+    const double bottom = d->geom_xpos[3 * sole + 2] - model_->geom_size[3 * sole + 2];
+    m.root_pos_w.back().z() -= bottom;
+  }
+  const sc::Reconstruction r = sc::reconstruct(model_.get(), m);
+  ASSERT_EQ(r.terrain.size(), 1u);
+  EXPECT_TRUE(r.terrain[0].seat);
+  const double seat_z = r.link_points[75][sc::kPelvisLink].z();
+  EXPECT_GT(seat_z, 0.2);  // a chair, not the floor
+  EXPECT_NEAR(r.terrain[0].top_m, seat_z, 0.01);
+  EXPECT_EQ(r.labels[75][2 * sc::kPelvisLink + sc::kTerrain], 1);
+  EXPECT_EQ(r.labels[75][2 * sc::kLeftFoot + sc::kTerrain], 0);  // feet on the floor: not labelled
+  const sc::Feasibility feas = sc::check_feasibility(model_.get(), m, r);
+  EXPECT_LT(feas.max_penetration_m, 0.01) << feas.worst_link << " at frame " << feas.worst_frame;
+}
+
 TEST_F(Scene, NoContactGivesAFlatSceneAndZeroLabels) {
   // the whole robot sweeps through the air: no link is ever still
   RobotMotion m;
