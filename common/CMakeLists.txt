@@ -9,6 +9,7 @@ set(sources
   src/core/data.cpp
   src/core/progress.cpp
   src/core/image.cpp
+  src/control/observation.cpp
   src/motion/motion.cpp
   src/motion/bvh.cpp
   src/motion/g1_csv.cpp

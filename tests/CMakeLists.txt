@@ -99,3 +99,6 @@ target_compile_definitions(scene_test PRIVATE SCENEBOT_SOURCE_DIR="${CMAKE_SOURC
 # --- pictures ------------------------------------------------------------------------------------
 scenebot_gtest(image_test SOURCES core/image_test.cpp LIBS scenebot::common)
 scenebot_gtest(render_test SOURCES sim/render_test.cpp LIBS scenebot::sim FILTER -RenderNoEgl.Child)
+
+# --- controller interface ------------------------------------------------------------------------
+scenebot_gtest(observation_test SOURCES control/observation_test.cpp LIBS scenebot::common)

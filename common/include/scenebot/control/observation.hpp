@@ -1,0 +1,101 @@
+#pragma once
+// The controller's interface (DESIGN.md "The controller's interface"): one observation table
+// shared by the simulation environment and the deployed policy service, so the two can never
+// disagree on an index. Policy at 50 Hz, physics at 0.005 s (4 steps per action).
+//
+//   segment              size  contents (frames: _b = root/pelvis frame, _w = world)
+//   command               66   lower-body (legs + waist, motor order 0-14) reference angles (15) and
+//                              velocities (15); head pose in the root frame (position 3 + 6D rotation 6);
+//                              left and right wrist poses likewise (2 x 9); global root position error
+//                              in the root frame (3) and orientation error as 6D (6)
+//   contact_labels        10   index 2*link + scene, links [l wrist, r wrist, l foot, r foot, pelvis],
+//                              scenes [terrain, object]; all zeros = free-space tracking
+//   proprioception        64   joint angles relative to the default pose (29), joint velocities (29),
+//                              projected gravity in the root frame (3), root angular velocity _b (3)
+//   root_state            12   global root position (3), orientation as 6D (6), linear velocity _w (3);
+//                              absent in the Local ablation
+//   previous_action       29   the last action (offsets from the default pose, in action units)
+//
+// The paper states 93 command dimensions without a breakdown; ours is this table (181 in all,
+// 169 without the root state), asserted in tests. 6D rotation = the first two columns of the
+// rotation matrix (Zhou et al.), column-major: [r00 r10 r20 r01 r11 r21].
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <array>
+#include <cstddef>
+#include <span>
+#include <string_view>
+
+#include "scenebot/msg/scenebot.hpp"
+#include "scenebot/robot/g1.hpp"
+
+namespace scenebot::control {
+
+inline constexpr double kPolicyHz = 50.0;
+inline constexpr double kPhysicsDt = 0.005;
+inline constexpr int kDecimation = 4;
+inline constexpr std::size_t kNumLowerBody = 15;  ///< legs (12) + waist (3), motor order 0-14
+inline constexpr std::size_t kNumLabels = 10;
+
+/// Training and test-time switches of the paper's ablations.
+struct Ablation {
+  bool no_labels = false;       ///< contact labels zeroed
+  bool no_foot_labels = false;  ///< foot labels (indices 4-7) zeroed
+  bool local = false;           ///< no global root state (the root_state segment is absent)
+};
+
+enum class Segment { kCommand, kContactLabels, kProprioception, kRootState, kPreviousAction };
+
+struct SegmentSpec {
+  Segment segment;
+  std::string_view name;
+  std::size_t size;
+};
+
+inline constexpr std::array<SegmentSpec, 5> kSegments{{
+    {Segment::kCommand, "command", 66},
+    {Segment::kContactLabels, "contact_labels", kNumLabels},
+    {Segment::kProprioception, "proprioception", 64},
+    {Segment::kRootState, "root_state", 12},
+    {Segment::kPreviousAction, "previous_action", robot::g1::kNumJoints},
+}};
+
+/// Where each segment sits for one ablation setting.
+struct Layout {
+  explicit Layout(const Ablation& ablation);
+  std::size_t offset(Segment s) const;  ///< throws std::out_of_range for an absent segment
+  bool has(Segment s) const;
+  std::size_t size(Segment s) const;
+  std::size_t dim() const { return dim_; }
+  /// Identifies the layout in exported policy files: bumps whenever the table changes.
+  static constexpr int kVersion = 1;
+
+ private:
+  std::array<std::size_t, kSegments.size()> offset_{};
+  std::array<bool, kSegments.size()> present_{};
+  std::size_t dim_ = 0;
+};
+
+/// The robot's state as the policy sees it (from the simulator or from state fusion).
+struct RobotState {
+  Eigen::Matrix<double, robot::g1::kNumJoints, 1> q = Eigen::Matrix<double, robot::g1::kNumJoints, 1>::Zero();   ///< rad
+  Eigen::Matrix<double, robot::g1::kNumJoints, 1> dq = Eigen::Matrix<double, robot::g1::kNumJoints, 1>::Zero();  ///< rad/s
+  Eigen::Vector3d root_pos_w = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond root_quat_w = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d root_lin_vel_w = Eigen::Vector3d::Zero();
+  Eigen::Vector3d root_ang_vel_b = Eigen::Vector3d::Zero();
+};
+
+/// The first two columns of R, column-major.
+std::array<double, 6> rotation_6d(const Eigen::Quaterniond& q);
+
+/// Fills `out` (layout.dim() floats) from the state, the reference frame and the last action.
+/// Returns false, leaving `out` unspecified, when any input is not finite or `out` has the
+/// wrong size: callers must then not act (the policy service falls back to its safe command).
+bool build_observation(const Layout& layout, const Ablation& ablation, const RobotState& state,
+                       const msg::ReferenceFrame& reference, std::span<const float> previous_action,
+                       std::span<float> out);
+
+}  // namespace scenebot::control
