@@ -102,3 +102,4 @@ scenebot_gtest(render_test SOURCES sim/render_test.cpp LIBS scenebot::sim FILTER
 
 # --- controller interface ------------------------------------------------------------------------
 scenebot_gtest(observation_test SOURCES control/observation_test.cpp LIBS scenebot::common)
+scenebot_gtest(tracking_env_test SOURCES sim/tracking_env_test.cpp LIBS scenebot::sim)

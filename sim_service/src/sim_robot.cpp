@@ -205,6 +205,11 @@ void SimRobot::step() {
   mj_step1(m, d);
 }
 
+void SimRobot::refresh() {
+  mj_forward(model_.get(), data_.get());
+  update_contacts();
+}
+
 void SimRobot::update_contacts() {
   const mjModel* m = model_.get();
   const mjData* d = data_.get();

@@ -119,8 +119,10 @@ class SimRobot final {
   const std::string& scene_path() const { return scene_path_; }
   const mjModel* model() const { return model_.get(); }
   const mjData* data() const { return data_.get(); }
-  /// Mutable access for tests and tools (e.g. to set a start pose; call mj_forward after).
+  /// Mutable access for tests and tools (e.g. to set a start pose; call refresh() after).
   mjData* mutable_data() { return data_.get(); }
+  /// After the state was set by hand: mj_forward and the key-link contacts of ground_truth().
+  void refresh();
 
  private:
   struct MotorTarget {

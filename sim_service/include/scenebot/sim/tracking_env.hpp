@@ -1,0 +1,99 @@
+#pragma once
+// The training environment: our G1 in a scene (a reconstruction folder or any G1 scene), tracking a
+// reference motion and its contact-label track through the controller interface of DESIGN.md:
+// observations from scenebot::control's table, PD at every 0.005 s physics step (4 per action),
+// the reward terms of the paper's Table 2 (each logged), and its terminations.
+//
+// Not yet here (issue #5): the magic force on objects, domain randomization, adaptive start
+// sampling, the vector of environments on a thread pool, LiDAR.
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "scenebot/control/observation.hpp"
+#include "scenebot/motion/motion.hpp"
+#include "scenebot/sim/sim_robot.hpp"
+
+namespace scenebot::sim {
+
+/// Reward terms in the paper's Table 2 order; values are weighted (their sum is the reward).
+enum RewardTerm : int {
+  kRootOrientation, kRootPosition, kBodyPosition, kBodyOrientation, kBodyLinVel, kBodyAngVel,
+  kContactCorrect, kContactDuration, kActionRate, kJointLimit, kUndesiredContacts, kNumRewardTerms
+};
+std::string_view reward_term_name(int term);
+
+struct RewardSpec {
+  double weight;
+  double sigma;  ///< for the tracking terms: exp(-err^2 / sigma^2)
+};
+/// Table 2: tracking terms exp(-err^2/sigma^2) with their weights; contact terms; penalties.
+inline constexpr std::array<RewardSpec, kNumRewardTerms> kRewardSpecs{{
+    {0.5, 0.4}, {0.5, 0.3}, {1.0, 0.3}, {1.0, 0.4}, {1.0, 1.0}, {1.0, 3.14},
+    {0.5, 0.0}, {0.5, 0.0}, {-0.1, 0.0}, {-10.0, 0.0}, {-0.1, 0.0}}};
+
+enum class Termination { kNone, kFall, kContactMismatch, kTimeOut };
+
+struct EnvOptions {
+  control::Ablation ablation{};
+  double fall_height_error_m = 0.25;   ///< BeyondMimic's root / key-link height error
+  double fall_tilt = 0.8;              ///< |projected gravity - reference's|
+  double contact_window_s = 0.5;       ///< a desired contact not made within this ends the episode
+  double soft_limit_factor = 0.95;     ///< joint-limit penalty outside this share of the range
+  double undesired_contact_n = 1.0;    ///< forces above this on links other than ankles and wrists
+};
+
+struct StepResult {
+  double reward = 0;
+  std::array<double, kNumRewardTerms> terms{};
+  Termination termination = Termination::kNone;
+};
+
+class TrackingEnv final {
+ public:
+  /// `labels` has one row per reference frame (empty: free-space tracking, all zeros). The
+  /// reference must be at the policy rate (50 Hz). Throws std::invalid_argument naming the problem.
+  TrackingEnv(const std::string& scene, motion::RobotMotion reference,
+              std::vector<std::array<std::uint8_t, control::kNumLabels>> labels, EnvOptions options = {});
+
+  /// Reference-state initialisation: the robot takes reference frame `frame` (pose and velocity).
+  void reset(int frame);
+  /// One policy step: q* = q_default + scale * action (BeyondMimic's per-joint scale), 4 physics
+  /// steps, then observation, reward and termination for the new state.
+  StepResult step(std::span<const float> action);
+  /// Puts the robot exactly on reference frame `frame` (no physics) and scores it: for tests and
+  /// for checking a reference against its scene.
+  StepResult score_reference(int frame);
+
+  std::span<const float> observation() const { return observation_; }
+  const control::Layout& layout() const { return layout_; }
+  int frame() const { return frame_; }
+  int num_frames() const { return reference_.num_frames(); }
+  const SimRobot& robot() const { return robot_; }
+  /// Per-joint action scale, 0.25 * tau_max / kp (BeyondMimic).
+  static double action_scale(std::size_t joint);
+
+ private:
+  void set_state_from_reference(int frame);
+  StepResult evaluate(std::span<const float> action);
+  msg::ReferenceFrame reference_frame(int frame) const;
+
+  SimRobot robot_;
+  motion::RobotMotion reference_;
+  motion::BodyTrajectories ref_bodies_;
+  std::vector<std::array<std::uint8_t, control::kNumLabels>> labels_;
+  EnvOptions options_;
+  control::Layout layout_;
+  std::vector<int> tracked_bodies_;      ///< model body ids of the bodies scored
+  std::vector<int> tracked_ref_index_;   ///< their index in ref_bodies_
+  int frame_ = 0;
+  std::vector<float> observation_, action_, previous_action_;
+  std::array<double, control::kNumLabels> contact_time_s_{};
+  std::array<double, control::kNumLabels> missing_time_s_{};
+};
+
+}  // namespace scenebot::sim

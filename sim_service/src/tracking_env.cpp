@@ -1,0 +1,286 @@
+#include "scenebot/sim/tracking_env.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "scenebot/robot/crc.hpp"
+#include "scenebot/sim/motion_kinematics.hpp"
+
+namespace scenebot::sim {
+namespace {
+
+namespace g1 = robot::g1;
+using Eigen::Quaterniond;
+using Eigen::Vector3d;
+
+// Bodies whose pose and velocity relative to the root are scored (BeyondMimic-like set).
+constexpr const char* kTrackedBodies[] = {"torso_link",           "left_hip_roll_link",     "right_hip_roll_link",
+                                          "left_knee_link",       "right_knee_link",        "left_ankle_roll_link",
+                                          "right_ankle_roll_link", "left_shoulder_roll_link", "right_shoulder_roll_link",
+                                          "left_elbow_link",      "right_elbow_link",       "left_wrist_yaw_link",
+                                          "right_wrist_yaw_link"};
+// Links allowed to touch things (ankles and wrists), by name.
+constexpr const char* kContactLinks[] = {"left_ankle_roll_link", "right_ankle_roll_link", "left_wrist_yaw_link",
+                                         "right_wrist_yaw_link"};
+
+double angle_between(const Quaterniond& a, const Quaterniond& b) { return a.angularDistance(b); }
+
+msg::Pose pose_in(const Quaterniond& root_q, const Vector3d& root_p, const Vector3d& p, const Quaterniond& q) {
+  msg::Pose out;
+  const Vector3d local = root_q.conjugate() * (p - root_p);
+  const Quaterniond lq = (root_q.conjugate() * q).normalized();
+  for (int k = 0; k < 3; ++k) out.position[static_cast<std::size_t>(k)] = static_cast<float>(local[k]);
+  out.quat_wxyz = {static_cast<float>(lq.w()), static_cast<float>(lq.x()), static_cast<float>(lq.y()), static_cast<float>(lq.z())};
+  return out;
+}
+
+}  // namespace
+
+std::string_view reward_term_name(int term) {
+  static constexpr std::string_view kNames[kNumRewardTerms] = {
+      "root_orientation", "root_position", "body_position", "body_orientation", "body_lin_vel", "body_ang_vel",
+      "contact_correct",  "contact_duration", "action_rate", "joint_limit", "undesired_contacts"};
+  return term >= 0 && term < kNumRewardTerms ? kNames[term] : "?";
+}
+
+double TrackingEnv::action_scale(std::size_t joint) {
+  return 0.25 * g1::kJoints[joint].effort_nm / g1::training_kp(joint);
+}
+
+TrackingEnv::TrackingEnv(const std::string& scene, motion::RobotMotion reference,
+                         std::vector<std::array<std::uint8_t, control::kNumLabels>> labels, EnvOptions options)
+    : robot_(scene), reference_(std::move(reference)), labels_(std::move(labels)), options_(options),
+      layout_(options.ablation) {
+  reference_.validate("tracking reference");
+  if (std::abs(reference_.fps - control::kPolicyHz) > 1e-6) {
+    throw std::invalid_argument("tracking reference: " + std::to_string(reference_.fps) + " Hz, the policy runs at 50 Hz (resample it)");
+  }
+  if (reference_.num_frames() < 2) throw std::invalid_argument("tracking reference: fewer than 2 frames");
+  if (labels_.empty()) labels_.assign(static_cast<std::size_t>(reference_.num_frames()), {});
+  if (labels_.size() != static_cast<std::size_t>(reference_.num_frames())) {
+    throw std::invalid_argument("tracking reference: " + std::to_string(labels_.size()) + " label rows for " +
+                                std::to_string(reference_.num_frames()) + " frames");
+  }
+  const mjModel* m = robot_.model();
+  ref_bodies_ = forward_kinematics(m, reference_);
+  for (const char* name : kTrackedBodies) {
+    const int b = mj_name2id(m, mjOBJ_BODY, name);
+    if (b < 0) throw std::invalid_argument(robot_.scene_path() + ": no body '" + name + "'");
+    tracked_bodies_.push_back(b);
+    const auto it = std::find(ref_bodies_.body_names.begin(), ref_bodies_.body_names.end(), name);
+    tracked_ref_index_.push_back(static_cast<int>(it - ref_bodies_.body_names.begin()));
+  }
+  observation_.assign(layout_.dim(), 0.0f);
+  action_.assign(g1::kNumJoints, 0.0f);
+  previous_action_.assign(g1::kNumJoints, 0.0f);
+  reset(0);
+}
+
+void TrackingEnv::set_state_from_reference(int frame) {
+  const mjModel* m = robot_.model();
+  mjData* d = robot_.mutable_data();
+  const auto f = static_cast<std::size_t>(frame);
+  set_qpos(m, d, reference_, frame);
+  // free joint velocity: linear in the world, angular in the pelvis frame
+  const Vector3d v = ref_bodies_.lin_vel_w[f][0];
+  const Vector3d w = reference_.root_quat_w[f].conjugate() * ref_bodies_.ang_vel_w[f][0];
+  for (int k = 0; k < 3; ++k) {
+    d->qvel[k] = v[k];
+    d->qvel[3 + k] = w[k];
+  }
+  for (std::size_t j = 0; j < g1::kNumJoints; ++j) d->qvel[m->jnt_dofadr[j + 1]] = ref_bodies_.joint_vel[f][static_cast<Eigen::Index>(j)];
+  robot_.refresh();
+}
+
+void TrackingEnv::reset(int frame) {
+  frame_ = std::clamp(frame, 0, num_frames() - 1);
+  set_state_from_reference(frame_);
+  std::fill(previous_action_.begin(), previous_action_.end(), 0.0f);
+  std::fill(action_.begin(), action_.end(), 0.0f);
+  contact_time_s_ = {};
+  missing_time_s_ = {};
+  evaluate(action_);
+}
+
+StepResult TrackingEnv::step(std::span<const float> action) {
+  if (action.size() != g1::kNumJoints) throw std::invalid_argument("step: the action has " + std::to_string(action.size()) + " values, not 29");
+  previous_action_ = action_;
+  std::copy(action.begin(), action.end(), action_.begin());
+  unitree_hg::msg::LowCmd cmd;
+  cmd.mode_machine = g1::kModeMachine29Dof;
+  for (std::size_t j = 0; j < g1::kNumJoints; ++j) {
+    auto& mc = cmd.motor_cmd[j];
+    mc.mode = 1;
+    mc.q = static_cast<float>(g1::kJoints[j].default_rad + action_scale(j) * action_[j]);
+    mc.kp = static_cast<float>(g1::training_kp(j));
+    mc.kd = static_cast<float>(g1::training_kd(j));
+  }
+  robot::seal(cmd);
+  robot_.apply(cmd);
+  for (int k = 0; k < control::kDecimation; ++k) robot_.step();
+  frame_ = std::min(frame_ + 1, num_frames() - 1);
+  return evaluate(action_);
+}
+
+StepResult TrackingEnv::score_reference(int frame) {
+  frame_ = std::clamp(frame, 0, num_frames() - 1);
+  set_state_from_reference(frame_);
+  return evaluate(action_);
+}
+
+msg::ReferenceFrame TrackingEnv::reference_frame(int frame) const {
+  const auto f = static_cast<std::size_t>(frame);
+  msg::ReferenceFrame r;
+  r.frame_index = static_cast<std::uint32_t>(frame);
+  for (std::size_t j = 0; j < g1::kNumJoints; ++j) {
+    r.joint_pos[j] = static_cast<float>(reference_.joint_pos[f][static_cast<Eigen::Index>(j)]);
+    r.joint_vel[j] = static_cast<float>(ref_bodies_.joint_vel[f][static_cast<Eigen::Index>(j)]);
+  }
+  const Vector3d& p = reference_.root_pos_w[f];
+  const Quaterniond& q = reference_.root_quat_w[f];
+  for (int k = 0; k < 3; ++k) {
+    r.root_pos_w[static_cast<std::size_t>(k)] = static_cast<float>(p[k]);
+    r.root_lin_vel_w[static_cast<std::size_t>(k)] = static_cast<float>(ref_bodies_.lin_vel_w[f][0][k]);
+    r.root_ang_vel_w[static_cast<std::size_t>(k)] = static_cast<float>(ref_bodies_.ang_vel_w[f][0][k]);
+  }
+  r.root_quat_wxyz = {static_cast<float>(q.w()), static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z())};
+  // the head is part of the torso link: its pose stands for the head's
+  const auto body = [&](int tracked) { return static_cast<std::size_t>(tracked_ref_index_[static_cast<std::size_t>(tracked)]); };
+  r.head_b = pose_in(q, p, ref_bodies_.pos_w[f][body(0)], ref_bodies_.quat_w[f][body(0)]);
+  r.left_wrist_b = pose_in(q, p, ref_bodies_.pos_w[f][body(11)], ref_bodies_.quat_w[f][body(11)]);
+  r.right_wrist_b = pose_in(q, p, ref_bodies_.pos_w[f][body(12)], ref_bodies_.quat_w[f][body(12)]);
+  r.contact_labels = labels_[f];
+  return r;
+}
+
+StepResult TrackingEnv::evaluate(std::span<const float> action) {
+  const mjModel* m = robot_.model();
+  const mjData* d = robot_.data();
+  const auto f = static_cast<std::size_t>(frame_);
+  StepResult out;
+
+  // robot state
+  control::RobotState s;
+  for (std::size_t j = 0; j < g1::kNumJoints; ++j) {
+    s.q[static_cast<Eigen::Index>(j)] = d->qpos[m->jnt_qposadr[j + 1]];
+    s.dq[static_cast<Eigen::Index>(j)] = d->qvel[m->jnt_dofadr[j + 1]];
+  }
+  s.root_pos_w = Vector3d(d->qpos[0], d->qpos[1], d->qpos[2]);
+  s.root_quat_w = Quaterniond(d->qpos[3], d->qpos[4], d->qpos[5], d->qpos[6]).normalized();
+  s.root_lin_vel_w = Vector3d(d->qvel[0], d->qvel[1], d->qvel[2]);
+  s.root_ang_vel_b = Vector3d(d->qvel[3], d->qvel[4], d->qvel[5]);
+  const Vector3d ref_p = reference_.root_pos_w[f];
+  const Quaterniond ref_q = reference_.root_quat_w[f];
+
+  // tracking terms
+  auto track = [&](int term, double err2) {
+    const RewardSpec& spec = kRewardSpecs[static_cast<std::size_t>(term)];
+    out.terms[static_cast<std::size_t>(term)] = spec.weight * std::exp(-err2 / (spec.sigma * spec.sigma));
+  };
+  const double root_ori = angle_between(s.root_quat_w, ref_q);
+  track(kRootOrientation, root_ori * root_ori);
+  track(kRootPosition, (s.root_pos_w - ref_p).squaredNorm());
+  double pos2 = 0, ori2 = 0, lin2 = 0, ang2 = 0;
+  for (std::size_t i = 0; i < tracked_bodies_.size(); ++i) {
+    const int b = tracked_bodies_[i];
+    const auto rb = static_cast<std::size_t>(tracked_ref_index_[i]);
+    const Vector3d p(d->xpos + 3 * b);
+    const Quaterniond q(d->xquat[4 * b], d->xquat[4 * b + 1], d->xquat[4 * b + 2], d->xquat[4 * b + 3]);
+    const Vector3d local = s.root_quat_w.conjugate() * (p - s.root_pos_w);
+    const Vector3d ref_local = ref_q.conjugate() * (ref_bodies_.pos_w[f][rb] - ref_p);
+    pos2 += (local - ref_local).squaredNorm();
+    const double a = angle_between(s.root_quat_w.conjugate() * q, ref_q.conjugate() * ref_bodies_.quat_w[f][rb]);
+    ori2 += a * a;
+    mjtNum vel[6];
+    mj_objectVelocity(m, d, mjOBJ_BODY, b, vel, 0);  // [angular, linear] at the body's centre of mass, world frame
+    const Vector3d omega(vel[0], vel[1], vel[2]);
+    // the reference's velocities are of the body origin (xpos), not of its centre of mass (xipos)
+    const Vector3d v_origin = Vector3d(vel[3], vel[4], vel[5]) + omega.cross(p - Vector3d(d->xipos + 3 * b));
+    lin2 += (v_origin - ref_bodies_.lin_vel_w[f][rb]).squaredNorm();
+    ang2 += (omega - ref_bodies_.ang_vel_w[f][rb]).squaredNorm();
+  }
+  const double nb = static_cast<double>(tracked_bodies_.size());
+  track(kBodyPosition, pos2 / nb);
+  track(kBodyOrientation, ori2 / nb);
+  track(kBodyLinVel, lin2 / nb);
+  track(kBodyAngVel, ang2 / nb);
+
+  // contact terms, over the labels that ask for a contact
+  const auto gt = robot_.ground_truth();
+  const double dt = control::kDecimation * SimRobot::kTimestep_s;
+  int wanted = 0, made = 0;
+  double duration = 0;
+  for (std::size_t i = 0; i < control::kNumLabels; ++i) {
+    const bool in_contact = gt.contacts[i] != 0;
+    contact_time_s_[i] = in_contact ? contact_time_s_[i] + dt : 0.0;
+    if (!labels_[f][i]) {
+      missing_time_s_[i] = 0;
+      continue;
+    }
+    ++wanted;
+    made += in_contact;
+    duration += std::min(contact_time_s_[i], 0.5) / 0.5;
+    missing_time_s_[i] = in_contact ? 0.0 : missing_time_s_[i] + dt;
+    if (missing_time_s_[i] > options_.contact_window_s) out.termination = Termination::kContactMismatch;
+  }
+  if (wanted > 0) {
+    out.terms[kContactCorrect] = kRewardSpecs[kContactCorrect].weight * made / wanted;
+    out.terms[kContactDuration] = kRewardSpecs[kContactDuration].weight * duration / wanted;
+  }
+
+  // penalties
+  double rate = 0;
+  for (std::size_t j = 0; j < g1::kNumJoints; ++j) rate += (action[j] - previous_action_[j]) * (action[j] - previous_action_[j]);
+  out.terms[kActionRate] = kRewardSpecs[kActionRate].weight * rate;
+  double beyond = 0;
+  for (std::size_t j = 0; j < g1::kNumJoints; ++j) {
+    const auto& spec = g1::kJoints[j];
+    const double mid = 0.5 * (spec.lower_rad + spec.upper_rad);
+    const double half = 0.5 * (spec.upper_rad - spec.lower_rad) * options_.soft_limit_factor;
+    beyond += std::max(0.0, std::abs(s.q[static_cast<Eigen::Index>(j)] - mid) - half);
+  }
+  out.terms[kJointLimit] = kRewardSpecs[kJointLimit].weight * beyond;
+  int undesired = 0;
+  for (int c = 0; c < d->ncon; ++c) {
+    const mjContact& con = d->contact[c];
+    for (int g : {con.geom1, con.geom2}) {
+      const int b = m->geom_bodyid[g];
+      if (m->body_rootid[b] != m->body_rootid[tracked_bodies_[0]]) continue;  // not the robot
+      const char* name = mj_id2name(m, mjOBJ_BODY, b);
+      bool allowed = false;
+      for (const char* ok : kContactLinks) allowed = allowed || (name && std::string_view(name) == ok);
+      if (allowed) continue;
+      mjtNum force[6];
+      mj_contactForce(m, d, c, force);
+      if (std::abs(force[0]) > options_.undesired_contact_n) ++undesired;
+    }
+  }
+  out.terms[kUndesiredContacts] = kRewardSpecs[kUndesiredContacts].weight * undesired;
+  for (double t : out.terms) out.reward += t;
+
+  // terminations: fall (root height, tilt, end-effector height), then time-out
+  const Vector3d g_robot = s.root_quat_w.conjugate() * Vector3d(0, 0, -1);
+  const Vector3d g_ref = ref_q.conjugate() * Vector3d(0, 0, -1);
+  bool fell = std::abs(s.root_pos_w.z() - ref_p.z()) > options_.fall_height_error_m ||
+              (g_robot - g_ref).norm() > options_.fall_tilt;
+  for (std::size_t i : {std::size_t{5}, std::size_t{6}, std::size_t{11}, std::size_t{12}}) {  // ankles, wrists
+    const int b = tracked_bodies_[i];
+    fell = fell || std::abs(d->xpos[3 * b + 2] - ref_bodies_.pos_w[f][static_cast<std::size_t>(tracked_ref_index_[i])].z()) >
+                       options_.fall_height_error_m;
+  }
+  if (fell) {
+    out.termination = Termination::kFall;
+  } else if (out.termination == Termination::kNone && frame_ >= num_frames() - 1) {
+    out.termination = Termination::kTimeOut;
+  }
+
+  // observation for the new state
+  const msg::ReferenceFrame ref = reference_frame(frame_);
+  if (!control::build_observation(layout_, options_.ablation, s, ref, action_, observation_)) {
+    out.termination = Termination::kFall;  // a non-finite state: the simulation diverged
+  }
+  return out;
+}
+
+}  // namespace scenebot::sim

@@ -1,0 +1,108 @@
+// The training environment: reward terms at their maximum on the reference itself, terminations,
+// observation size, determinism, bad input.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "scenebot/robot/g1.hpp"
+#include "scenebot/sim/tracking_env.hpp"
+
+namespace {
+
+namespace g1 = scenebot::robot::g1;
+namespace ss = scenebot::sim;
+using scenebot::motion::RobotMotion;
+
+RobotMotion standing(int frames, double sway_m = 0.0) {
+  RobotMotion m;
+  m.fps = 50;
+  for (int f = 0; f < frames; ++f) {
+    scenebot::motion::JointVector q;
+    for (std::size_t j = 0; j < g1::kNumJoints; ++j) q[static_cast<Eigen::Index>(j)] = g1::kJoints[j].default_rad;
+    q[15] = 0.3 * std::sin(0.1 * f);  // a waving left shoulder
+    m.joint_pos.push_back(q);
+    m.root_pos_w.emplace_back(sway_m * std::sin(0.05 * f), 0.0, 0.7842);
+    m.root_quat_w.emplace_back(Eigen::Quaterniond::Identity());
+  }
+  return m;
+}
+
+}  // namespace
+
+TEST(TrackingEnv, TheReferenceItselfScoresEveryTrackingTermAtItsMaximum) {
+  ss::TrackingEnv env(g1::asset_path("g1_flat.xml"), standing(100, 0.05), {});
+  EXPECT_EQ(env.observation().size(), env.layout().dim());
+  for (int f : {1, 37, 98}) {  // inside the clip: central differences on both sides
+    const ss::StepResult r = env.score_reference(f);
+    for (int t = ss::kRootOrientation; t <= ss::kBodyAngVel; ++t) {
+      // velocities come from finite differences of the same reference: equal up to their error
+      EXPECT_NEAR(r.terms[static_cast<std::size_t>(t)], ss::kRewardSpecs[static_cast<std::size_t>(t)].weight, 1e-4)
+          << ss::reward_term_name(t) << " at frame " << f;
+    }
+    EXPECT_EQ(r.terms[ss::kJointLimit], 0.0);
+    EXPECT_EQ(r.terms[ss::kActionRate], 0.0);
+    EXPECT_EQ(r.terms[ss::kUndesiredContacts], 0.0);  // only the soles touch the floor
+    EXPECT_NE(r.termination, ss::Termination::kFall);
+  }
+}
+
+TEST(TrackingEnv, LeavingTheReferenceScoresLess) {
+  ss::TrackingEnv env(g1::asset_path("g1_flat.xml"), standing(100), {});
+  env.reset(10);
+  std::vector<float> fling(29, 0.0f);
+  for (int j : {15, 16, 18, 22, 23, 25}) fling[static_cast<std::size_t>(j)] = 4.0f;  // arms far off their reference
+  ss::StepResult r;
+  for (int k = 0; k < 10; ++k) r = env.step(fling);
+  std::printf("arms off the reference for 0.2 s: body position %.3f, body orientation %.3f (max 1.0)\n",
+              r.terms[ss::kBodyPosition], r.terms[ss::kBodyOrientation]);
+  EXPECT_LT(r.terms[ss::kBodyOrientation], 0.9);
+  EXPECT_LT(r.terms[ss::kBodyPosition], 0.99);
+  EXPECT_EQ(r.terms[ss::kActionRate], 0.0);  // the same action as the step before: no rate penalty
+}
+
+TEST(TrackingEnv, TrainingGainsAloneFallAndTheEpisodeEnds) {
+  // DESIGN.md: with the training gains the G1 is an inverted pendulum; zero actions must fall
+  ss::TrackingEnv env(g1::asset_path("g1_flat.xml"), standing(500), {});
+  env.reset(0);
+  const std::vector<float> zero(29, 0.0f);
+  int steps = 0;
+  ss::Termination end = ss::Termination::kNone;
+  double first_reward = 0;
+  while (end == ss::Termination::kNone && steps < 499) {
+    const ss::StepResult r = env.step(zero);
+    if (steps == 0) first_reward = r.reward;
+    end = r.termination;
+    ++steps;
+  }
+  std::printf("zero actions: %s after %d policy steps (%.2f s); first reward %.3f\n",
+              end == ss::Termination::kFall ? "fell" : "no fall", steps, steps / 50.0, first_reward);
+  EXPECT_EQ(end, ss::Termination::kFall);
+  EXPECT_GT(steps, 5);          // not at once: it starts on the reference
+  EXPECT_GT(first_reward, 4.0); // near the 5.0 tracking maximum at the start
+}
+
+TEST(TrackingEnv, SameActionsGiveTheSameRewards) {
+  ss::TrackingEnv a(g1::asset_path("g1_flat.xml"), standing(100), {});
+  ss::TrackingEnv b(g1::asset_path("g1_flat.xml"), standing(100), {});
+  std::vector<float> action(29, 0.0f);
+  for (int k = 0; k < 30; ++k) {
+    action[3] = 0.2f * std::sin(0.3f * k);
+    const auto ra = a.step(action), rb = b.step(action);
+    ASSERT_EQ(ra.reward, rb.reward) << "step " << k;
+  }
+}
+
+TEST(TrackingEnv, BadInputIsRefusedByName) {
+  RobotMotion slow = standing(50);
+  slow.fps = 30;
+  try {
+    ss::TrackingEnv env(g1::asset_path("g1_flat.xml"), slow, {});
+    FAIL() << "30 Hz accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("50 Hz"), std::string::npos) << e.what();
+  }
+  std::vector<std::array<std::uint8_t, 10>> labels(3);
+  EXPECT_THROW(ss::TrackingEnv(g1::asset_path("g1_flat.xml"), standing(50), labels), std::invalid_argument);
+  ss::TrackingEnv env(g1::asset_path("g1_flat.xml"), standing(50), {});
+  EXPECT_THROW(env.step(std::vector<float>(12, 0.0f)), std::invalid_argument);
+}
