@@ -11,3 +11,7 @@ target_link_libraries(scenebot-bench-retarget PRIVATE scenebot::trainer CLI11::C
 # Scene reconstruction time against clip duration, beside one forward-kinematics pass.
 add_executable(scenebot-bench-reconstruct reconstruct_speed.cpp)
 target_link_libraries(scenebot-bench-reconstruct PRIVATE scenebot::trainer CLI11::CLI11)
+
+# Training environment steps/s beside a bare mj_step loop; vector env on 1 and 2 threads.
+add_executable(scenebot-bench-env env_speed.cpp)
+target_link_libraries(scenebot-bench-env PRIVATE scenebot::sim CLI11::CLI11)

@@ -6,6 +6,7 @@
 
 #include "scenebot/robot/g1.hpp"
 #include "scenebot/sim/tracking_env.hpp"
+#include "scenebot/sim/vector_env.hpp"
 
 namespace {
 
@@ -105,4 +106,24 @@ TEST(TrackingEnv, BadInputIsRefusedByName) {
   EXPECT_THROW(ss::TrackingEnv(g1::asset_path("g1_flat.xml"), standing(50), labels), std::invalid_argument);
   ss::TrackingEnv env(g1::asset_path("g1_flat.xml"), standing(50), {});
   EXPECT_THROW(env.step(std::vector<float>(12, 0.0f)), std::invalid_argument);
+}
+
+TEST(VectorEnv, ResultsDoNotDependOnTheThreadCount) {
+  auto make = [](int i) {
+    return std::make_unique<ss::TrackingEnv>(g1::asset_path("g1_flat.xml"), standing(120, 0.01 * i), std::vector<std::array<std::uint8_t, 10>>{}, ss::EnvOptions{});
+  };
+  ss::VectorEnv one(4, make, 1), two(4, make, 2);
+  std::vector<float> actions(4 * 29, 0.0f);
+  int resets = 0;
+  for (int k = 0; k < 60; ++k) {
+    for (int e = 0; e < 4; ++e) actions[static_cast<std::size_t>(e * 29 + 3)] = 0.1f * std::sin(0.2f * (k + e));
+    const auto& ra = one.step(actions);
+    const auto& rb = two.step(actions);
+    for (int e = 0; e < 4; ++e) {
+      ASSERT_EQ(ra[static_cast<std::size_t>(e)].reward, rb[static_cast<std::size_t>(e)].reward) << "env " << e << " step " << k;
+      resets += ra[static_cast<std::size_t>(e)].termination != ss::Termination::kNone;
+    }
+  }
+  EXPECT_GT(resets, 0);  // the training gains alone fall within 60 steps: episodes ended and restarted
+  EXPECT_THROW(one.step(std::vector<float>(29, 0.0f)), std::invalid_argument);
 }
