@@ -14,6 +14,7 @@
 #include "scenebot/scene/scene.hpp"
 #include "scenebot/sim/motion_kinematics.hpp"
 #include "scenebot/sim/mujoco.hpp"
+#include "scenebot/sim/sim_robot.hpp"
 
 namespace {
 
@@ -352,4 +353,45 @@ TEST(SceneConfig, ShippedFileHoldsTheDefaultsAndBadKeysNameFileAndLine) {
   std::ofstream(tmpl) << "scene:\n  friction: lots\n";
   EXPECT_THROW(sc::load_scene_config(tmpl), std::exception);
   std::remove(tmpl);
+}
+
+// The simulator labels contacts the way the reconstruction does: a foot on a rebuilt box is on
+// terrain, a hand on the rebuilt carried box is on an object.
+TEST_F(Scene, SimulatorSeesTheReconstructedContacts) {
+  char tmpl[] = "/tmp/scenebot_scene_sim_XXXXXX";
+  const std::string root = mkdtemp(tmpl);
+  {
+    const RobotMotion motion = stand_on_platform(0.2);
+    const sc::Reconstruction r = sc::reconstruct(model_.get(), motion);
+    sc::export_scene(r, motion, root + "/platform", {});
+    scenebot::sim::SimRobot sim(root + "/platform");
+    scenebot::sim::set_qpos(sim.model(), sim.mutable_data(), motion, 50);
+    sim.mutable_data()->qpos[2] -= 0.002;  // 2 mm into the box top: in contact
+    sim.refresh();
+    const auto gt = sim.ground_truth();
+    EXPECT_EQ(gt.contacts[2 * sc::kLeftFoot + sc::kTerrain], 1);
+    EXPECT_EQ(gt.contacts[2 * sc::kRightFoot + sc::kTerrain], 1);
+    EXPECT_EQ(gt.contacts[2 * sc::kLeftFoot + sc::kObject], 0);
+  }
+  {
+    const RobotMotion motion = carry();
+    const sc::Reconstruction r = sc::reconstruct(model_.get(), motion);
+    ASSERT_TRUE(r.object.has_value());
+    sc::export_scene(r, motion, root + "/carry", {});
+    scenebot::sim::SimRobot sim(root + "/carry");
+    mjData* d = sim.mutable_data();
+    scenebot::sim::set_qpos(sim.model(), d, motion, 100);
+    const int adr = sim.model()->jnt_qposadr[mj_name2id(sim.model(), mjOBJ_JOINT, "object_joint")];
+    for (int k = 0; k < 3; ++k) d->qpos[adr + k] = r.object->pos_w[100][k];
+    d->qpos[adr + 3] = r.object->quat_w[100].w();
+    d->qpos[adr + 4] = r.object->quat_w[100].x();
+    d->qpos[adr + 5] = r.object->quat_w[100].y();
+    d->qpos[adr + 6] = r.object->quat_w[100].z();
+    sim.refresh();
+    const auto gt = sim.ground_truth();
+    EXPECT_EQ(gt.contacts[2 * sc::kLeftWrist + sc::kObject], 1);
+    EXPECT_EQ(gt.contacts[2 * sc::kRightWrist + sc::kObject], 1);
+    EXPECT_EQ(gt.contacts[2 * sc::kLeftWrist + sc::kTerrain], 0);
+  }
+  std::filesystem::remove_all(root);
 }
