@@ -15,3 +15,7 @@ target_link_libraries(scenebot-bench-reconstruct PRIVATE scenebot::trainer CLI11
 # Training environment steps/s beside a bare mj_step loop; vector env on 1 and 2 threads.
 add_executable(scenebot-bench-env env_speed.cpp)
 target_link_libraries(scenebot-bench-env PRIVATE scenebot::sim CLI11::CLI11)
+
+# Our LiDAR ray caster against mj_ray on the same rays.
+add_executable(scenebot-bench-raycast ray_caster_speed.cpp)
+target_link_libraries(scenebot-bench-raycast PRIVATE scenebot::sim CLI11::CLI11)

@@ -103,3 +103,4 @@ scenebot_gtest(render_test SOURCES sim/render_test.cpp LIBS scenebot::sim FILTER
 # --- controller interface ------------------------------------------------------------------------
 scenebot_gtest(observation_test SOURCES control/observation_test.cpp LIBS scenebot::common)
 scenebot_gtest(tracking_env_test SOURCES sim/tracking_env_test.cpp LIBS scenebot::sim)
+scenebot_gtest(ray_caster_test SOURCES sim/ray_caster_test.cpp LIBS scenebot::sim)
