@@ -3,13 +3,14 @@
 // rt/scenebot/health; subscribes rt/lowcmd, drops and counts commands with a bad CRC or a non-finite
 // value, and drives each motor with tau + kp (q* - q) + kd (dq* - dq) at every physics step.
 //
-// LiDAR (rt/scenebot/lidar, 10 Hz) is not published yet: the ray caster is a separate piece; it will
-// hook in where the loop below publishes the per-step samples (see "sensors at their own rates").
+// The head LiDAR (rt/scenebot/lidar, a Livox MID-360-like scan every 0.1 s of sim time, points in
+// the sensor frame with their time offsets) comes from our ray caster; the robot is not in it.
 #include <CLI/CLI.hpp>
 
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <csignal>
 #include <cstdio>
@@ -21,6 +22,9 @@
 
 #include "scenebot/core/config.hpp"
 #include "scenebot/robot/g1.hpp"
+#include "scenebot/sim/lidar.hpp"
+#include "scenebot/sim/mujoco.hpp"
+#include "scenebot/sim/ray_caster.hpp"
 #include "scenebot/sim/sim_robot.hpp"
 #include "scenebot/transport/topics.hpp"
 #include "scenebot/transport/transport.hpp"
@@ -57,6 +61,7 @@ struct Options {
   bool band = false;
   double band_release_s = 0;
   double seconds = 0;
+  bool lidar = true;
 };
 
 // Commands received on the vendor's thread, consumed one physics step each (lock-step mode). Bounded:
@@ -121,6 +126,14 @@ int run(const Options& o) {
                                                          st::Qos::sensor());
   // reliable: matches best-effort and reliable health monitors alike
   st::Publisher<scenebot::msg::Health> health(*participant, scenebot::topics::kHealth, st::Qos::command());
+  st::Publisher<scenebot::msg::PointCloud> lidar(*participant, scenebot::topics::kLidar, st::Qos::sensor());
+  const int lidar_site = o.lidar ? scenebot::sim::require_id(robot.model(), mjOBJ_SITE, "lidar") : -1;
+  std::optional<scenebot::sim::RayCaster> caster;
+  if (o.lidar) caster.emplace(robot.model(), scenebot::sim::require_id(robot.model(), mjOBJ_BODY, "pelvis"));
+  const scenebot::sim::LivoxPattern pattern;
+  const int lidar_every = static_cast<int>(std::lround(pattern.config().period_s / SimRobot::kTimestep_s));
+  scenebot::msg::PointCloud cloud;
+  cloud.frame_id = "lidar";
   // real time polls the newest commands once per step; lock-step takes every command as it arrives
   CommandQueue queue;
   std::optional<st::Subscriber<LowCmd>> low_cmd;
@@ -172,8 +185,19 @@ int run(const Options& o) {
     ++steps;
     if (steps % static_cast<std::uint64_t>(publish_every) == 0) publish_state();
     ground_truth.publish(robot.ground_truth());  // 200 Hz, DESIGN.md
-    // sensors at their own rates: the LiDAR scan (10 Hz, rt/scenebot/lidar) goes here once the ray
-    // caster exists (every 20 physics steps, points stamped with their offset in the scan)
+    // sensors at their own rates: a LiDAR scan every 0.1 s of sim time
+    if (caster && steps % static_cast<std::uint64_t>(lidar_every) == 0) {
+      const mjData* d = robot.data();
+      caster->update(d);
+      const auto points = pattern.scan(*caster, d->site_xpos + 3 * lidar_site, d->site_xmat + 9 * lidar_site, robot.time_s());
+      cloud.stamp_ns = static_cast<std::uint64_t>(std::llround(robot.time_s() * 1e9));
+      ++cloud.seq;
+      cloud.points.resize(points.size());
+      for (std::size_t i = 0; i < points.size(); ++i) {
+        cloud.points[i] = {points[i].x, points[i].y, points[i].z, points[i].intensity, points[i].offset_time_s};
+      }
+      lidar.publish(cloud);
+    }
     if (band_was_engaged && !robot.band_engaged()) {
       std::printf("scenebot-sim: elastic band released at %.3f s\n", robot.time_s());
       std::fflush(stdout);
@@ -271,6 +295,7 @@ int main(int argc, char** argv) {
   bool realtime = false;  // the default; the flag only documents it
   app.add_flag("--realtime", realtime, "real time: one physics step per 5 ms of wall clock (the default)")
       ->excludes(lockstep);
+  app.add_flag("!--no-lidar", o.lidar, "do not cast and publish the head LiDAR (rt/scenebot/lidar)");
   auto* band = app.add_flag("--band", o.band, "hold the pelvis up with the elastic band from the start");
   app.add_option("--band-release-s", o.band_release_s, "release the band at this sim time (0: only on SIGUSR1)")
       ->needs(band)

@@ -4,6 +4,8 @@
 // process's vendor) from the environment; CMake registers one ctest entry per vendor pair.
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
+
 #include <regex.h>
 #include <unistd.h>
 
@@ -583,3 +585,62 @@ TEST(SimServiceWire, LockstepAdvancesOneStepPerCommand) {
 }
 
 }  // namespace
+
+// The head LiDAR over DDS: a scan every 0.1 s of sim time, ~20,000 rays of which the floor returns
+// the downward share, points in the sensor frame (the floor ~1.24 m below the head), time offsets
+// inside the scan period, and no return from the robot itself.
+TEST(SimServiceWire, LidarScansArriveAtTenHz) {
+  const std::string sim_dds = env_or("SCENEBOT_TEST_SIM_DDS", "cyclonedds");
+  Process sim({sim_exe(), "--dds", sim_dds, "--domain", std::to_string(test_domain()), "--band", "--seconds", "6"});
+  ASSERT_TRUE(sim.wait_for_output("scenebot-sim: running", 20s)) << sim.output();
+  auto peer = peer_participant();
+  std::mutex mutex;
+  std::vector<scenebot::msg::PointCloud> clouds;
+  st::Subscriber<scenebot::msg::PointCloud> sub(*peer, scenebot::topics::kLidar, st::Qos::sensor(),
+                                                [&](const scenebot::msg::PointCloud& c) {
+                                                  std::lock_guard lock(mutex);
+                                                  clouds.push_back(c);
+                                                });
+  ASSERT_TRUE(sub.wait_for_publishers(1, 10s));
+  const auto t0 = std::chrono::steady_clock::now();
+  std::this_thread::sleep_for(2s);
+  std::lock_guard lock(mutex);
+  const double window_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_GE(clouds.size(), 10u) << sim.output();
+  const auto& last = clouds.back();
+  std::printf("lidar: %zu scans in %.1f s, last scan %zu points, seq %llu\n", clouds.size(), window_s,
+              last.points.size(), static_cast<unsigned long long>(last.seq));
+  EXPECT_GT(static_cast<double>(clouds.size()) / window_s, 7.0);  // 10 Hz of sim time in real time
+  EXPECT_GT(last.points.size(), 5000u);
+  EXPECT_LT(last.points.size(), 20001u);
+  // Only the floor is in this scene and the robot is excluded, so whatever pose the limp robot's
+  // head has, every return lies on one plane (a least-squares fit) at the head's height above it.
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& p : last.points) {
+    ASSERT_GE(p.offset_time_s, 0.0f);
+    ASSERT_LT(p.offset_time_s, 0.1f);
+    const double range = std::sqrt(double(p.x) * p.x + double(p.y) * p.y + double(p.z) * p.z);
+    ASSERT_GT(range, 0.1);
+    ASSERT_LT(range, 40.0);
+    mean += Eigen::Vector3d(p.x, p.y, p.z);
+  }
+  mean /= static_cast<double>(last.points.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& p : last.points) {
+    const Eigen::Vector3d d = Eigen::Vector3d(p.x, p.y, p.z) - mean;
+    cov += d * d.transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  const Eigen::Vector3d normal = eig.eigenvectors().col(0);  // smallest spread: the plane's normal
+  const double height = std::abs(normal.dot(mean));         // the sensor's distance to that plane
+  double rms = 0;
+  for (const auto& p : last.points) rms += std::pow(normal.dot(Eigen::Vector3d(p.x, p.y, p.z) - mean), 2);
+  rms = std::sqrt(rms / static_cast<double>(last.points.size()));
+  std::printf("lidar: returns on one plane within %.2f mm rms, %.3f m below the sensor\n", rms * 1000, height);
+  EXPECT_LT(rms, 0.005);  // float32 points over up to 40 m
+  EXPECT_GT(height, 0.3);
+  EXPECT_LT(height, 1.6);
+  for (std::size_t i = 1; i < clouds.size(); ++i) {
+    EXPECT_EQ(clouds[i].stamp_ns - clouds[i - 1].stamp_ns, 100'000'000ull * (clouds[i].seq - clouds[i - 1].seq));
+  }
+}
