@@ -8,29 +8,15 @@
 #include <vector>
 
 #include "file_io.hpp"
+#include "zip_archive.hpp"
 #include "scenebot/motion/formats.hpp"
 
 namespace scenebot::motion {
 
 namespace {
 
-// Larger entries are refused before allocating: a zip header can claim any size.
-constexpr zip_uint64_t kMaxEntryBytes = zip_uint64_t{1} << 31;
-
-struct ZipDiscard {
-  void operator()(zip_t* z) const { zip_discard(z); }
-};
-struct ZipFileClose {
-  void operator()(zip_file_t* f) const { zip_fclose(f); }
-};
-
-std::string zip_error_text(int code) {
-  zip_error_t err;
-  zip_error_init_with_code(&err, code);
-  std::string text = zip_error_strerror(&err);
-  zip_error_fini(&err);
-  return text;
-}
+using detail::ZipDiscard;
+using detail::zip_error_text;
 
 bool ends_with(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
@@ -59,23 +45,7 @@ std::map<std::string, NpyArray> read_npz(const std::string& path) {
     if (ends_with(name, "/")) continue;  // directory entries hold nothing
     const std::string source = path + ":" + name;
     if (!ends_with(name, ".npy")) throw FormatError(source + ": byte 0: entry is not a .npy array");
-    if (st.size > kMaxEntryBytes)
-      throw FormatError(source + ": byte 0: entry of " + std::to_string(st.size) + " bytes is too large");
-
-    std::vector<std::uint8_t> bytes(static_cast<std::size_t>(st.size));
-    std::unique_ptr<zip_file_t, ZipFileClose> file(zip_fopen_index(zip.get(), index, 0));
-    if (!file) throw FormatError(source + ": byte 0: cannot open entry: " + zip_strerror(zip.get()));
-    std::size_t got = 0;
-    while (got < bytes.size()) {
-      const zip_int64_t n = zip_fread(file.get(), bytes.data() + got, bytes.size() - got);
-      if (n < 0) throw FormatError(source + ": byte " + std::to_string(got) + ": " + zip_file_strerror(file.get()));
-      if (n == 0) break;
-      got += static_cast<std::size_t>(n);
-    }
-    if (got != bytes.size()) {
-      throw FormatError(source + ": byte " + std::to_string(got) + ": entry ends before its " +
-                        std::to_string(bytes.size()) + " bytes");
-    }
+    const std::vector<std::uint8_t> bytes = detail::read_zip_entry(zip.get(), index, st.size, source);
     const std::string key = name.substr(0, name.size() - 4);
     if (arrays.count(key) != 0) throw FormatError(source + ": byte 0: duplicate array '" + key + "'");
     arrays.emplace(key, parse_npy(bytes.data(), bytes.size(), source));

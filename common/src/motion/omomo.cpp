@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "file_io.hpp"
+#include "zip_archive.hpp"
 #include "scenebot/motion/formats.hpp"
 
 namespace scenebot::motion {
@@ -20,36 +21,15 @@ namespace {
 
 constexpr std::size_t kColumns = 591;
 constexpr std::size_t kJointCol = 162, kObjectPosCol = 318, kObjectQuatCol = 321;  // quaternion x y z w
-constexpr zip_uint64_t kMaxEntryBytes = zip_uint64_t{1} << 31;
-
-struct ZipDiscard {
-  void operator()(zip_t* z) const { zip_discard(z); }
-};
-struct ZipFileClose {
-  void operator()(zip_file_t* f) const { zip_fclose(f); }
-};
+using detail::ZipDiscard;
 
 std::vector<std::uint8_t> read_entry(zip_t* zip, const std::string& name, const std::string& path) {
-  const std::string source = path + ":" + name;
   zip_stat_t st;
   zip_stat_init(&st);
-  if (zip_stat(zip, name.c_str(), 0, &st) != 0 || (st.valid & ZIP_STAT_SIZE) == 0) {
+  if (zip_stat(zip, name.c_str(), 0, &st) != 0 || (st.valid & ZIP_STAT_SIZE) == 0 || (st.valid & ZIP_STAT_INDEX) == 0) {
     throw FormatError(path + ": no entry '" + name + "'");
   }
-  if (st.size > kMaxEntryBytes)
-    throw FormatError(source + ": byte 0: entry of " + std::to_string(st.size) + " bytes is too large");
-  std::vector<std::uint8_t> bytes(static_cast<std::size_t>(st.size));
-  std::unique_ptr<zip_file_t, ZipFileClose> file(zip_fopen(zip, name.c_str(), 0));
-  if (!file) throw FormatError(source + ": byte 0: cannot open entry: " + zip_strerror(zip));
-  std::size_t got = 0;
-  while (got < bytes.size()) {
-    const zip_int64_t n = zip_fread(file.get(), bytes.data() + got, bytes.size() - got);
-    if (n < 0) throw FormatError(source + ": byte " + std::to_string(got) + ": " + zip_file_strerror(file.get()));
-    if (n == 0) break;
-    got += static_cast<std::size_t>(n);
-  }
-  if (got != bytes.size()) throw FormatError(source + ": byte " + std::to_string(got) + ": entry ends early");
-  return bytes;
+  return detail::read_zip_entry(zip, st.index, st.size, path + ":" + name);
 }
 
 // --- the pickle of one tensor ------------------------------------------------------------------
