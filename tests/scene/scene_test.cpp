@@ -14,6 +14,7 @@
 #include "scenebot/scene/scene.hpp"
 #include "scenebot/sim/motion_kinematics.hpp"
 #include "scenebot/sim/mujoco.hpp"
+#include "scenebot/sim/object_assist.hpp"
 #include "scenebot/sim/sim_robot.hpp"
 
 namespace {
@@ -394,4 +395,61 @@ TEST_F(Scene, SimulatorSeesTheReconstructedContacts) {
     EXPECT_EQ(gt.contacts[2 * sc::kLeftWrist + sc::kTerrain], 0);
   }
   std::filesystem::remove_all(root);
+}
+
+// The magic force holds a rebuilt object on its trajectory until both hands hold it.
+TEST_F(Scene, MagicForceTracksTheObjectUntilItIsGrasped) {
+  const RobotMotion motion = carry();
+  const sc::Reconstruction r = sc::reconstruct(model_.get(), motion);
+  ASSERT_TRUE(r.object.has_value());
+  char tmpl[] = "/tmp/scenebot_magic_XXXXXX";
+  const std::string dir = mkdtemp(tmpl);
+  sc::export_scene(r, motion, dir, {});
+  scenebot::sim::SimRobotOptions options;
+  options.band.enabled = true;
+  {
+    scenebot::sim::SimRobot sim(dir);  // no band: it would pull the moved robot back to its anchor
+    const int object = mj_name2id(sim.model(), mjOBJ_BODY, "object");
+    scenebot::sim::ObjectAssist assist(sim.model(), object,
+                                       scenebot::sim::ObjectTrajectory::read_csv(dir + "/object_trajectory.csv"));
+    sim.mutable_data()->qpos[0] -= 3.0;  // the (limp) robot lies well away: nobody touches the object
+    sim.refresh();
+    double worst = 0;
+    for (int k = 0; k < 800; ++k) {  // 4 s: the whole carry path
+      const auto gt = sim.ground_truth();
+      assist.apply(sim.model(), sim.mutable_data(), sim.time_s(), gt.contacts[1], gt.contacts[3], 0.005);
+      sim.step();
+      if (k > 20) worst = std::max(worst, assist.position_error(sim.data(), sim.time_s()));
+    }
+    std::printf("magic force: object within %.2f mm of its trajectory over 4 s\n", worst * 1000);
+    EXPECT_LT(worst, 0.01);
+    EXPECT_FALSE(assist.released());
+  }
+  {
+    // hands on the box (frame 100 of the carry): released after 0.1 s, and the wrench is gone
+    scenebot::sim::SimRobot sim(dir, options);
+    mjData* d = sim.mutable_data();
+    scenebot::sim::set_qpos(sim.model(), d, motion, 100);
+    const int adr = sim.model()->jnt_qposadr[mj_name2id(sim.model(), mjOBJ_JOINT, "object_joint")];
+    for (int k = 0; k < 3; ++k) d->qpos[adr + k] = r.object->pos_w[100][k];
+    d->qpos[adr + 3] = r.object->quat_w[100].w();
+    d->qpos[adr + 4] = r.object->quat_w[100].x();
+    d->qpos[adr + 5] = r.object->quat_w[100].y();
+    d->qpos[adr + 6] = r.object->quat_w[100].z();
+    sim.refresh();
+    const int object = mj_name2id(sim.model(), mjOBJ_BODY, "object");
+    scenebot::sim::ObjectAssist assist(sim.model(), object,
+                                       scenebot::sim::ObjectTrajectory::read_csv(dir + "/object_trajectory.csv"));
+    const auto gt = sim.ground_truth();
+    ASSERT_TRUE(gt.contacts[1] && gt.contacts[3]);
+    int steps = 0;
+    while (!assist.released() && steps < 100) {
+      assist.apply(sim.model(), d, 2.0, gt.contacts[1], gt.contacts[3], 0.005);
+      ++steps;
+    }
+    EXPECT_TRUE(assist.released());
+    EXPECT_EQ(steps, 20);  // 0.1 s of a firm two-hand hold
+    for (int k = 0; k < 6; ++k) EXPECT_EQ(d->xfrc_applied[6 * object + k], 0.0);
+  }
+  std::filesystem::remove_all(dir);
 }
