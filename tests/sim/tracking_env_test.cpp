@@ -6,7 +6,10 @@
 
 #include "scenebot/robot/g1.hpp"
 #include "scenebot/sim/tracking_env.hpp"
+#include "scenebot/sim/start_sampler.hpp"
 #include "scenebot/sim/vector_env.hpp"
+
+#include <numeric>
 
 namespace {
 
@@ -126,4 +129,29 @@ TEST(VectorEnv, ResultsDoNotDependOnTheThreadCount) {
   }
   EXPECT_GT(resets, 0);  // the training gains alone fall within 60 steps: episodes ended and restarted
   EXPECT_THROW(one.step(std::vector<float>(29, 0.0f)), std::invalid_argument);
+}
+
+TEST(StartSampler, StartsWhereThePolicyFails) {
+  ss::StartSampler sampler(1000, 7);  // 20 bins of 50 frames
+  for (double p : sampler.probabilities()) EXPECT_NEAR(p, 0.05, 1e-12);  // uniform before any report
+  // episodes fail only around frame 700 (bin 14); everywhere else they time out
+  for (int round = 0; round < 5; ++round) {
+    for (int k = 0; k < 200; ++k) {
+      const int start = sampler.sample();
+      const bool hard = start < 700 && start > 500;
+      sampler.report(start, hard ? 700 : 999, hard);
+    }
+    sampler.update();
+  }
+  const auto& p = sampler.probabilities();
+  EXPECT_NEAR(std::accumulate(p.begin(), p.end(), 0.0), 1.0, 1e-9);
+  EXPECT_GT(p[14], 0.3);                   // the failing bin dominates
+  EXPECT_GT(p[13], p[12]);                 // bins just before a failure share its blame
+  EXPECT_NEAR(p[2], 0.1 / 20, 1e-9);       // the rest keep the uniform floor
+  int in_hard = 0;
+  for (int k = 0; k < 1000; ++k) in_hard += sampler.bin_of(sampler.sample()) >= 11;
+  EXPECT_GT(in_hard, 600);
+  ss::StartSampler a(1000, 42), b(1000, 42);
+  for (int k = 0; k < 50; ++k) ASSERT_EQ(a.sample(), b.sample());  // deterministic for a seed
+  EXPECT_THROW(ss::StartSampler(0, 1), std::invalid_argument);
 }
