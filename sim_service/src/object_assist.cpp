@@ -44,6 +44,21 @@ int ObjectAssist::frame_at(double t_s) const {
   return std::clamp(static_cast<int>(std::lround(t_s * traj_.fps)), 0, static_cast<int>(traj_.pos_w.size()) - 1);
 }
 
+void ObjectAssist::place(const mjModel* m, mjData* d, double t_s) {
+  const int jnt = m->body_jntadr[body_];
+  if (jnt < 0 || m->jnt_type[jnt] != mjJNT_FREE) throw std::invalid_argument("ObjectAssist: the object has no free joint");
+  const auto f = static_cast<std::size_t>(frame_at(t_s));
+  double* q = d->qpos + m->jnt_qposadr[jnt];
+  for (int k = 0; k < 3; ++k) q[k] = traj_.pos_w[f][k];
+  q[3] = traj_.quat_w[f].w();
+  q[4] = traj_.quat_w[f].x();
+  q[5] = traj_.quat_w[f].y();
+  q[6] = traj_.quat_w[f].z();
+  for (int k = 0; k < 6; ++k) d->qvel[m->jnt_dofadr[jnt] + k] = 0;
+  released_ = false;
+  held_s_ = 0;
+}
+
 double ObjectAssist::position_error(const mjData* d, double t_s) const {
   return (Eigen::Vector3d(d->xpos + 3 * body_) - traj_.pos_w[static_cast<std::size_t>(frame_at(t_s))]).norm();
 }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <stdexcept>
 
 #include "scenebot/robot/crc.hpp"
@@ -74,7 +75,35 @@ TrackingEnv::TrackingEnv(const std::string& scene, motion::RobotMotion reference
   observation_.assign(layout_.dim(), 0.0f);
   action_.assign(g1::kNumJoints, 0.0f);
   previous_action_.assign(g1::kNumJoints, 0.0f);
+  const int object = mj_name2id(m, mjOBJ_BODY, "object");
+  const std::filesystem::path trajectory = std::filesystem::path(robot_.scene_path()).parent_path() / "object_trajectory.csv";
+  if (object > 0 && std::filesystem::exists(trajectory)) {
+    assist_.emplace(m, object, ObjectTrajectory::read_csv(trajectory.string()));
+  }
+  const DomainRandomization& dr = options_.randomization;
+  rng_.seed(dr.seed);
+  if (dr.enabled) {
+    mjModel* mm = robot_.mutable_model();
+    std::uniform_real_distribution<double> friction(dr.friction_scale[0], dr.friction_scale[1]);
+    std::uniform_real_distribution<double> mass(dr.mass_scale[0], dr.mass_scale[1]);
+    std::uniform_real_distribution<double> com(-dr.torso_com_offset_m, dr.torso_com_offset_m);
+    const double f = friction(rng_);
+    for (int g = 0; g < mm->ngeom; ++g) mm->geom_friction[3 * g] *= f;
+    const int root = mm->body_rootid[tracked_bodies_[0]];
+    for (int b = 1; b < mm->nbody; ++b) {
+      if (mm->body_rootid[b] != root) continue;
+      const double k = mass(rng_);
+      mm->body_mass[b] *= k;
+      for (int i = 0; i < 3; ++i) mm->body_inertia[3 * b + i] *= k;
+    }
+    for (int i = 0; i < 3; ++i) mm->body_ipos[3 * tracked_bodies_[0] + i] += com(rng_);  // torso
+    mj_setConst(mm, robot_.mutable_data());
+  }
   reset(0);
+}
+
+double TrackingEnv::floor_friction() const {
+  return robot_.model()->geom_friction[0];
 }
 
 void TrackingEnv::set_state_from_reference(int frame) {
@@ -90,6 +119,7 @@ void TrackingEnv::set_state_from_reference(int frame) {
     d->qvel[3 + k] = w[k];
   }
   for (std::size_t j = 0; j < g1::kNumJoints; ++j) d->qvel[m->jnt_dofadr[j + 1]] = ref_bodies_.joint_vel[f][static_cast<Eigen::Index>(j)];
+  if (assist_) assist_->place(m, d, frame / reference_.fps);  // the object starts on its reference too
   robot_.refresh();
 }
 
@@ -100,13 +130,35 @@ void TrackingEnv::reset(int frame) {
   std::fill(action_.begin(), action_.end(), 0.0f);
   contact_time_s_ = {};
   missing_time_s_ = {};
+  const DomainRandomization& dr = options_.randomization;
+  pending_actions_.clear();
+  if (dr.enabled) {
+    std::uniform_real_distribution<double> interval(dr.push_interval_s[0], dr.push_interval_s[1]);
+    next_push_s_ = robot_.time_s() + interval(rng_);
+    action_delay_ = std::uniform_int_distribution<int>(0, dr.max_action_delay_steps)(rng_);
+  }
   evaluate(action_);
 }
 
 StepResult TrackingEnv::step(std::span<const float> action) {
   if (action.size() != g1::kNumJoints) throw std::invalid_argument("step: the action has " + std::to_string(action.size()) + " values, not 29");
   previous_action_ = action_;
-  std::copy(action.begin(), action.end(), action_.begin());
+  // an action delay of k policy steps: the robot acts on the action of k steps ago
+  pending_actions_.emplace_back(action.begin(), action.end());
+  if (static_cast<int>(pending_actions_.size()) > action_delay_) {
+    std::copy(pending_actions_.front().begin(), pending_actions_.front().end(), action_.begin());
+    pending_actions_.erase(pending_actions_.begin());
+  }
+  const DomainRandomization& dr = options_.randomization;
+  if (dr.enabled && robot_.time_s() >= next_push_s_) {
+    std::uniform_real_distribution<double> angle(0.0, 2.0 * M_PI), speed(0.0, dr.push_speed_m_s);
+    std::uniform_real_distribution<double> interval(dr.push_interval_s[0], dr.push_interval_s[1]);
+    const double a = angle(rng_), v = speed(rng_);
+    robot_.mutable_data()->qvel[0] += v * std::cos(a);
+    robot_.mutable_data()->qvel[1] += v * std::sin(a);
+    next_push_s_ = robot_.time_s() + interval(rng_);
+    ++pushes_;
+  }
   unitree_hg::msg::LowCmd cmd;
   cmd.mode_machine = g1::kModeMachine29Dof;
   for (std::size_t j = 0; j < g1::kNumJoints; ++j) {
@@ -118,7 +170,16 @@ StepResult TrackingEnv::step(std::span<const float> action) {
   }
   robot::seal(cmd);
   robot_.apply(cmd);
-  for (int k = 0; k < control::kDecimation; ++k) robot_.step();
+  for (int k = 0; k < control::kDecimation; ++k) {
+    if (assist_) {
+      const auto gt = robot_.ground_truth();
+      // the trajectory runs on the reference's clock (episodes restart anywhere in the clip)
+      const double t_ref = (frame_ + static_cast<double>(k) / control::kDecimation) / reference_.fps;
+      assist_->apply(robot_.model(), robot_.mutable_data(), t_ref, gt.contacts[1] != 0, gt.contacts[3] != 0,
+                     SimRobot::kTimestep_s);
+    }
+    robot_.step();
+  }
   frame_ = std::min(frame_ + 1, num_frames() - 1);
   return evaluate(action_);
 }

@@ -16,6 +16,7 @@
 #include "scenebot/sim/mujoco.hpp"
 #include "scenebot/sim/object_assist.hpp"
 #include "scenebot/sim/sim_robot.hpp"
+#include "scenebot/sim/tracking_env.hpp"
 
 namespace {
 
@@ -451,5 +452,26 @@ TEST_F(Scene, MagicForceTracksTheObjectUntilItIsGrasped) {
     EXPECT_EQ(steps, 20);  // 0.1 s of a firm two-hand hold
     for (int k = 0; k < 6; ++k) EXPECT_EQ(d->xfrc_applied[6 * object + k], 0.0);
   }
+  std::filesystem::remove_all(dir);
+}
+
+// The training environment on a reconstructed carry scene: the magic force is on, and the
+// reconstruction's labels drive the contact terms.
+TEST_F(Scene, TrainingEnvironmentRunsOnAReconstructedScene) {
+  const RobotMotion motion = carry();
+  const sc::Reconstruction r = sc::reconstruct(model_.get(), motion);
+  ASSERT_TRUE(r.object.has_value());
+  char tmpl[] = "/tmp/scenebot_env_scene_XXXXXX";
+  const std::string dir = mkdtemp(tmpl);
+  sc::export_scene(r, motion, dir, {});
+  std::vector<std::array<std::uint8_t, 10>> labels(r.labels.begin(), r.labels.end());
+  scenebot::sim::TrackingEnv env(dir, motion, labels);
+  ASSERT_NE(env.object_assist(), nullptr);
+  const scenebot::sim::StepResult on_ref = env.score_reference(100);  // hands on the box, labelled object
+  EXPECT_NEAR(on_ref.terms[scenebot::sim::kContactCorrect], scenebot::sim::kRewardSpecs[scenebot::sim::kContactCorrect].weight, 1e-9);
+  env.reset(0);
+  const std::vector<float> zero(29, 0.0f);
+  for (int k = 0; k < 10; ++k) env.step(zero);
+  EXPECT_LT(env.object_assist()->position_error(env.robot().data(), env.frame() / 50.0), 0.02);
   std::filesystem::remove_all(dir);
 }

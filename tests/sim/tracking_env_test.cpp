@@ -155,3 +155,28 @@ TEST(StartSampler, StartsWhereThePolicyFails) {
   for (int k = 0; k < 50; ++k) ASSERT_EQ(a.sample(), b.sample());  // deterministic for a seed
   EXPECT_THROW(ss::StartSampler(0, 1), std::invalid_argument);
 }
+
+TEST(TrackingEnv, DomainRandomizationIsDrawnFromItsRangesAndSeed) {
+  ss::EnvOptions options;
+  options.randomization.enabled = true;
+  options.randomization.push_interval_s = {0.2, 0.4};
+  std::vector<double> frictions;
+  for (std::uint64_t seed : {1u, 2u, 3u, 4u}) {
+    options.randomization.seed = seed;
+    ss::TrackingEnv env(g1::asset_path("g1_flat.xml"), standing(200), {}, options);
+    frictions.push_back(env.floor_friction());
+    EXPECT_GE(env.floor_friction(), 0.6 * 1.0 - 1e-12);  // the floor's friction is 1.0 before scaling
+    EXPECT_LE(env.floor_friction(), 1.2 * 1.0 + 1e-12);
+    EXPECT_GE(env.action_delay(), 0);
+    EXPECT_LE(env.action_delay(), 1);
+    const std::vector<float> zero(29, 0.0f);
+    for (int k = 0; k < 50; ++k) env.step(zero);  // 1 s: pushes every 0.2-0.4 s
+    EXPECT_GE(env.pushes(), 2) << "seed " << seed;
+  }
+  EXPECT_NE(frictions[0], frictions[1]);  // seeds differ
+  options.randomization.seed = 9;
+  ss::TrackingEnv a(g1::asset_path("g1_flat.xml"), standing(200), {}, options);
+  ss::TrackingEnv b(g1::asset_path("g1_flat.xml"), standing(200), {}, options);
+  const std::vector<float> zero(29, 0.0f);
+  for (int k = 0; k < 40; ++k) ASSERT_EQ(a.step(zero).reward, b.step(zero).reward) << "step " << k;
+}

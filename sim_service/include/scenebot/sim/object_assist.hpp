@@ -41,6 +41,11 @@ class ObjectAssist final {
   /// `left_hand_on`, `right_hand_on`: the key-link object contacts of the last step.
   void apply(const mjModel* model, mjData* data, double t_s, bool left_hand_on, bool right_hand_on, double dt_s);
   bool released() const { return released_; }
+  const ObjectTrajectory& trajectory() const { return traj_; }
+  int body() const { return body_; }
+  /// Puts the object on its trajectory at `t_s`, at rest (reference-state initialisation), and
+  /// re-arms the force. The caller runs mj_forward (or SimRobot::refresh) after.
+  void place(const mjModel* model, mjData* data, double t_s);
   /// Distance of the object from its trajectory at `t_s` (m).
   double position_error(const mjData* data, double t_s) const;
 

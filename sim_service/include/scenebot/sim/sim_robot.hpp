@@ -118,6 +118,8 @@ class SimRobot final {
   int instability_resets() const { return data_->warning[mjWARN_BADQACC].number; }
   const std::string& scene_path() const { return scene_path_; }
   const mjModel* model() const { return model_.get(); }
+  /// Mutable model for domain randomization (friction, masses, centres of mass); call refresh() after.
+  mjModel* mutable_model() { return model_.get(); }
   const mjData* data() const { return data_.get(); }
   /// Mutable access for tests and tools (e.g. to set a start pose; call refresh() after).
   mjData* mutable_data() { return data_.get(); }

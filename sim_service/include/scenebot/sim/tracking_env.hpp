@@ -4,11 +4,15 @@
 // observations from scenebot::control's table, PD at every 0.005 s physics step (4 per action),
 // the reward terms of the paper's Table 2 (each logged), and its terminations.
 //
-// Not yet here (issue #5): the magic force on objects, domain randomization, adaptive start
-// sampling, the vector of environments on a thread pool, LiDAR.
+// A reconstructed scene with an object (a body "object" and object_trajectory.csv beside
+// scene.xml) gets the magic force (ObjectAssist) at every physics step until the hands hold it.
+// Domain randomization is drawn from EnvOptions::randomization; adaptive start sampling is
+// StartSampler's; VectorEnv steps many of these on threads.
 
 #include <array>
 #include <cstdint>
+#include <optional>
+#include <random>
 #include <span>
 #include <string>
 #include <string_view>
@@ -16,6 +20,7 @@
 
 #include "scenebot/control/observation.hpp"
 #include "scenebot/motion/motion.hpp"
+#include "scenebot/sim/object_assist.hpp"
 #include "scenebot/sim/sim_robot.hpp"
 
 namespace scenebot::sim {
@@ -38,7 +43,21 @@ inline constexpr std::array<RewardSpec, kNumRewardTerms> kRewardSpecs{{
 
 enum class Termination { kNone, kFall, kContactMismatch, kTimeOut };
 
+/// Domain randomization, drawn per environment at construction (physics) and per episode (pushes,
+/// delay) from `seed`. Ranges are [min, max].
+struct DomainRandomization {
+  bool enabled = false;
+  std::uint64_t seed = 1;
+  std::array<double, 2> friction_scale{0.6, 1.2};    ///< every geom's sliding friction
+  std::array<double, 2> mass_scale{0.9, 1.1};        ///< every robot body's mass
+  double torso_com_offset_m = 0.025;                 ///< each axis, uniform in +-
+  std::array<double, 2> push_interval_s{1.0, 3.0};   ///< time between pushes
+  double push_speed_m_s = 0.5;                       ///< horizontal root velocity change, up to
+  int max_action_delay_steps = 1;                    ///< policy steps an action waits, 0..max
+};
+
 struct EnvOptions {
+  DomainRandomization randomization{};
   control::Ablation ablation{};
   double fall_height_error_m = 0.25;   ///< BeyondMimic's root / key-link height error
   double fall_tilt = 0.8;              ///< |projected gravity - reference's|
@@ -74,6 +93,12 @@ class TrackingEnv final {
   int frame() const { return frame_; }
   int num_frames() const { return reference_.num_frames(); }
   const SimRobot& robot() const { return robot_; }
+  /// The floor's sliding friction after randomization (for checks and logs).
+  double floor_friction() const;
+  int pushes() const { return pushes_; }
+  /// The magic force, when the scene has an object.
+  const ObjectAssist* object_assist() const { return assist_ ? &*assist_ : nullptr; }
+  int action_delay() const { return action_delay_; }
   /// Per-joint action scale, 0.25 * tau_max / kp (BeyondMimic).
   static double action_scale(std::size_t joint);
 
@@ -94,6 +119,13 @@ class TrackingEnv final {
   std::vector<float> observation_, action_, previous_action_;
   std::array<double, control::kNumLabels> contact_time_s_{};
   std::array<double, control::kNumLabels> missing_time_s_{};
+  // domain randomization
+  std::mt19937_64 rng_;
+  double next_push_s_ = 0;
+  int action_delay_ = 0;
+  int pushes_ = 0;
+  std::optional<ObjectAssist> assist_;
+  std::vector<std::vector<float>> pending_actions_;
 };
 
 }  // namespace scenebot::sim
