@@ -19,3 +19,7 @@ target_link_libraries(scenebot-bench-env PRIVATE scenebot::sim CLI11::CLI11)
 # Our LiDAR ray caster against mj_ray on the same rays.
 add_executable(scenebot-bench-raycast ray_caster_speed.cpp)
 target_link_libraries(scenebot-bench-raycast PRIVATE scenebot::sim CLI11::CLI11)
+
+# Terrain as static boxes vs a heightfield vs a plain floor (MuJoCo steps/s, same run).
+add_executable(scenebot-bench-terrain terrain_speed.cpp)
+target_link_libraries(scenebot-bench-terrain PRIVATE scenebot::sim)
