@@ -62,6 +62,7 @@ struct Options {
   double band_release_s = 0;
   double seconds = 0;
   bool lidar = true;
+  bool imu_noise = false;
 };
 
 // Commands received on the vendor's thread, consumed one physics step each (lock-step mode). Bounded:
@@ -117,6 +118,7 @@ int run(const Options& o) {
   scenebot::sim::SimRobotOptions sim_options;
   sim_options.band.enabled = o.band;
   sim_options.band.release_after_s = o.band_release_s;
+  if (o.imu_noise) sim_options.imu = scenebot::sim::ImuNoise::typical();
   SimRobot robot(o.scene, sim_options);
 
   auto participant = st::Participant::create(transport);
@@ -295,6 +297,7 @@ int main(int argc, char** argv) {
   bool realtime = false;  // the default; the flag only documents it
   app.add_flag("--realtime", realtime, "real time: one physics step per 5 ms of wall clock (the default)")
       ->excludes(lockstep);
+  app.add_flag("--imu-noise", o.imu_noise, "add a MEMS-like bias and white noise to both IMUs (truth otherwise)");
   app.add_flag("!--no-lidar", o.lidar, "do not cast and publish the head LiDAR (rt/scenebot/lidar)");
   auto* band = app.add_flag("--band", o.band, "hold the pelvis up with the elastic band from the start");
   app.add_option("--band-release-s", o.band_release_s, "release the band at this sim time (0: only on SIGUSR1)")

@@ -61,6 +61,13 @@ SimRobot::SimRobot(const std::string& scene, SimRobotOptions options)
     : scene_path_(resolve_scene(scene)), options_(std::move(options)), model_(load_model(scene_path_)) {
   check_model();
   data_ = make_data(model_.get(), "default");
+  imu_rng_.seed(options_.imu.seed);
+  for (auto& b : imu_bias_) {
+    std::uniform_real_distribution<double> g(-options_.imu.gyro_bias_rad_s, options_.imu.gyro_bias_rad_s);
+    std::uniform_real_distribution<double> a(-options_.imu.accel_bias_m_s2, options_.imu.accel_bias_m_s2);
+    for (int k = 0; k < 3; ++k) b[static_cast<std::size_t>(k)] = g(imu_rng_);
+    for (int k = 0; k < 3; ++k) b[static_cast<std::size_t>(3 + k)] = a(imu_rng_);
+  }
   update_contacts();
 
   const auto& band = options_.band;
@@ -258,10 +265,16 @@ void SimRobot::release_band() {
 unitree_hg::msg::IMUState SimRobot::read_imu(const ImuSensors& imu) const {
   const double* s = data_->sensordata;
   unitree_hg::msg::IMUState out{};
+  const ImuNoise& noise = options_.imu;
+  const auto& bias = imu_bias_[&imu == &pelvis_imu_ ? 0 : 1];
+  std::normal_distribution<double> gyro(0.0, noise.gyro_noise_rad_s > 0 ? noise.gyro_noise_rad_s : 1.0);
+  std::normal_distribution<double> acc(0.0, noise.accel_noise_m_s2 > 0 ? noise.accel_noise_m_s2 : 1.0);
   for (int k = 0; k < 4; ++k) out.quaternion[k] = static_cast<float>(s[imu.quat + k]);
   for (int k = 0; k < 3; ++k) {
-    out.gyroscope[k] = static_cast<float>(s[imu.gyro + k]);
-    out.accelerometer[k] = static_cast<float>(s[imu.acc + k]);
+    const double gn = noise.gyro_noise_rad_s > 0 ? gyro(imu_rng_) : 0.0;
+    const double an = noise.accel_noise_m_s2 > 0 ? acc(imu_rng_) : 0.0;
+    out.gyroscope[k] = static_cast<float>(s[imu.gyro + k] + bias[static_cast<std::size_t>(k)] + gn);
+    out.accelerometer[k] = static_cast<float>(s[imu.acc + k] + bias[static_cast<std::size_t>(3 + k)] + an);
   }
   out.rpy = rpy_of(s + imu.quat);
   out.temperature = 25;  // deg C, not modelled

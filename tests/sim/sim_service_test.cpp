@@ -644,3 +644,27 @@ TEST(SimServiceWire, LidarScansArriveAtTenHz) {
     EXPECT_EQ(clouds[i].stamp_ns - clouds[i - 1].stamp_ns, 100'000'000ull * (clouds[i].seq - clouds[i - 1].seq));
   }
 }
+
+// IMU errors: a fixed bias within its range and white noise of the given deviation.
+TEST(SimRobot, ImuNoiseHasItsBiasAndDeviation) {
+  scenebot::sim::SimRobot truth(scenebot::robot::g1::asset_path("g1_flat.xml"));
+  scenebot::sim::SimRobotOptions options;
+  options.imu = scenebot::sim::ImuNoise::typical();
+  scenebot::sim::SimRobot noisy(scenebot::robot::g1::asset_path("g1_flat.xml"), options);
+  const auto exact = truth.low_state().imu_state;
+  EXPECT_EQ(truth.low_state().imu_state.gyroscope, exact.gyroscope);  // no noise: the same every read
+  constexpr int kN = 4000;
+  std::array<double, 3> mean{}, var{};
+  std::vector<std::array<float, 3>> samples;
+  for (int i = 0; i < kN; ++i) samples.push_back(noisy.low_state().imu_state.gyroscope);  // same state, new noise
+  for (const auto& s : samples) {
+    for (int k = 0; k < 3; ++k) mean[k] += (s[k] - exact.gyroscope[k]) / kN;
+  }
+  for (const auto& s : samples) {
+    for (int k = 0; k < 3; ++k) var[k] += std::pow(s[k] - exact.gyroscope[k] - mean[k], 2) / (kN - 1);
+  }
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_LE(std::abs(mean[k]), 0.005 + 4 * 0.0035 / std::sqrt(double(kN))) << "axis " << k;  // the bias
+    EXPECT_NEAR(std::sqrt(var[k]), 0.0035, 0.0035 * 0.1) << "axis " << k;                      // the noise
+  }
+}

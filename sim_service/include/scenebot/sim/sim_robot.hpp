@@ -13,6 +13,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <random>
 #include <string>
 
 #include <mujoco/mujoco.h>
@@ -44,8 +45,21 @@ struct ElasticBand {
   double release_after_s = 0.0;  ///< sim time at which it lets go by itself; 0 = only release_band()
 };
 
+/// IMU errors: a constant bias per axis (uniform in +-bias, drawn once from `seed`) plus white noise
+/// per sample (Gaussian, standard deviation `noise`). Zero: the sensors read the truth.
+struct ImuNoise {
+  double gyro_noise_rad_s = 0.0;
+  double gyro_bias_rad_s = 0.0;
+  double accel_noise_m_s2 = 0.0;
+  double accel_bias_m_s2 = 0.0;
+  std::uint64_t seed = 1;
+  /// Values of a consumer-grade MEMS IMU (BMI088-like) sampled at 200 Hz.
+  static ImuNoise typical() { return {0.0035, 0.005, 0.02, 0.05, 1}; }
+};
+
 struct SimRobotOptions {
   ElasticBand band{};
+  ImuNoise imu{};
 };
 
 /// Why a LowCmd was not applied.
@@ -149,6 +163,9 @@ class SimRobot final {
   std::array<MotorTarget, robot::g1::kNumJoints> targets_{};
   std::array<std::uint8_t, robot::g1::kNumJoints> motor_mode_{};
   ImuSensors pelvis_imu_, torso_imu_;
+  // IMU errors: [0] pelvis, [1] torso; gyro bias then accel bias
+  std::array<std::array<double, 6>, 2> imu_bias_{};
+  mutable std::mt19937_64 imu_rng_;
   int pelvis_body_ = -1;
   int object_body_ = -1;
   std::array<int, 5> key_link_body_{};  // contact-label link order: l wrist, r wrist, l foot, r foot, pelvis
