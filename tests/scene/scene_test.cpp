@@ -81,6 +81,18 @@ RobotMotion carry() {
   return m;
 }
 
+// Puts the rebuilt object of a scene at its reconstructed pose of frame `f`.
+void place_object(scenebot::sim::SimRobot& sim, const sc::ObjectModel& object, int f) {
+  mjData* d = sim.mutable_data();
+  const int adr = sim.model()->jnt_qposadr[mj_name2id(sim.model(), mjOBJ_JOINT, "object_joint")];
+  const auto ff = static_cast<std::size_t>(f);
+  for (int k = 0; k < 3; ++k) d->qpos[adr + k] = object.pos_w[ff][k];
+  d->qpos[adr + 3] = object.quat_w[ff].w();
+  d->qpos[adr + 4] = object.quat_w[ff].x();
+  d->qpos[adr + 5] = object.quat_w[ff].y();
+  d->qpos[adr + 6] = object.quat_w[ff].z();
+}
+
 }  // namespace
 
 TEST_F(Scene, PlatformIsRebuiltAtItsHeight) {
@@ -383,12 +395,7 @@ TEST_F(Scene, SimulatorSeesTheReconstructedContacts) {
     scenebot::sim::SimRobot sim(root + "/carry");
     mjData* d = sim.mutable_data();
     scenebot::sim::set_qpos(sim.model(), d, motion, 100);
-    const int adr = sim.model()->jnt_qposadr[mj_name2id(sim.model(), mjOBJ_JOINT, "object_joint")];
-    for (int k = 0; k < 3; ++k) d->qpos[adr + k] = r.object->pos_w[100][k];
-    d->qpos[adr + 3] = r.object->quat_w[100].w();
-    d->qpos[adr + 4] = r.object->quat_w[100].x();
-    d->qpos[adr + 5] = r.object->quat_w[100].y();
-    d->qpos[adr + 6] = r.object->quat_w[100].z();
+    place_object(sim, *r.object, 100);
     sim.refresh();
     const auto gt = sim.ground_truth();
     EXPECT_EQ(gt.contacts[2 * sc::kLeftWrist + sc::kObject], 1);
@@ -431,12 +438,7 @@ TEST_F(Scene, MagicForceTracksTheObjectUntilItIsGrasped) {
     scenebot::sim::SimRobot sim(dir, options);
     mjData* d = sim.mutable_data();
     scenebot::sim::set_qpos(sim.model(), d, motion, 100);
-    const int adr = sim.model()->jnt_qposadr[mj_name2id(sim.model(), mjOBJ_JOINT, "object_joint")];
-    for (int k = 0; k < 3; ++k) d->qpos[adr + k] = r.object->pos_w[100][k];
-    d->qpos[adr + 3] = r.object->quat_w[100].w();
-    d->qpos[adr + 4] = r.object->quat_w[100].x();
-    d->qpos[adr + 5] = r.object->quat_w[100].y();
-    d->qpos[adr + 6] = r.object->quat_w[100].z();
+    place_object(sim, *r.object, 100);
     sim.refresh();
     const int object = mj_name2id(sim.model(), mjOBJ_BODY, "object");
     scenebot::sim::ObjectAssist assist(sim.model(), object,
