@@ -141,6 +141,53 @@ TEST_F(Scene, CarriedBoxIsRebuiltBetweenTheHands) {
   EXPECT_TRUE(r.terrain.empty());
 }
 
+// Two stairs of known footprint (0.28 m deep, 0.50 m wide; tops 0.15 and 0.30 m): the G1 stands on
+// the first, moves through the air onto the second, and stands there. Each rebuilt plateau matches
+// its stair's height within 1 cm and its footprint with IoU >= 0.8.
+TEST_F(Scene, StairsAreRebuiltWithTheirFootprints) {
+  struct Stair {
+    double x0, x1, y0, y1, top;
+  };
+  const Stair stairs[] = {{0.30, 0.58, -0.25, 0.25, 0.15}, {0.58, 0.86, -0.25, 0.25, 0.30}};
+  // where the sole centres sit relative to the root, in the default pose
+  auto d = scenebot::sim::make_data(model_.get());
+  mj_kinematics(model_.get(), d.get());
+  const int site = scenebot::sim::require_id(model_.get(), mjOBJ_SITE, "left_foot_site");
+  const double sole_dx = d->site_xpos[3 * site] - d->qpos[0];
+  RobotMotion m;
+  m.fps = 50;
+  for (int f = 0; f < 250; ++f) {
+    const double x_a = 0.5 * (stairs[0].x0 + stairs[0].x1) - sole_dx, x_b = 0.5 * (stairs[1].x0 + stairs[1].x1) - sole_dx;
+    double x = x_a, z = kStandHeight + stairs[0].top;
+    if (f >= 100 && f < 150) {  // up and over, 0.25 m above the path
+      const double s = 0.5 - 0.5 * std::cos(M_PI * (f - 100) / 50.0);
+      x = x_a + (x_b - x_a) * s;
+      z = kStandHeight + stairs[0].top + (stairs[1].top - stairs[0].top) * s + 0.25 * std::sin(M_PI * s);
+    } else if (f >= 150) {
+      x = x_b;
+      z = kStandHeight + stairs[1].top;
+    }
+    m.root_pos_w.emplace_back(x, 0.0, z);
+    m.root_quat_w.emplace_back(Eigen::Quaterniond::Identity());
+    m.joint_pos.push_back(default_pose());
+  }
+  const sc::Reconstruction r = sc::reconstruct(model_.get(), m);
+  ASSERT_EQ(r.terrain.size(), 2u);
+  for (const Stair& st : stairs) {
+    const sc::TerrainBox* b = nullptr;
+    for (const auto& box : r.terrain) {
+      if (!b || std::abs(box.top_m - st.top) < std::abs(b->top_m - st.top)) b = &box;
+    }
+    const double ix = std::max(0.0, std::min(b->max.x(), st.x1) - std::max(b->min.x(), st.x0));
+    const double iy = std::max(0.0, std::min(b->max.y(), st.y1) - std::max(b->min.y(), st.y0));
+    const double inter = ix * iy;
+    const double uni = (b->max - b->min).prod() + (st.x1 - st.x0) * (st.y1 - st.y0) - inter;
+    std::printf("stair top %.2f m: plateau %.3f m, footprint IoU %.2f\n", st.top, b->top_m, inter / uni);
+    EXPECT_NEAR(b->top_m, st.top, 0.01);
+    EXPECT_GE(inter / uni, 0.8);
+  }
+}
+
 // Sitting on a chair: thighs level, shins upright, for 2 s; the soles stay on the floor.
 TEST_F(Scene, ChairBecomesASeatUnderThePelvis) {
   RobotMotion m;
