@@ -8,8 +8,10 @@ set(sources
   src/core/config.cpp
   src/core/data.cpp
   src/core/progress.cpp
+  src/core/thread_pool.cpp
   src/core/image.cpp
   src/control/observation.cpp
+  src/control/policy.cpp
   src/motion/motion.cpp
   src/motion/bvh.cpp
   src/motion/g1_csv.cpp
@@ -34,6 +36,9 @@ pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 target_link_libraries(scenebot_common PUBLIC scenebot::msgs Eigen3::Eigen yaml-cpp spdlog::spdlog Threads::Threads
                       PRIVATE PkgConfig::LIBZIP)
 # PNG files for pictures (src/core/image.cpp)
+# safetensors headers (src/control/policy.cpp)
+find_package(nlohmann_json 3 REQUIRED)
+target_link_libraries(scenebot_common PRIVATE nlohmann_json::nlohmann_json)
 find_package(PNG REQUIRED)
 target_link_libraries(scenebot_common PRIVATE PNG::PNG)
 if(SCENEBOT_WITH_FASTDDS)

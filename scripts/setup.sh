@@ -16,6 +16,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   # libtorch is 11x slower on the reference BLAS (DESIGN.md): OpenBLAS must be the provider
   libopenblas-dev
+  # the trainer's PPO (trainer/rl/ppo.cpp): libtorch 1.13, CPU
+  libtorch-dev
   # offscreen rendering (EGL surfaceless) and PNG
   libegl-dev libopengl-dev libegl-mesa0 libgl1-mesa-dri libpng-dev
 )

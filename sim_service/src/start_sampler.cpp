@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <numeric>
+#include <sstream>
 #include <stdexcept>
 
 namespace scenebot::sim {
@@ -52,6 +53,25 @@ void StartSampler::update() {
     const double share = total > 0 ? failures_[i] / total : 1.0 / static_cast<double>(prob_.size());
     prob_[i] = (1.0 - o_.uniform) * share + o_.uniform / static_cast<double>(prob_.size());
   }
+}
+
+std::string StartSampler::state() const {
+  std::ostringstream out;
+  out.precision(17);
+  for (const auto* v : {&failures_, &episodes_, &new_failures_, &new_episodes_, &prob_}) {
+    for (double x : *v) out << x << ' ';
+  }
+  out << rng_;
+  return out.str();
+}
+
+void StartSampler::set_state(const std::string& state) {
+  std::istringstream in(state);
+  for (auto* v : {&failures_, &episodes_, &new_failures_, &new_episodes_, &prob_}) {
+    for (double& x : *v) in >> x;
+  }
+  in >> rng_;
+  if (!in) throw std::invalid_argument("start sampler: a malformed state");
 }
 
 }  // namespace scenebot::sim

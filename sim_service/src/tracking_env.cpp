@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <sstream>
 #include <stdexcept>
 
 #include "scenebot/robot/crc.hpp"
@@ -73,6 +74,7 @@ TrackingEnv::TrackingEnv(const std::string& scene, motion::RobotMotion reference
     tracked_ref_index_.push_back(static_cast<int>(it - ref_bodies_.body_names.begin()));
   }
   observation_.assign(layout_.dim(), 0.0f);
+  privileged_.assign(kPrivilegedDim, 0.0f);
   action_.assign(g1::kNumJoints, 0.0f);
   previous_action_.assign(g1::kNumJoints, 0.0f);
   const int object = mj_name2id(m, mjOBJ_BODY, "object");
@@ -100,6 +102,18 @@ TrackingEnv::TrackingEnv(const std::string& scene, motion::RobotMotion reference
     mj_setConst(mm, robot_.mutable_data());
   }
   reset(0);
+}
+
+std::string TrackingEnv::rng_state() const {
+  std::ostringstream out;
+  out << rng_;
+  return out.str();
+}
+
+void TrackingEnv::set_rng_state(const std::string& state) {
+  std::istringstream in(state);
+  in >> rng_;
+  if (!in) throw std::invalid_argument("tracking env: a malformed random state");
 }
 
 double TrackingEnv::floor_friction() const {
@@ -243,6 +257,7 @@ StepResult TrackingEnv::evaluate(std::span<const float> action) {
   track(kRootOrientation, root_ori * root_ori);
   track(kRootPosition, (s.root_pos_w - ref_p).squaredNorm());
   double pos2 = 0, ori2 = 0, lin2 = 0, ang2 = 0;
+  std::size_t priv = 4;  // root velocity and height error first (below)
   for (std::size_t i = 0; i < tracked_bodies_.size(); ++i) {
     const int b = tracked_bodies_[i];
     const auto rb = static_cast<std::size_t>(tracked_ref_index_[i]);
@@ -251,6 +266,7 @@ StepResult TrackingEnv::evaluate(std::span<const float> action) {
     const Vector3d local = s.root_quat_w.conjugate() * (p - s.root_pos_w);
     const Vector3d ref_local = ref_q.conjugate() * (ref_bodies_.pos_w[f][rb] - ref_p);
     pos2 += (local - ref_local).squaredNorm();
+    for (int k = 0; k < 3; ++k) privileged_[priv++] = static_cast<float>(local[k] - ref_local[k]);
     const double a = angle_between(s.root_quat_w.conjugate() * q, ref_q.conjugate() * ref_bodies_.quat_w[f][rb]);
     ori2 += a * a;
     mjtNum vel[6];
@@ -335,6 +351,12 @@ StepResult TrackingEnv::evaluate(std::span<const float> action) {
   } else if (out.termination == Termination::kNone && frame_ >= num_frames() - 1) {
     out.termination = Termination::kTimeOut;
   }
+
+  const Vector3d v_b = s.root_quat_w.conjugate() * s.root_lin_vel_w;
+  for (int k = 0; k < 3; ++k) privileged_[static_cast<std::size_t>(k)] = static_cast<float>(v_b[k]);
+  privileged_[3] = static_cast<float>(s.root_pos_w.z() - ref_p.z());
+  for (std::size_t i = 0; i < control::kNumLabels; ++i) privileged_[priv++] = static_cast<float>(gt.contacts[i] != 0);
+  privileged_[priv++] = static_cast<float>(floor_friction());
 
   // observation for the new state
   const msg::ReferenceFrame ref = reference_frame(frame_);

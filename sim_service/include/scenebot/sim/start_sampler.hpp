@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <random>
+#include <string>
 #include <vector>
 
 namespace scenebot::sim {
@@ -31,6 +32,10 @@ class StartSampler final {
   void update();
   const std::vector<double>& probabilities() const { return prob_; }
   int bin_of(int frame) const;
+  /// Counts, probabilities and the generator as text, for checkpoints that resume exactly.
+  std::string state() const;
+  /// Throws std::invalid_argument on text that state() did not write for this many bins.
+  void set_state(const std::string& state);
 
  private:
   int frames_;

@@ -89,6 +89,14 @@ class TrackingEnv final {
   StepResult score_reference(int frame);
 
   std::span<const float> observation() const { return observation_; }
+  /// The critic's extra inputs (asymmetric actor-critic), kPrivilegedDim floats: root linear
+  /// velocity in the root frame (3), root height error (1), tracked-body position errors in the
+  /// root frame (13 x 3), ground-truth contacts in label order (10), floor friction (1).
+  std::span<const float> privileged() const { return privileged_; }
+  static constexpr std::size_t kPrivilegedDim = 54;
+  /// The randomization generator's state, for checkpoints that resume exactly.
+  std::string rng_state() const;
+  void set_rng_state(const std::string& state);
   const control::Layout& layout() const { return layout_; }
   int frame() const { return frame_; }
   int num_frames() const { return reference_.num_frames(); }
@@ -116,7 +124,7 @@ class TrackingEnv final {
   std::vector<int> tracked_bodies_;      ///< model body ids of the bodies scored
   std::vector<int> tracked_ref_index_;   ///< their index in ref_bodies_
   int frame_ = 0;
-  std::vector<float> observation_, action_, previous_action_;
+  std::vector<float> observation_, privileged_, action_, previous_action_;
   std::array<double, control::kNumLabels> contact_time_s_{};
   std::array<double, control::kNumLabels> missing_time_s_{};
   // domain randomization

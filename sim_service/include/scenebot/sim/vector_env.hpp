@@ -3,13 +3,11 @@
 // MuJoCo data and its own reference, so the results do not depend on the thread count or on
 // scheduling: a run is deterministic for its inputs.
 
-#include <condition_variable>
 #include <functional>
 #include <memory>
-#include <mutex>
-#include <thread>
 #include <vector>
 
+#include "scenebot/core/thread_pool.hpp"
 #include "scenebot/sim/tracking_env.hpp"
 
 namespace scenebot::sim {
@@ -18,7 +16,6 @@ class VectorEnv final {
  public:
   /// `make(i)` builds environment i; `threads` workers (>= 1) step them.
   VectorEnv(int count, const std::function<std::unique_ptr<TrackingEnv>(int)>& make, int threads);
-  ~VectorEnv();
   VectorEnv(const VectorEnv&) = delete;
   VectorEnv& operator=(const VectorEnv&) = delete;
 
@@ -29,17 +26,9 @@ class VectorEnv final {
   const std::vector<StepResult>& step(const std::vector<float>& actions, int reset_frame = 0);
 
  private:
-  void worker(int index);
   std::vector<std::unique_ptr<TrackingEnv>> envs_;
   std::vector<StepResult> results_;
-  const std::vector<float>* actions_ = nullptr;
-  int reset_frame_ = 0;
-  std::vector<std::thread> threads_;
-  std::mutex mutex_;
-  std::condition_variable start_, done_;
-  long generation_ = 0;
-  int pending_ = 0;
-  bool stop_ = false;
+  core::ThreadPool pool_;
 };
 
 }  // namespace scenebot::sim

@@ -1,0 +1,207 @@
+// `scenebot train` and `scenebot-worker` as a user runs them, on a tiny task (a 3 s walking
+// excerpt, a small network): the reward rises, a SIGKILLed run resumes to exactly the numbers of
+// an uninterrupted one, a rollout worker killed mid-run costs throughput only, and bad input is
+// refused with the file and field named.
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "scenebot/core/data.hpp"
+#include "support/process.hpp"
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+using scenebot::testing::Process;
+
+namespace {
+
+std::string scenebot_exe() { return scenebot::testing::bin_dir() + "/../scenebot"; }
+std::string worker_exe() { return scenebot::testing::bin_dir() + "/../scenebot-worker"; }
+
+fs::path temp_dir() {
+  char tmpl[] = "/tmp/scenebot_train_XXXXXX";
+  return fs::path(mkdtemp(tmpl));
+}
+
+int test_domain() {
+  const char* d = std::getenv("SCENEBOT_TEST_DOMAIN");
+  return d ? std::atoi(d) : 77;
+}
+
+struct Tiny {
+  int envs = 6, steps = 16, checkpoint_every = 4, iterations = 20;
+  std::string extra;  ///< more top-level YAML
+};
+
+/// A tiny training config in `dir` on `clip` (a G1 CSV at 30 Hz, its first 3 s); returns its path.
+std::string write_config(const fs::path& dir, const std::string& clip, const Tiny& t = {}) {
+  const fs::path path = dir / "train.yaml";
+  std::ofstream out(path);
+  out << "seed: 3\niterations: " << t.iterations << "\noutput: out\ncheckpoint_every: " << t.checkpoint_every
+      << "\nenvs: " << t.envs << "\nthreads: 2\nsteps_per_env: " << t.steps << "\nworker_timeout_s: 4\n"
+      << "ppo: {hidden: [32, 32], epochs: 3, minibatches: 2, init_noise_std: 0.5, torch_threads: 1}\n"
+      << "transport: {domain_id: " << test_domain() << "}\n"
+      << t.extra << "motions:\n  - {motion: " << clip << ", fps: 30, end_s: 3}\n";
+  return path.string();
+}
+
+/// A standing clip: the first frame of Unitree's walk1 retarget held for 4 s.
+std::string write_stand_clip(const fs::path& dir, const std::string& walk) {
+  std::ifstream in(walk);
+  std::string first;
+  std::getline(in, first);
+  const fs::path path = dir / "stand.csv";
+  std::ofstream out(path);
+  for (int i = 0; i < 120; ++i) out << first << "\n";
+  return path.string();
+}
+
+using Table = std::vector<std::vector<std::string>>;
+Table read_csv(const fs::path& path) {
+  Table rows;
+  std::ifstream in(path);
+  std::string line;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::stringstream row(line);
+    for (std::string c; std::getline(row, c, ',');) cells.push_back(c);
+    rows.push_back(cells);
+  }
+  return rows;
+}
+
+int column(const Table& t, const std::string& name) {
+  for (std::size_t i = 0; i < t.at(0).size(); ++i) {
+    if (t[0][i] == name) return static_cast<int>(i);
+  }
+  ADD_FAILURE() << "no column " << name;
+  return 0;
+}
+
+std::optional<std::string> walk_clip() { return scenebot::data::shared_data_file("g1_lafan1_csv/walk1_subject1.csv"); }
+
+}  // namespace
+
+TEST(TrainCli, RewardRisesOnATinyTask) {
+  const auto clip = walk_clip();
+  if (!clip) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
+  const fs::path dir = temp_dir();
+  // standing, 16 envs x 32 steps, no restarts within the 20 iterations
+  const std::string cfg = write_config(dir, write_stand_clip(dir, *clip), {.envs = 16, .steps = 32, .checkpoint_every = 20, .iterations = 20, .extra = ""});
+  Process p({scenebot_exe(), "train", cfg});
+  ASSERT_EQ(p.wait(600s), 0) << p.output();
+  const Table t = read_csv(dir / "out" / "metrics.csv");
+  ASSERT_EQ(t.size(), 21u) << "header + 20 iterations";
+  const int r = column(t, "mean_reward");
+  // iteration 0 starts every env on the reference (the best it gets): compare 1-5 with 15-19
+  double first = 0, last = 0;
+  for (int i = 2; i <= 6; ++i) first += std::stod(t[static_cast<std::size_t>(i)][static_cast<std::size_t>(r)]) / 5;
+  for (int i = 16; i <= 20; ++i) last += std::stod(t[static_cast<std::size_t>(i)][static_cast<std::size_t>(r)]) / 5;
+  std::printf("mean reward per step: iterations 1-5 %.3f, 15-19 %.3f\n", first, last);
+  EXPECT_GT(last, first + 0.05) << "mean reward per step, iterations 1-5 vs 15-19";
+  EXPECT_TRUE(fs::exists(dir / "out" / "policy.safetensors"));
+  EXPECT_GT(fs::file_size(dir / "out" / "curves.png"), 1000u);
+  fs::remove_all(dir);
+}
+
+TEST(TrainCli, ResumesExactlyAfterSigkill) {
+  const auto clip = walk_clip();
+  if (!clip) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
+  const fs::path a = temp_dir(), b = temp_dir();
+  Process whole({scenebot_exe(), "train", write_config(a, *clip), "--iterations", "8"});
+  ASSERT_EQ(whole.wait(300s), 0) << whole.output();
+
+  // the same run, killed without warning once its first checkpoint (iteration 4) is on disk
+  const std::string cfg = write_config(b, *clip);
+  {
+    Process killed({scenebot_exe(), "train", cfg, "--iterations", "8"});
+    const fs::path ckpt = b / "out" / "checkpoint.pt";
+    for (int i = 0; i < 3000 && !fs::exists(ckpt); ++i) std::this_thread::sleep_for(10ms);
+    ASSERT_TRUE(fs::exists(ckpt)) << killed.output();
+    killed.kill_now(SIGKILL);
+    killed.wait(10s);
+  }
+  // it died between its first checkpoint and its second: 4 iterations on record
+  ASSERT_EQ(read_csv(b / "out" / "metrics.csv").size(), 5u);
+  Process resumed({scenebot_exe(), "train", cfg, "--iterations", "8"});
+  ASSERT_EQ(resumed.wait(300s), 0) << resumed.output();
+  EXPECT_NE(resumed.output().find("resumed"), std::string::npos) << resumed.output();
+  const Table ta = read_csv(a / "out" / "metrics.csv"), tb = read_csv(b / "out" / "metrics.csv");
+  ASSERT_EQ(ta.size(), 9u);
+  ASSERT_EQ(tb.size(), 9u);
+  ASSERT_EQ(ta[0], tb[0]);
+  // every learning number of every iteration; not the timings
+  int compared = 0;
+  for (std::size_t row = 1; row < ta.size(); ++row) {
+    for (const char* name : {"iteration", "mean_reward", "body_position", "episodes", "value_loss", "surrogate", "kl",
+                             "learning_rate", "noise_std", "episode_length_s"}) {
+      const auto c = static_cast<std::size_t>(column(ta, name));
+      EXPECT_EQ(ta[row][c], tb[row][c]) << name << " at iteration " << row - 1;
+      ++compared;
+    }
+  }
+  EXPECT_EQ(compared, 80);
+  fs::remove_all(a);
+  fs::remove_all(b);
+}
+
+TEST(TrainCli, AKilledWorkerCostsThroughputOnly) {
+  const auto clip = walk_clip();
+  if (!clip) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
+  const fs::path dir = temp_dir();
+  const std::string cfg = write_config(dir, *clip, Tiny{6, 16, 4, 20, "workers: 2\n"});
+  Process learner({scenebot_exe(), "train", cfg, "--iterations", "8"});
+  Process w1({worker_exe(), cfg, "--name", "w1", "--envs", "3"});
+  Process w2({worker_exe(), cfg, "--name", "w2", "--envs", "3"});
+  // let both answer a few requests, then kill one while it is rolling out
+  ASSERT_TRUE(learner.wait_for_output("iteration 2:", 120s)) << learner.output();
+  w2.kill_now(SIGKILL);
+  ASSERT_EQ(learner.wait(300s), 0) << learner.output();
+  w1.kill_now(SIGTERM);
+  EXPECT_EQ(w1.wait(20s), 0) << w1.output();
+  const Table t = read_csv(dir / "out" / "metrics.csv");
+  ASSERT_EQ(t.size(), 9u) << "every iteration completed";
+  const auto batches = static_cast<std::size_t>(column(t, "batches"));
+  const auto samples = static_cast<std::size_t>(column(t, "samples"));
+  EXPECT_EQ(t[1][batches], "2");
+  EXPECT_EQ(t[1][samples], "96");  // 2 workers x 3 envs x 16 steps
+  EXPECT_EQ(t[8][batches], "1");   // after the kill: the survivor alone
+  EXPECT_EQ(t[8][samples], "48");
+  fs::remove_all(dir);
+}
+
+TEST(TrainCli, BadConfigAndCheckpointAreNamed) {
+  const auto clip = walk_clip();
+  if (!clip) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
+  const fs::path dir = temp_dir();
+  {
+    std::ofstream out(dir / "bad.yaml");
+    out << "seed: 1\nppo:\n  learning_rate: -1\nmotions:\n  - {motion: " << *clip << ", fps: 30}\n";
+  }
+  Process bad({scenebot_exe(), "train", (dir / "bad.yaml").string()});
+  EXPECT_EQ(bad.wait(60s), 2);
+  EXPECT_NE(bad.output().find("bad.yaml:3: field 'ppo.learning_rate': must be > 0"), std::string::npos) << bad.output();
+  {
+    std::ofstream out(dir / "typo.yaml");
+    out << "seed: 1\nenvz: 4\nmotions:\n  - {motion: " << *clip << "}\n";
+  }
+  Process typo({scenebot_exe(), "train", (dir / "typo.yaml").string()});
+  EXPECT_EQ(typo.wait(60s), 2);
+  EXPECT_NE(typo.output().find("typo.yaml:2: unknown field 'envz'"), std::string::npos) << typo.output();
+
+  // a checkpoint that is not one: refused by name, and left as it was
+  const std::string cfg = write_config(dir, *clip);
+  fs::create_directories(dir / "out");
+  { std::ofstream(dir / "out" / "checkpoint.pt") << "not a checkpoint"; }
+  Process corrupt({scenebot_exe(), "train", cfg, "--iterations", "2"});
+  EXPECT_NE(corrupt.wait(120s), 0);
+  EXPECT_NE(corrupt.output().find("checkpoint.pt: not a usable SceneBot checkpoint"), std::string::npos) << corrupt.output();
+  std::ifstream in(dir / "out" / "checkpoint.pt");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(text, "not a checkpoint");
+  fs::remove_all(dir);
+}

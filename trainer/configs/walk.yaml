@@ -1,0 +1,34 @@
+# Proof of learning (issue #6): stand, then track 12 s of LAFAN1 walking (Unitree's G1 retarget)
+# on flat ground. `scenebot train trainer/configs/walk.yaml` resumes from trainer/policies/walk/checkpoint.pt,
+# so the budget can be spent over several runs. BeyondMimic's PPO settings except: 2 minibatches
+# (not 4: on 2 CPU cores the update of a 1152-sample batch would take 3x the rollout) and an
+# initial noise std of 0.5 (at 1.0 the action-rate penalty of pure noise outweighs all tracking
+# terms for the first hundreds of iterations at this batch size).
+seed: 1
+iterations: 3000
+output: ../policies/walk
+checkpoint_every: 25
+envs: 48
+threads: 2
+steps_per_env: 24
+ppo:
+  hidden: [512, 256, 128]
+  learning_rate: 1.0e-3
+  desired_kl: 0.01
+  clip: 0.2
+  entropy: 0.005
+  gamma: 0.99
+  lambda: 0.95
+  epochs: 5
+  minibatches: 2
+  init_noise_std: 0.5
+  torch_threads: 2
+env:
+  randomization: false
+motions:
+  - name: walk1_subject1
+    motion: data:g1_lafan1_csv/walk1_subject1.csv
+    fps: 30
+    start_s: 0
+    end_s: 12
+    scene: flat

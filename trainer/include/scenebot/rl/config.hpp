@@ -1,0 +1,90 @@
+#pragma once
+// The training configuration (`scenebot train CONFIG`), read from YAML and validated at load:
+// every error names the file, line and field. Paths are relative to the config file; a path that
+// starts with "data:" is inside the shared data folder ($SCENEBOT_DATA).
+//
+//   seed: 1
+//   iterations: 1000
+//   output: runs/walk            # checkpoint.pt, policy.safetensors, metrics.csv, curves.png
+//   checkpoint_every: 25         # iterations; every env restarts at these boundaries
+//   envs: 32                     # in-process environments (also each worker's count)
+//   threads: 2                   # rollout threads in the learner's process
+//   steps_per_env: 24
+//   workers: 0                   # 0: roll out in-process; N >= 1: wait for N scenebot-worker processes
+//   transport: {domain_id: 0}    # for workers (common/core/config.hpp's transport fields)
+//   ppo: {hidden: [512, 256, 128], learning_rate: 1.0e-3, desired_kl: 0.01, clip: 0.2,
+//         entropy: 0.005, gamma: 0.99, lambda: 0.95, epochs: 5, minibatches: 4,
+//         value_coef: 1.0, max_grad_norm: 1.0, init_noise_std: 1.0, reward_scale: 0.02,
+//         torch_threads: 2}
+//   env: {randomization: false, local: false, no_labels: false, no_foot_labels: false,
+//         fall_height_error_m: 0.25, fall_tilt: 0.8}
+//   motions:
+//     - {motion: data:g1_lafan1_csv/walk1_subject1.csv, fps: 30, start_s: 0, end_s: 12,
+//        scene: flat, labels: "", weight: 1}
+//     - {dir: scenes/climb}      # a `scenebot reconstruct` folder: scene.xml, motion.csv, labels.csv
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "scenebot/control/observation.hpp"
+#include "scenebot/transport/transport.hpp"
+
+namespace scenebot::rl {
+
+struct PpoConfig {
+  std::vector<int> hidden{512, 256, 128};
+  double learning_rate = 1e-3;
+  double desired_kl = 0.01;  ///< the learning rate adapts to keep the KL near this (0: fixed rate)
+  double clip = 0.2;
+  double entropy = 0.005;
+  double gamma = 0.99;
+  double lambda = 0.95;
+  int epochs = 5;
+  int minibatches = 4;
+  double value_coef = 1.0;
+  double max_grad_norm = 1.0;
+  double init_noise_std = 1.0;
+  double reward_scale = 0.02;  ///< rewards are per second (x the 0.02 s policy step), as IsaacLab's
+  int torch_threads = 2;
+};
+
+struct EnvConfig {
+  bool randomization = false;
+  control::Ablation ablation{};
+  double fall_height_error_m = 0.25;
+  double fall_tilt = 0.8;
+};
+
+struct ClipConfig {
+  std::string name;     ///< for logs and the policy's metadata
+  std::string motion;   ///< a robot motion file (G1 CSV, npz) or a human one (retargeted at load)
+  std::string scene;    ///< a scene.xml; "flat" = our G1 on a plane
+  std::string labels;   ///< a labels.csv (scenebot reconstruct's); empty = free space (all zeros)
+  double fps = 0;       ///< for CSV motions (0: the format's default)
+  double start_s = 0;
+  double end_s = 0;     ///< 0: to the end
+  double weight = 1;
+};
+
+struct TrainConfig {
+  std::string source;   ///< the config file
+  std::uint64_t seed = 1;
+  int iterations = 100;
+  std::string output = "runs/train";
+  int checkpoint_every = 25;
+  int envs = 16;
+  int threads = 2;
+  int steps_per_env = 24;
+  int workers = 0;
+  double worker_timeout_s = 30;  ///< an iteration re-requests rollouts after this long without enough
+  transport::TransportConfig transport{};
+  PpoConfig ppo{};
+  EnvConfig env{};
+  std::vector<ClipConfig> motions;
+};
+
+/// Throws config::ConfigError naming the file, line and field.
+TrainConfig load_train_config(const std::string& path);
+
+}  // namespace scenebot::rl

@@ -1,0 +1,59 @@
+#pragma once
+// PPO on libtorch (private to trainer/rl: <torch/torch.h> is heavy, keep it out of other headers).
+// Actor and critic MLPs with ELU, a state-independent log std, an asymmetric critic that also sees
+// the privileged inputs, GAE, the clipped surrogate and clipped value loss, and a learning rate that
+// adapts to a target KL (rsl_rl's schedule, as BeyondMimic uses it).
+
+#include <torch/torch.h>
+
+#include <random>
+#include <string>
+
+#include "scenebot/control/policy.hpp"
+#include "scenebot/rl/config.hpp"
+#include "scenebot/rl/rollout.hpp"
+
+namespace scenebot::rl {
+
+struct ActorCriticImpl : torch::nn::Module {
+  ActorCriticImpl(int obs_dim, int priv_dim, int act_dim, const std::vector<int>& hidden, double init_noise_std);
+  torch::nn::Sequential actor{nullptr}, critic{nullptr};
+  torch::Tensor log_std;
+};
+TORCH_MODULE(ActorCritic);
+
+struct UpdateStats {
+  double value_loss = 0, surrogate = 0, entropy = 0, kl = 0, learning_rate = 0, noise_std = 0;
+};
+
+class Ppo final {
+ public:
+  Ppo(const PpoConfig& config, int obs_dim, int priv_dim, int act_dim, std::uint64_t seed);
+
+  /// One PPO update on a batch collected with the current weights; `obs_norm` / `priv_norm` are the
+  /// normalizers the batch was collected with (frozen for it).
+  UpdateStats update(const Batch& batch, const RunningNormalizer& obs_norm, const RunningNormalizer& priv_norm);
+  /// The actor with the observation normalizer, as the policy file and the workers use it.
+  control::Policy export_policy(const RunningNormalizer& obs_norm, const control::Ablation& ablation) const;
+  /// Network, optimizer, learning rate and minibatch generator into / from an archive.
+  void save(torch::serialize::OutputArchive& archive) const;
+  void load(torch::serialize::InputArchive& archive);
+  ActorCritic& model() { return model_; }
+  double learning_rate() const { return learning_rate_; }
+  /// False when any parameter is not finite (a diverged update: never checkpoint it).
+  bool finite() const;
+
+ private:
+  torch::Tensor critic_input(const torch::Tensor& obs_n, const torch::Tensor& priv_n) const;
+  PpoConfig config_;
+  int obs_dim_, priv_dim_, act_dim_;
+  ActorCritic model_;
+  std::unique_ptr<torch::optim::Adam> optimizer_;
+  double learning_rate_;
+  std::mt19937_64 rng_;
+};
+
+/// Normalized inputs as a [rows, dim] tensor: clamp((x - mean) / std, -10, 10), as Policy does.
+torch::Tensor normalize(const std::vector<float>& raw, int dim, const RunningNormalizer& norm);
+
+}  // namespace scenebot::rl

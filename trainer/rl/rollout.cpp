@@ -1,0 +1,329 @@
+#include "scenebot/rl/rollout.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numeric>
+#include <sstream>
+#include <stdexcept>
+
+#include "scenebot/motion/resample.hpp"
+#include "scenebot/retarget/motion_io.hpp"
+#include "scenebot/robot/g1.hpp"
+#include "scenebot/sim/mujoco.hpp"
+#include "scenebot/sim/sim_robot.hpp"
+
+namespace scenebot::rl {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::uint64_t mix(std::uint64_t a, std::uint64_t b) {  // splitmix64 of a combined seed
+  std::uint64_t z = a * 0x9E3779B97F4A7C15ull + b + 0x632BE59BD9B4E019ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+template <class T>
+std::string text_of(const T& rng) {
+  std::ostringstream out;
+  out << rng;
+  return out.str();
+}
+
+motion::RobotMotion cut(const motion::RobotMotion& m, double start_s, double end_s, const std::string& name) {
+  const int n = m.num_frames();
+  const int first = std::clamp(static_cast<int>(std::lround(start_s * m.fps)), 0, n - 1);
+  const int last = end_s > 0 ? std::clamp(static_cast<int>(std::lround(end_s * m.fps)), first + 1, n) : n;
+  if (last - first < 2) throw std::invalid_argument(name + ": start_s/end_s leave fewer than 2 frames");
+  motion::RobotMotion out;
+  out.fps = m.fps;
+  out.root_pos_w.assign(m.root_pos_w.begin() + first, m.root_pos_w.begin() + last);
+  out.root_quat_w.assign(m.root_quat_w.begin() + first, m.root_quat_w.begin() + last);
+  out.joint_pos.assign(m.joint_pos.begin() + first, m.joint_pos.begin() + last);
+  return out;
+}
+
+}  // namespace
+
+LabelTrack read_labels_csv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open the label track");
+  LabelTrack out;
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    if (line.empty() || line[0] == '#') continue;
+    std::stringstream row(line);
+    std::vector<std::string> cells;
+    for (std::string cell; std::getline(row, cell, ',');) cells.push_back(cell);
+    if (cells.size() != 2 + control::kNumLabels) {
+      throw std::runtime_error(path + ":" + std::to_string(number) + ": " + std::to_string(cells.size()) +
+                               " columns, expected frame, time_s and 10 labels");
+    }
+    std::array<std::uint8_t, control::kNumLabels> labels{};
+    for (std::size_t i = 0; i < control::kNumLabels; ++i) {
+      const std::string& c = cells[2 + i];
+      if (c != "0" && c != "1") throw std::runtime_error(path + ":" + std::to_string(number) + ": label " + std::to_string(i) + " is '" + c + "', not 0 or 1");
+      labels[i] = c == "1";
+    }
+    out.push_back(labels);
+  }
+  if (out.empty()) throw std::runtime_error(path + ": no label rows");
+  return out;
+}
+
+std::vector<Clip> load_clips(const TrainConfig& config) {
+  const auto model = sim::load_model(robot::g1::asset_path("g1.xml"));
+  std::vector<Clip> clips;
+  for (const ClipConfig& c : config.motions) {
+    const std::string where = config.source + ": clip '" + c.name + "'";
+    const retarget::LoadedMotion loaded = retarget::load_motion(c.motion, "", c.fps);
+    const motion::RobotMotion full = retarget::to_robot_motion(loaded, model.get(), control::kPolicyHz);
+    Clip clip;
+    clip.name = c.name;
+    clip.scene = c.scene == "flat" ? robot::g1::asset_path("g1_flat.xml") : sim::SimRobot::resolve_scene(c.scene);
+    clip.weight = c.weight;
+    clip.motion = cut(full, c.start_s, c.end_s, where);
+    const int first = static_cast<int>(std::lround(c.start_s * control::kPolicyHz));
+    if (!c.labels.empty()) {
+      const LabelTrack raw = read_labels_csv(c.labels);
+      const double raw_fps = loaded.robot ? loaded.robot->fps : loaded.human ? loaded.human->fps : control::kPolicyHz;
+      const int raw_frames = loaded.robot ? loaded.robot->num_frames() : static_cast<int>(raw.size());
+      if (static_cast<int>(raw.size()) != raw_frames) {
+        throw std::runtime_error(c.labels + ": " + std::to_string(raw.size()) + " label rows for a motion of " +
+                                 std::to_string(raw_frames) + " frames (" + c.motion + ")");
+      }
+      for (int f = 0; f < clip.motion.num_frames(); ++f) {  // nearest source frame at 50 Hz
+        const double t = (first + f) / control::kPolicyHz;
+        const auto k = static_cast<std::size_t>(std::clamp(static_cast<int>(std::lround(t * raw_fps)), 0, raw_frames - 1));
+        clip.labels.push_back(raw[k]);
+      }
+    }
+    clips.push_back(std::move(clip));
+  }
+  if (clips.empty()) throw std::invalid_argument(config.source + ": field 'motions': no clips");
+  return clips;
+}
+
+// --- motion library ------------------------------------------------------------------------------
+
+MotionLibrary::MotionLibrary(std::vector<Clip> clips, std::uint64_t seed) : clips_(std::move(clips)), rng_(mix(seed, 0x11b)) {
+  for (std::size_t i = 0; i < clips_.size(); ++i) samplers_.emplace_back(clips_[i].motion.num_frames(), mix(seed, i));
+  fail_ema_.assign(clips_.size(), 0.5);
+  episodes_.assign(clips_.size(), 0.0);
+  failures_.assign(clips_.size(), 0.0);
+}
+
+std::pair<int, int> MotionLibrary::sample() {
+  // a clip by weight x (floor + recent failure rate): hard clips get more episodes, none starve
+  std::vector<double> p(clips_.size());
+  for (std::size_t i = 0; i < p.size(); ++i) p[i] = clips_[i].weight * (0.2 + fail_ema_[i]);
+  const int clip = std::discrete_distribution<int>(p.begin(), p.end())(rng_);
+  return {clip, samplers_[static_cast<std::size_t>(clip)].sample()};
+}
+
+void MotionLibrary::report(int clip, int start, int end, bool failed) {
+  const auto c = static_cast<std::size_t>(clip);
+  samplers_[c].report(start, end, failed);
+  episodes_[c] += 1;
+  failures_[c] += failed;
+}
+
+void MotionLibrary::update() {
+  for (std::size_t i = 0; i < clips_.size(); ++i) {
+    samplers_[i].update();
+    if (episodes_[i] > 0) fail_ema_[i] = 0.9 * fail_ema_[i] + 0.1 * failures_[i] / episodes_[i];
+    episodes_[i] = failures_[i] = 0;
+  }
+}
+
+std::string MotionLibrary::state() const {
+  std::ostringstream out;
+  out.precision(17);
+  out << text_of(rng_) << '\n';
+  for (std::size_t i = 0; i < clips_.size(); ++i) {
+    out << fail_ema_[i] << ' ' << episodes_[i] << ' ' << failures_[i] << '\n' << samplers_[i].state() << '\n';
+  }
+  return out.str();
+}
+
+void MotionLibrary::set_state(const std::string& state) {
+  std::istringstream in(state);
+  std::string line;
+  std::getline(in, line);
+  std::istringstream(line) >> rng_;
+  for (std::size_t i = 0; i < clips_.size(); ++i) {
+    if (!std::getline(in, line)) throw std::invalid_argument("motion library state: too few clips");
+    std::istringstream(line) >> fail_ema_[i] >> episodes_[i] >> failures_[i];
+    if (!std::getline(in, line)) throw std::invalid_argument("motion library state: too few clips");
+    samplers_[i].set_state(line);
+  }
+}
+
+// --- rollout engine --------------------------------------------------------------------------------
+
+struct RolloutEngine::Slot {
+  std::vector<std::unique_ptr<sim::TrackingEnv>> envs;  // one per clip, built on first use
+  int index = 0, clip = 0, start = 0, steps = 0;
+  std::mt19937_64 noise;
+  // one step's outputs, written by the slot's thread
+  sim::StepResult result;
+  std::array<double, sim::kNumRewardTerms> terms{};
+  sim::TrackingEnv& env() { return *envs[static_cast<std::size_t>(clip)]; }
+};
+
+RolloutEngine::RolloutEngine(const TrainConfig& config, MotionLibrary& library, int envs, int threads, std::uint64_t seed)
+    : config_(config), library_(library), seed_(seed), pool_(threads) {
+  if (envs < 1) throw std::invalid_argument("rollout: at least one environment");
+  for (int i = 0; i < envs; ++i) {
+    auto slot = std::make_unique<Slot>();
+    slot->index = i;
+    slot->envs.resize(static_cast<std::size_t>(library.size()));
+    slot->noise.seed(mix(seed, 1000 + static_cast<std::uint64_t>(i)));
+    slots_.push_back(std::move(slot));
+  }
+  restart_all();
+}
+
+RolloutEngine::~RolloutEngine() = default;
+
+int RolloutEngine::obs_dim() const { return static_cast<int>(control::Layout(config_.env.ablation).dim()); }
+int RolloutEngine::num_envs() const { return static_cast<int>(slots_.size()); }
+
+sim::TrackingEnv& RolloutEngine::env_for(Slot& slot, int clip) {
+  auto& env = slot.envs[static_cast<std::size_t>(clip)];
+  if (!env) {
+    const Clip& c = library_.clip(clip);
+    sim::EnvOptions o;
+    o.ablation = config_.env.ablation;
+    o.fall_height_error_m = config_.env.fall_height_error_m;
+    o.fall_tilt = config_.env.fall_tilt;
+    o.randomization.enabled = config_.env.randomization;
+    o.randomization.seed = mix(seed_, 7919 * static_cast<std::uint64_t>(clip) + 104729 * static_cast<std::uint64_t>(slot.index) + 1);
+    env = std::make_unique<sim::TrackingEnv>(c.scene, c.motion, c.labels, o);
+  }
+  return *env;
+}
+
+void RolloutEngine::start(int i) {
+  Slot& slot = *slots_[static_cast<std::size_t>(i)];
+  const auto [clip, frame] = library_.sample();
+  slot.clip = clip;
+  slot.start = frame;
+  slot.steps = 0;
+  env_for(slot, clip).reset(frame);
+}
+
+void RolloutEngine::restart_all() {
+  for (int i = 0; i < num_envs(); ++i) start(i);
+}
+
+Batch RolloutEngine::collect(const control::Policy& policy, std::uint32_t policy_version, int steps) {
+  const int n = num_envs(), od = obs_dim(), pd = priv_dim(), ad = static_cast<int>(robot::g1::kNumJoints);
+  if (policy.obs_dim() != od || policy.act_dim() != ad) {
+    throw std::invalid_argument("rollout: the policy takes " + std::to_string(policy.obs_dim()) + " inputs, the environments give " + std::to_string(od));
+  }
+  Batch b;
+  b.num_envs = n;
+  b.num_steps = steps;
+  b.obs_dim = od;
+  b.priv_dim = pd;
+  b.act_dim = ad;
+  b.policy_version = policy_version;
+  const std::size_t total = b.samples();
+  b.obs.resize(total * static_cast<std::size_t>(od));
+  b.priv.resize(total * static_cast<std::size_t>(pd));
+  b.actions.resize(total * static_cast<std::size_t>(ad));
+  b.log_probs.resize(total);
+  b.rewards.resize(total);
+  b.dones.resize(total);
+  const std::vector<float>& log_std = policy.log_std();
+  for (int s = 0; s < steps; ++s) {
+    pool_.parallel_for(n, [&](int i) {
+      Slot& slot = *slots_[static_cast<std::size_t>(i)];
+      sim::TrackingEnv& env = slot.env();
+      const std::size_t k = static_cast<std::size_t>(s) * static_cast<std::size_t>(n) + static_cast<std::size_t>(i);
+      const std::span<const float> obs = env.observation();
+      std::copy(obs.begin(), obs.end(), b.obs.begin() + static_cast<std::ptrdiff_t>(k * static_cast<std::size_t>(od)));
+      const std::span<const float> priv = env.privileged();
+      std::copy(priv.begin(), priv.end(), b.priv.begin() + static_cast<std::ptrdiff_t>(k * static_cast<std::size_t>(pd)));
+      float mean[robot::g1::kNumJoints];
+      policy.act(obs, mean);
+      const std::span<float> action(b.actions.data() + k * static_cast<std::size_t>(ad), static_cast<std::size_t>(ad));
+      std::normal_distribution<float> normal;  // fresh each step: its state is the generator's alone
+      for (int j = 0; j < ad; ++j) action[static_cast<std::size_t>(j)] = mean[j] + std::exp(log_std[static_cast<std::size_t>(j)]) * normal(slot.noise);
+      b.log_probs[k] = control::gaussian_log_prob(action, mean, log_std);
+      slot.result = env.step(action);
+      b.rewards[k] = static_cast<float>(slot.result.reward);
+      const sim::Termination t = slot.result.termination;
+      b.dones[k] = t == sim::Termination::kNone ? 0 : t == sim::Termination::kTimeOut ? 2 : 1;
+      for (std::size_t term = 0; term < slot.terms.size(); ++term) slot.terms[term] += slot.result.terms[term];
+      ++slot.steps;
+    });
+    // episode ends, in environment order (the library's sampler is shared)
+    for (int i = 0; i < n; ++i) {
+      Slot& slot = *slots_[static_cast<std::size_t>(i)];
+      const std::uint8_t done = b.dones[static_cast<std::size_t>(s) * static_cast<std::size_t>(n) + static_cast<std::size_t>(i)];
+      if (!done) continue;
+      library_.report(slot.clip, slot.start, slot.env().frame(), done == 1);
+      ++b.episodes;
+      b.clip_ends += done == 2;
+      b.episode_length_sum += slot.steps;
+      start(i);
+    }
+  }
+  for (auto& slot : slots_) {
+    for (std::size_t term = 0; term < slot->terms.size(); ++term) b.term_sums[term] += slot->terms[term];
+    slot->terms = {};
+  }
+  b.last_obs.reserve(static_cast<std::size_t>(n * od));
+  b.last_priv.reserve(static_cast<std::size_t>(n * pd));
+  for (auto& slot : slots_) {
+    const auto obs = slot->env().observation();
+    const auto priv = slot->env().privileged();
+    b.last_obs.insert(b.last_obs.end(), obs.begin(), obs.end());
+    b.last_priv.insert(b.last_priv.end(), priv.begin(), priv.end());
+  }
+  return b;
+}
+
+std::string RolloutEngine::state() const {
+  std::ostringstream out;
+  for (const auto& slot : slots_) {
+    out << text_of(slot->noise) << '\n';
+    for (std::size_t c = 0; c < slot->envs.size(); ++c) {
+      if (slot->envs[c]) out << c << ' ' << slot->envs[c]->rng_state() << '\n';
+    }
+    out << "end\n";
+  }
+  return out.str();
+}
+
+void RolloutEngine::set_state(const std::string& state) {
+  std::istringstream in(state);
+  std::string line;
+  for (auto& slot : slots_) {
+    if (!std::getline(in, line)) throw std::invalid_argument("rollout state: too few environments");
+    std::istringstream(line) >> slot->noise;
+    std::vector<bool> listed(slot->envs.size(), false);
+    while (std::getline(in, line) && line != "end") {
+      std::istringstream row(line);
+      std::size_t clip = 0;
+      row >> clip;
+      if (!row || clip >= slot->envs.size()) throw std::invalid_argument("rollout state: a bad clip index");
+      std::string rest;
+      std::getline(row, rest);
+      env_for(*slot, static_cast<int>(clip)).set_rng_state(rest);
+      listed[clip] = true;
+    }
+    // environments the saved run had not built yet are built afresh when first needed, as there
+    for (std::size_t c = 0; c < listed.size(); ++c) {
+      if (!listed[c]) slot->envs[c].reset();
+    }
+  }
+  restart_all();
+}
+
+}  // namespace scenebot::rl

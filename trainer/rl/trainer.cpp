@@ -1,0 +1,383 @@
+#include "scenebot/rl/trainer.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include <unistd.h>
+
+#include "ppo.hpp"
+#include "scenebot/core/image.hpp"
+#include "scenebot/core/progress.hpp"
+#include "scenebot/rl/rollout.hpp"
+#include "scenebot/rl/wire.hpp"
+#include "scenebot/transport/topics.hpp"
+#include "scenebot/transport/transport.hpp"
+
+namespace scenebot::rl {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+constexpr std::int64_t kCheckpointFormat = 1;
+
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+torch::Tensor doubles(const std::vector<double>& v) {
+  return torch::from_blob(const_cast<double*>(v.data()), {static_cast<std::int64_t>(v.size())}, torch::kFloat64).clone();
+}
+std::vector<double> doubles(const torch::Tensor& t) {
+  const torch::Tensor c = t.contiguous();
+  return {c.data_ptr<double>(), c.data_ptr<double>() + c.numel()};
+}
+
+std::string hidden_text(const std::vector<int>& hidden) {
+  std::string s;
+  for (std::size_t i = 0; i < hidden.size(); ++i) s += (i ? "," : "") + std::to_string(hidden[i]);
+  return s;
+}
+
+/// Batches from several sources side by side: [steps, envs of the first, envs of the second, ...].
+Batch merge(std::vector<Batch>& parts) {
+  if (parts.size() == 1) return std::move(parts.front());
+  Batch out = parts.front();
+  const int steps = out.num_steps;
+  out.num_envs = 0;
+  for (const Batch& p : parts) {
+    if (p.num_steps != steps || p.obs_dim != out.obs_dim || p.priv_dim != out.priv_dim || p.act_dim != out.act_dim) {
+      throw std::runtime_error("rollout batches of different shapes (workers started with different configs?)");
+    }
+    out.num_envs += p.num_envs;
+  }
+  const auto copy_rows = [&](auto member, int width) {
+    using V = std::decay_t<decltype(out.*member)>;
+    V merged;
+    merged.reserve(static_cast<std::size_t>(steps) * static_cast<std::size_t>(out.num_envs) * static_cast<std::size_t>(width));
+    for (int s = 0; s < steps; ++s) {
+      for (const Batch& p : parts) {
+        const auto& v = p.*member;
+        const std::size_t row = static_cast<std::size_t>(p.num_envs) * static_cast<std::size_t>(width);
+        merged.insert(merged.end(), v.begin() + static_cast<std::ptrdiff_t>(s * row), v.begin() + static_cast<std::ptrdiff_t>((s + 1) * row));
+      }
+    }
+    out.*member = std::move(merged);
+  };
+  copy_rows(&Batch::obs, out.obs_dim);
+  copy_rows(&Batch::priv, out.priv_dim);
+  copy_rows(&Batch::actions, out.act_dim);
+  copy_rows(&Batch::log_probs, 1);
+  copy_rows(&Batch::rewards, 1);
+  copy_rows(&Batch::dones, 1);
+  out.last_obs.clear();
+  out.last_priv.clear();
+  out.term_sums = {};
+  out.episodes = out.clip_ends = 0;
+  out.episode_length_sum = 0;
+  for (const Batch& p : parts) {
+    out.last_obs.insert(out.last_obs.end(), p.last_obs.begin(), p.last_obs.end());
+    out.last_priv.insert(out.last_priv.end(), p.last_priv.begin(), p.last_priv.end());
+    for (std::size_t t = 0; t < out.term_sums.size(); ++t) out.term_sums[t] += p.term_sums[t];
+    out.episodes += p.episodes;
+    out.clip_ends += p.clip_ends;
+    out.episode_length_sum += p.episode_length_sum;
+  }
+  return out;
+}
+
+/// Rollouts by scenebot-worker processes over DDS.
+class RemoteRollouts final {
+ public:
+  explicit RemoteRollouts(const TrainConfig& c)
+      : config_(c), participant_(transport::Participant::create(c.transport)),
+        weights_(*participant_, topics::kRolloutWeights, transport::Qos::latched()),
+        requests_(*participant_, topics::kRolloutRequest, transport::Qos::latched()),
+        batches_(*participant_, topics::kRolloutBatch, transport::Qos::batch()),
+        expected_(c.workers) {}
+
+  std::vector<Batch> collect(const control::Policy& policy, std::uint32_t version, std::uint64_t iteration, int& stale) {
+    weights_.publish(weights_message(policy, version));
+    msg::RolloutRequest request;
+    request.iteration = iteration;
+    request.policy_version = version;
+    request.steps_per_env = static_cast<std::uint32_t>(config_.steps_per_env);
+    requests_.publish(request);
+    std::vector<Batch> out;
+    std::set<std::string> answered;
+    auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(config_.worker_timeout_s));
+    while (true) {
+      for (const msg::TrajectoryBatch& m : batches_.take_all()) {
+        if (m.iteration != iteration || m.policy_version != version) {
+          ++stale;  // rolled out with older weights: dropped
+          continue;
+        }
+        try {
+          out.push_back(from_message(m));
+          answered.insert(m.worker);
+        } catch (const std::exception& e) {
+          spdlog::warn("{}: dropped", e.what());
+        }
+      }
+      if (static_cast<int>(out.size()) >= expected_) break;
+      if (Clock::now() > deadline) {
+        if (!out.empty()) break;  // a worker was lost: go on with the others
+        if (++request.attempt > 20) throw std::runtime_error("no rollout worker answered in 20 timeouts (is scenebot-worker running on this domain?)");
+        spdlog::warn("iteration {}: no rollout batch in {:.0f} s, asking again", iteration, config_.worker_timeout_s);
+        requests_.publish(request);
+        deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(config_.worker_timeout_s));
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    // the workers that answered are the ones to wait for next time (a dead one stops counting,
+    // a new one counts from its first answer)
+    expected_ = std::max<int>(1, static_cast<int>(answered.size()));
+    return out;
+  }
+
+ private:
+  const TrainConfig& config_;
+  std::unique_ptr<transport::Participant> participant_;
+  transport::Publisher<msg::PolicyWeights> weights_;
+  transport::Publisher<msg::RolloutRequest> requests_;
+  transport::Subscriber<msg::TrajectoryBatch> batches_;
+  int expected_;
+};
+
+struct Learner {
+  const TrainConfig& config;
+  MotionLibrary library;
+  int obs_dim, priv_dim, act_dim;
+  Ppo ppo;
+  RunningNormalizer obs_norm, priv_norm;
+  std::unique_ptr<RolloutEngine> engine;
+
+  explicit Learner(const TrainConfig& c)
+      : config(c), library(load_clips(c), c.seed), obs_dim(static_cast<int>(control::Layout(c.env.ablation).dim())),
+        priv_dim(RolloutEngine::priv_dim()), act_dim(static_cast<int>(robot::g1::kNumJoints)),
+        ppo(c.ppo, obs_dim, priv_dim, act_dim, c.seed), obs_norm(static_cast<std::size_t>(obs_dim)),
+        priv_norm(static_cast<std::size_t>(priv_dim)) {
+    if (c.workers == 0) engine = std::make_unique<RolloutEngine>(c, library, c.envs, c.threads, c.seed);
+  }
+
+  control::Policy policy(int iteration) const {
+    control::Policy p = ppo.export_policy(obs_norm, config.env.ablation);
+    p.metadata()["iteration"] = std::to_string(iteration);
+    p.metadata()["policy_version"] = std::to_string(iteration + 1);
+    std::string clips;
+    for (int i = 0; i < library.size(); ++i) clips += (i ? "," : "") + library.clip(i).name;
+    p.metadata()["clips"] = clips;
+    p.metadata()["config"] = config.source;
+    return p;
+  }
+
+  void save(const std::string& path, int iteration) const {
+    torch::serialize::OutputArchive a;
+    ppo.save(a);
+    a.write("format", c10::IValue(kCheckpointFormat));
+    a.write("iteration", c10::IValue(static_cast<std::int64_t>(iteration)));
+    a.write("obs_dim", c10::IValue(static_cast<std::int64_t>(obs_dim)));
+    a.write("hidden", c10::IValue(hidden_text(config.ppo.hidden)));
+    a.write("obs_norm", doubles(obs_norm.state()));
+    a.write("priv_norm", doubles(priv_norm.state()));
+    a.write("library", c10::IValue(library.state()));
+    a.write("engine", c10::IValue(engine ? engine->state() : std::string()));
+    const std::string tmp = path + ".tmp";
+    a.save_to(tmp);
+    fs::rename(tmp, path);  // atomic: a reader sees the old checkpoint or the new one
+  }
+
+  int load(const std::string& path) {
+    torch::serialize::InputArchive a;
+    try {
+      a.load_from(path);
+      c10::IValue format, iteration, dim, hidden, lib, eng;
+      a.read("format", format);
+      if (format.toInt() != kCheckpointFormat) throw std::runtime_error("checkpoint format " + std::to_string(format.toInt()));
+      a.read("obs_dim", dim);
+      a.read("hidden", hidden);
+      if (dim.toInt() != obs_dim || hidden.toStringRef() != hidden_text(config.ppo.hidden)) {
+        throw std::runtime_error("it holds a network of " + std::to_string(dim.toInt()) + " inputs and hidden layers [" +
+                                 hidden.toStringRef() + "], the config asks for " + std::to_string(obs_dim) + " and [" +
+                                 hidden_text(config.ppo.hidden) + "]");
+      }
+      ppo.load(a);
+      torch::Tensor on, pn;
+      a.read("obs_norm", on);
+      a.read("priv_norm", pn);
+      obs_norm.set_state(doubles(on));
+      priv_norm.set_state(doubles(pn));
+      a.read("library", lib);
+      library.set_state(lib.toStringRef());
+      a.read("engine", eng);
+      if (engine && !eng.toStringRef().empty()) engine->set_state(eng.toStringRef());
+      a.read("iteration", iteration);
+      return static_cast<int>(iteration.toInt());
+    } catch (const c10::Error& e) {
+      throw std::runtime_error(path + ": not a usable SceneBot checkpoint (" + std::string(e.what_without_backtrace()) + ")");
+    } catch (const std::exception& e) {
+      throw std::runtime_error(path + ": not a usable SceneBot checkpoint (" + std::string(e.what()) + ")");
+    }
+  }
+};
+
+const char* const kColumns[] = {"iteration", "samples", "steps_per_s", "mean_reward"};
+const char* const kTail[] = {"episode_length_s", "success", "episodes", "value_loss", "surrogate", "entropy", "kl",
+                             "learning_rate", "noise_std", "batches", "stale_dropped", "rollout_s", "update_s"};
+
+std::string csv_header() {
+  std::string h;
+  for (const char* c : kColumns) h += std::string(h.empty() ? "" : ",") + c;
+  for (int t = 0; t < sim::kNumRewardTerms; ++t) h += "," + std::string(sim::reward_term_name(t));
+  for (const char* c : kTail) h += std::string(",") + c;
+  return h;
+}
+
+/// The metrics file up to `iteration` (rows of a killed run beyond its checkpoint are dropped).
+std::vector<std::string> metrics_rows(const std::string& path, int iteration) {
+  std::vector<std::string> rows;
+  std::ifstream in(path);
+  std::string line;
+  if (!std::getline(in, line) || line != csv_header()) return rows;
+  while (std::getline(in, line)) {
+    if (std::atoi(line.c_str()) < iteration) rows.push_back(line);
+  }
+  return rows;
+}
+
+void write_text_atomic(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    out << text;
+    if (!out) throw std::runtime_error(tmp + ": write failed");
+  }
+  fs::rename(tmp, path);
+}
+
+void plot(const std::string& dir, const std::vector<std::string>& rows) {
+  if (rows.size() < 2) return;
+  std::vector<double> x, reward, length, success;
+  const int n_cols = 4 + sim::kNumRewardTerms + 2;
+  for (const std::string& row : rows) {
+    std::vector<double> v;
+    std::stringstream in(row);
+    for (std::string cell; std::getline(in, cell, ',') && static_cast<int>(v.size()) < n_cols;) v.push_back(std::atof(cell.c_str()));
+    if (static_cast<int>(v.size()) < n_cols) continue;
+    x.push_back(v[0]);
+    reward.push_back(v[3]);
+    length.push_back(v[4 + sim::kNumRewardTerms]);
+    success.push_back(v[5 + sim::kNumRewardTerms]);
+  }
+  core::write_png(core::plot_curves(x, {{"mean reward per step", reward}}, "Training reward", "iteration", "reward"),
+                  (fs::path(dir) / "curves.png").string());
+  core::write_png(core::plot_curves(x, {{"episode length (s)", length}, {"success (x10)", [&] {
+                                          std::vector<double> s = success;
+                                          for (double& v : s) v *= 10;
+                                          return s;
+                                        }()}},
+                                    "Episodes", "iteration", ""),
+                  (fs::path(dir) / "episodes.png").string());
+}
+
+}  // namespace
+
+TrainSummary train(const TrainConfig& c, const TrainOptions& options) {
+  torch::set_num_threads(c.ppo.torch_threads);
+  fs::create_directories(c.output);
+  const std::string checkpoint = (fs::path(c.output) / "checkpoint.pt").string();
+  const std::string policy_path = (fs::path(c.output) / "policy.safetensors").string();
+  const std::string metrics_path = (fs::path(c.output) / "metrics.csv").string();
+  Learner learner(c);
+  TrainSummary summary;
+  summary.checkpoint_path = checkpoint;
+  summary.policy_path = policy_path;
+  summary.metrics_path = metrics_path;
+  int iteration = 0;
+  if (options.resume && fs::exists(checkpoint)) {
+    iteration = learner.load(checkpoint);
+    spdlog::info("resumed from {} at iteration {}", checkpoint, iteration);
+  }
+  std::vector<std::string> rows = iteration > 0 ? metrics_rows(metrics_path, iteration) : std::vector<std::string>{};
+  std::unique_ptr<RemoteRollouts> remote;
+  if (c.workers > 0) remote = std::make_unique<RemoteRollouts>(c);
+  summary.first_iteration = iteration;
+  const int end = options.max_iterations > 0 ? std::min(c.iterations, iteration + options.max_iterations) : c.iterations;
+  core::ProgressBar bar("train", end - iteration);
+  const bool terminal = ::isatty(STDERR_FILENO) == 1;
+  double last_length = 0, last_success = 0;
+  const auto flush = [&](int done) {
+    if (!learner.ppo.finite()) {
+      throw std::runtime_error("iteration " + std::to_string(done) + ": the update diverged (non-finite weights); " +
+                               checkpoint + " is left as it was");
+    }
+    learner.save(checkpoint, done);
+    learner.policy(done - 1).to_safetensors().write(policy_path);
+    std::string text = csv_header() + "\n";
+    for (const auto& r : rows) text += r + "\n";
+    write_text_atomic(metrics_path, text);
+    plot(c.output, rows);
+  };
+  for (int it = iteration; it < end; ++it) {
+    if (options.stop && options.stop->load()) {
+      spdlog::info("stopping at iteration {}", it);
+      if (it > iteration) flush(it);
+      break;
+    }
+    if (learner.engine && it > iteration && it % c.checkpoint_every == 0) learner.engine->restart_all();
+    const auto version = static_cast<std::uint32_t>(it + 1);
+    const control::Policy policy = learner.policy(it);
+    const auto t0 = Clock::now();
+    int stale = 0;
+    std::vector<Batch> parts;
+    if (learner.engine) {
+      parts.push_back(learner.engine->collect(policy, version, c.steps_per_env));
+    } else {
+      parts = remote->collect(policy, version, static_cast<std::uint64_t>(it), stale);
+    }
+    const std::size_t batches = parts.size();
+    Batch batch = merge(parts);
+    const double rollout_s = seconds_since(t0);
+    const auto t1 = Clock::now();
+    const UpdateStats st = learner.ppo.update(batch, learner.obs_norm, learner.priv_norm);
+    learner.obs_norm.update(batch.obs, batch.samples());
+    learner.priv_norm.update(batch.priv, batch.samples());
+    learner.library.update();
+    const double update_s = seconds_since(t1);
+    const double samples = static_cast<double>(batch.samples());
+    double reward = 0;
+    for (float r : batch.rewards) reward += r;
+    reward /= samples;
+    if (batch.episodes > 0) {
+      last_length = batch.episode_length_sum / batch.episodes / control::kPolicyHz;
+      last_success = static_cast<double>(batch.clip_ends) / batch.episodes;
+    }
+    std::ostringstream row;
+    row.precision(6);
+    row << it << ',' << batch.samples() << ',' << samples / (rollout_s + update_s) << ',' << reward;
+    for (double t : batch.term_sums) row << ',' << t / samples;
+    row << ',' << last_length << ',' << last_success << ',' << batch.episodes << ',' << st.value_loss << ',' << st.surrogate
+        << ',' << st.entropy << ',' << st.kl << ',' << st.learning_rate << ',' << st.noise_std << ',' << batches << ','
+        << stale << ',' << rollout_s << ',' << update_s;
+    rows.push_back(row.str());
+    if (it == iteration) summary.first_mean_reward = reward;
+    summary.last_mean_reward = reward;
+    summary.last_success = last_success;
+    summary.iteration = it + 1;
+    bar.update(it + 1 - iteration);
+    if (!options.progress || !terminal) {  // a log line per iteration where no bar is drawn
+      spdlog::info("iteration {}: reward {:.3f}/step, episode {:.2f} s, success {:.2f}, {:.0f} steps/s", it, reward,
+                   last_length, last_success, samples / (rollout_s + update_s));
+    }
+    if ((it + 1) % c.checkpoint_every == 0 || it + 1 == end) flush(it + 1);
+  }
+  bar.finish();
+  if (summary.iteration == 0) summary.iteration = iteration;
+  return summary;
+}
+
+}  // namespace scenebot::rl
