@@ -23,3 +23,10 @@ target_link_libraries(scenebot-bench-raycast PRIVATE scenebot::sim CLI11::CLI11)
 # Terrain as static boxes vs a heightfield vs a plain floor (MuJoCo steps/s, same run).
 add_executable(scenebot-bench-terrain terrain_speed.cpp)
 target_link_libraries(scenebot-bench-terrain PRIVATE scenebot::sim)
+
+# PPO update against a bare libtorch forward+backward of the same networks; rollout engine on 1 and
+# 2 threads (bench/worker_scaling.sh measures DDS rollout workers).
+find_package(Torch REQUIRED)
+add_executable(scenebot-bench-ppo ppo_speed.cpp)
+target_link_libraries(scenebot-bench-ppo PRIVATE scenebot::learner ${TORCH_LIBRARIES} CLI11::CLI11)
+target_include_directories(scenebot-bench-ppo PRIVATE ${CMAKE_SOURCE_DIR}/trainer/rl)

@@ -1,3 +1,3 @@
 # deploy/: launch files, the launcher, and the `scenebot` command (demo and every stage).
-add_executable(scenebot src/scenebot_main.cpp src/cmd_demo.cpp src/cmd_retarget.cpp src/cmd_reconstruct.cpp src/cmd_train.cpp)
+add_executable(scenebot src/scenebot_main.cpp src/cmd_demo.cpp src/cmd_retarget.cpp src/cmd_reconstruct.cpp src/cmd_train.cpp src/cmd_play.cpp)
 target_link_libraries(scenebot PRIVATE scenebot::learner scenebot::trainer scenebot::sim scenebot::common CLI11::CLI11)

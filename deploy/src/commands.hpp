@@ -9,5 +9,6 @@ void add_demo_command(CLI::App& app, int& exit_code);
 void add_retarget_command(CLI::App& app, int& exit_code);
 void add_reconstruct_command(CLI::App& app, int& exit_code);
 void add_train_command(CLI::App& app, int& exit_code);
+void add_play_command(CLI::App& app, int& exit_code);
 
 }  // namespace scenebot::cli

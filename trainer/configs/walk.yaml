@@ -1,9 +1,11 @@
 # Proof of learning (issue #6): stand, then track 12 s of LAFAN1 walking (Unitree's G1 retarget)
 # on flat ground. `scenebot train trainer/configs/walk.yaml` resumes from trainer/policies/walk/checkpoint.pt,
-# so the budget can be spent over several runs. BeyondMimic's PPO settings except: 2 minibatches
-# (not 4: on 2 CPU cores the update of a 1152-sample batch would take 3x the rollout) and an
-# initial noise std of 0.5 (at 1.0 the action-rate penalty of pure noise outweighs all tracking
-# terms for the first hundreds of iterations at this batch size).
+# so the budget can be spent over several runs. BeyondMimic's PPO settings except:
+# - 2 epochs x 2 minibatches (not 5 x 4): on 2 CPU cores one epoch over a sample costs about what
+#   collecting a fresh sample costs (0.14 vs 0.15 ms), so fresh samples beat reuse; iterations
+#   0-124 of the committed run used 5 epochs;
+# - an initial noise std of 0.5 (at 1.0 the action-rate penalty of pure noise outweighs all
+#   tracking terms for hundreds of iterations at this batch size).
 seed: 1
 iterations: 3000
 output: ../policies/walk
@@ -19,7 +21,7 @@ ppo:
   entropy: 0.005
   gamma: 0.99
   lambda: 0.95
-  epochs: 5
+  epochs: 2
   minibatches: 2
   init_noise_std: 0.5
   torch_threads: 2

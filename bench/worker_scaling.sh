@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# Rollout throughput of scenebot-worker processes over loopback DDS: the learner with 1 and with 2
+# workers (one thread each, the same envs per worker), on the walking clip of the training recipe.
+# Reports rollout samples/s (samples / time the learner waited for its batches) and the ratio.
+#   bench/worker_scaling.sh [BUILD_DIR] [ITERATIONS] [ENVS_PER_WORKER]
+set -euo pipefail
+build="${1:-build}"; iterations="${2:-8}"; envs="${3:-24}"
+root="$(cd "$(dirname "$0")/.." && pwd)"
+data="${SCENEBOT_DATA:-$root/../shared/data}"
+[ -f "$data/g1_lafan1_csv/walk1_subject1.csv" ] || { echo "shared data not found (set SCENEBOT_DATA)"; exit 0; }
+work="$(mktemp -d)"; trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$work"' EXIT
+domain=$((200 + RANDOM % 30))
+one=""
+echo "| rollout workers (1 thread, $envs envs each) | rollout samples/s | vs 1 worker |"
+echo "|---|---|---|"
+for n in 1 2; do
+  cat > "$work/train$n.yaml" <<YAML
+seed: 1
+iterations: $iterations
+output: out$n
+envs: $envs
+steps_per_env: 24
+workers: $n
+worker_timeout_s: 10
+transport: {domain_id: $domain}
+ppo: {torch_threads: 1}
+motions:
+  - {motion: $data/g1_lafan1_csv/walk1_subject1.csv, fps: 30, end_s: 12}
+YAML
+  pids=()
+  for w in $(seq 1 "$n"); do
+    "$root/$build/bin/scenebot-worker" "$work/train$n.yaml" --threads 1 --envs "$envs" --name "w$w" > "$work/w$n$w.log" 2>&1 &
+    pids+=($!)
+  done
+  "$root/$build/bin/scenebot" train "$work/train$n.yaml" --fresh > "$work/learner$n.log" 2>&1
+  kill "${pids[@]}" 2>/dev/null || true; wait "${pids[@]}" 2>/dev/null || true
+  # skip the first two iterations (discovery, first weights)
+  rate=$(awk -F, -v n="$iterations" 'NR>3 {s+=$2; t+=$(NF-1)} END {printf "%.0f", s/t}' "$work/out$n/metrics.csv")
+  [ -z "$one" ] && one=$rate
+  echo "| $n | $rate | $(awk -v a="$rate" -v b="$one" 'BEGIN {printf "%.2fx", a/b}') |"
+  domain=$((domain + 1))
+done

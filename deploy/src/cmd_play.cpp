@@ -1,0 +1,59 @@
+// `scenebot play POLICY CONFIG`: the trained policy on the config's clips in MuJoCo, without
+// exploration noise, from each clip's first frame: survival and tracking errors, and a plot.
+#include <cstdio>
+#include <filesystem>
+
+#include "commands.hpp"
+#include "scenebot/core/image.hpp"
+#include "scenebot/rl/config.hpp"
+#include "scenebot/rl/play.hpp"
+
+namespace {
+
+struct PlayArgs {
+  std::string policy, config, plot;
+};
+
+int run_play(const PlayArgs& a) {
+  const scenebot::rl::TrainConfig c = scenebot::rl::load_train_config(a.config);
+  const scenebot::control::Policy policy = scenebot::control::Policy::load(a.policy);
+  const auto clips = scenebot::rl::load_clips(c);
+  std::printf("%s (iteration %s) on %zu clip(s) of %s\n", a.policy.c_str(),
+              policy.metadata().count("iteration") ? policy.metadata().at("iteration").c_str() : "?", clips.size(), a.config.c_str());
+  std::printf("| clip | survived | ended by | body error | joint error | root error (max) | reward/step |\n|---|---|---|---|---|---|---|\n");
+  int completed = 0;
+  for (std::size_t i = 0; i < clips.size(); ++i) {
+    const auto r = scenebot::rl::play(clips[i], policy, c.env);
+    completed += r.ended_by == "clip end";
+    std::printf("| %s | %.2f of %.2f s | %s | %.1f cm | %.3f rad | %.1f cm (%.1f) | %.3f |\n", r.clip.c_str(), r.survived_s,
+                r.duration_s, r.ended_by.c_str(), 100 * r.body_error_m, r.joint_error_rad, 100 * r.root_error_m,
+                100 * r.max_root_error_m, r.mean_reward);
+    if (!a.plot.empty() && i == 0) {
+      std::vector<double> err(r.body_error_per_step_m);
+      for (double& v : err) v *= 10;  // dm, to share the axis with the heights
+      scenebot::core::write_png(scenebot::core::plot_curves(r.time_s, {{"pelvis height (m)", r.pelvis_height_m},
+                                                                       {"reference pelvis height (m)", r.reference_height_m},
+                                                                       {"body position error (dm)", err}},
+                                                            "Policy on " + r.clip, "time (s)", ""),
+                                a.plot);
+      std::printf("wrote %s\n", a.plot.c_str());
+    }
+  }
+  std::printf("%d of %zu clip(s) tracked to the end\n", completed, clips.size());
+  return 0;
+}
+
+}  // namespace
+
+namespace scenebot::cli {
+
+void add_play_command(CLI::App& app, int& exit_code) {
+  auto args = std::make_shared<PlayArgs>();
+  CLI::App* cmd = app.add_subcommand("play", "Run a trained policy on a training config's clips and report its tracking");
+  cmd->add_option("policy", args->policy, "policy file (.safetensors, from scenebot train)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("config", args->config, "training config naming the clips")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--plot", args->plot, "PNG of pelvis height and body error over time (first clip)");
+  cmd->callback([args, &exit_code] { exit_code = run_play(*args); });
+}
+
+}  // namespace scenebot::cli
