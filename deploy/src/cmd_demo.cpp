@@ -15,6 +15,9 @@
 
 #include "scenebot/core/config.hpp"
 #include "scenebot/core/data.hpp"
+#include "scenebot/core/image.hpp"
+#include "scenebot/rl/config.hpp"
+#include "scenebot/rl/play.hpp"
 #include "scenebot/motion/resample.hpp"
 #include "scenebot/retarget/motion_io.hpp"
 #include "scenebot/scene/scene.hpp"
@@ -87,7 +90,7 @@ bool demo_retarget(const std::string& out_dir) {
   for (const Clip& c : clips) {
     const auto path = scenebot::data::shared_data_file(c.relative);
     if (!path) {
-      std::printf("[4/5] retarget: %s not found, skipped (set SCENEBOT_DATA to the shared data folder)\n", c.relative);
+      std::printf("[4/6] retarget: %s not found, skipped (set SCENEBOT_DATA to the shared data folder)\n", c.relative);
       continue;
     }
     const rt::LoadedMotion in = rt::load_motion(*path);
@@ -96,7 +99,7 @@ bool demo_retarget(const std::string& out_dir) {
     const auto robot = retargeter.retarget(*in.human, &r);
     const std::string out = (fs::path(out_dir) / c.output).string();
     rt::save_robot_motion(robot, out, model.get());
-    std::printf("[4/5] Retargeted %s (%s) -> %s: %d frames at 50 Hz in %.0f ms, scale %.3f, %d joint-limit violations,\n"
+    std::printf("[4/6] Retargeted %s (%s) -> %s: %d frames at 50 Hz in %.0f ms, scale %.3f, %d joint-limit violations,\n"
                 "      planted feet slide %.2f mm/frame (max %.2f), lowest sole %+.1f mm\n",
                 c.relative, rt::to_string(r.skeleton), out.c_str(), r.frames, r.seconds * 1000, r.scale,
                 r.joint_limit_violations, r.mean_stance_slide_m * 1000, r.max_stance_slide_m * 1000, r.lowest_sole_m * 1000);
@@ -119,7 +122,7 @@ bool demo_reconstruct(const std::string& out_dir) {
   for (const Clip& c : clips) {
     const auto path = scenebot::data::shared_data_file(c.relative);
     if (!path) {
-      std::printf("[5/5] reconstruct: %s not found, skipped (set SCENEBOT_DATA)\n", c.relative);
+      std::printf("[5/6] reconstruct: %s not found, skipped (set SCENEBOT_DATA)\n", c.relative);
       continue;
     }
     const scenebot::retarget::LoadedMotion in = scenebot::retarget::load_motion(*path);
@@ -129,13 +132,47 @@ bool demo_reconstruct(const std::string& out_dir) {
     sc::export_scene(r, robot, dir, {});
     int contacts = 0;
     for (const auto& e : r.edges) contacts += !e.pruned;
-    std::printf("[5/5] Reconstructed the scene of %s -> %s/: %d contacts, %zu terrain box(es)%s%s, %.1f ms\n",
+    std::printf("[5/6] Reconstructed the scene of %s -> %s/: %d contacts, %zu terrain box(es)%s%s, %.1f ms\n",
                 c.relative, dir.c_str(), contacts, r.terrain.size(), r.object ? ", an object of width " : "",
                 r.object ? (std::to_string(r.object->size_m.y()).substr(0, 4) + " m").c_str() : "", r.seconds * 1000);
     for (const auto& b : r.terrain) std::printf("      box %.2f x %.2f m, top %.3f m\n", b.max.x() - b.min.x(), b.max.y() - b.min.y(), b.top_m);
     ok = ok && (in.human ? !r.terrain.empty() : r.object.has_value());
   }
   return ok;
+}
+
+// 6. the committed policy of the training recipe, played without noise from the clip's start
+bool demo_policy(const std::string& out) {
+  const fs::path root(SCENEBOT_SOURCE_DIR);
+  const fs::path policy_path = root / "trainer/policies/walk/policy.safetensors";
+  const fs::path config_path = root / "trainer/configs/walk.yaml";
+  if (!scenebot::data::shared_data_dir()) {
+    std::printf("[6/6] policy: the shared data folder was not found, skipped (set SCENEBOT_DATA)\n");
+    return true;
+  }
+  if (!fs::exists(policy_path)) {
+    std::printf("[6/6] policy: %s not found, skipped (train one: scenebot train %s)\n", policy_path.c_str(), config_path.c_str());
+    return true;
+  }
+  const auto config = scenebot::rl::load_train_config(config_path.string());
+  const auto policy = scenebot::control::Policy::load(policy_path.string());
+  const auto clips = scenebot::rl::load_clips(config);
+  const auto r = scenebot::rl::play(clips.front(), policy, config.env);
+  std::printf("[6/6] Played %s (PPO iteration %s) on %s in MuJoCo: %.2f of %.2f s (%s), body error %.1f cm,\n"
+              "      joint error %.3f rad, root error %.1f cm\n",
+              policy_path.filename().c_str(), policy.metadata().count("iteration") ? policy.metadata().at("iteration").c_str() : "?",
+              r.clip.c_str(), r.survived_s, r.duration_s, r.ended_by.c_str(), 100 * r.body_error_m, r.joint_error_rad,
+              100 * r.root_error_m);
+  std::vector<double> err(r.body_error_per_step_m);
+  for (double& v : err) v *= 10;
+  const std::string png = (fs::path(out) / "policy_walk.png").string();
+  scenebot::core::write_png(scenebot::core::plot_curves(r.time_s, {{"pelvis height (m)", r.pelvis_height_m},
+                                                                   {"reference pelvis height (m)", r.reference_height_m},
+                                                                   {"body position error (dm)", err}},
+                                                        "Committed policy on " + r.clip, "time (s)", ""),
+                            png);
+  std::printf("      wrote %s\n", png.c_str());
+  return true;
 }
 
 int run_demo(const DemoOptions& o) {
@@ -153,8 +190,9 @@ int run_demo(const DemoOptions& o) {
   fs::create_directories(o.out);
 
   std::printf("SceneBot demo: what exists today is the foundation (wire types on both DDS vendors, the\n"
-              "typed transport, Unitree's CRC, our G1 model), retargeting and hindsight scene reconstruction.\n"
-              "Still to come, in order: the training environment, training, the deployment services, evaluation.\n\n");
+              "typed transport, Unitree's CRC, our G1 model), retargeting, hindsight scene reconstruction, the\n"
+              "training environment and the PPO trainer with its committed walking policy.\n"
+              "Still to come, in order: the deployment services, evaluation.\n\n");
 
   // 1. the model
   const std::string model_path = g1::asset_path("g1_flat.xml");
@@ -166,7 +204,7 @@ int run_demo(const DemoOptions& o) {
   mj_forward(model.get(), data.get());
   double mass = 0;
   for (int b = 0; b < model->nbody; ++b) mass += model->body_mass[b];
-  std::printf("[1/5] G1 model %s\n      %d hinge joints in Unitree motor order, %d actuators, %.2f kg, pelvis at %.3f m\n",
+  std::printf("[1/6] G1 model %s\n      %d hinge joints in Unitree motor order, %d actuators, %.2f kg, pelvis at %.3f m\n",
               model_path.c_str(), model->njnt - 1, model->nu, mass, data->qpos[2]);
 
   // 2 + 3. stand under the balance-PD hold while the "robot" publishes rt/lowstate on one vendor
@@ -206,14 +244,14 @@ int run_demo(const DemoOptions& o) {
     std::this_thread::sleep_until(wall0 + std::chrono::microseconds(static_cast<long>((k + 1) * 5000)));
   }
   st::detail::wait_until([&] { return received.load() >= steps; }, std::chrono::seconds(2));
-  std::printf("[2/5] Stood %.1f s in MuJoCo 2.2 (dt 0.005) under the balance-PD hold: pelvis moved at most %.1f mm\n",
+  std::printf("[2/6] Stood %.1f s in MuJoCo 2.2 (dt 0.005) under the balance-PD hold: pelvis moved at most %.1f mm\n",
               o.seconds, max_dz * 1000);
-  std::printf("[3/5] rt/lowstate %s -> %s on loopback, domain %d: %d of %d samples received, %d with a good CRC\n",
+  std::printf("[3/6] rt/lowstate %s -> %s on loopback, domain %d: %d of %d samples received, %d with a good CRC\n",
               std::string(st::to_string(transport.vendor)).c_str(), std::string(st::to_string(peer.vendor)).c_str(),
               o.domain, received.load(), steps, crc_ok.load());
   std::printf("\nWrote %s (pelvis height and left knee angle over time, CSV).\n",
               (fs::path(o.out) / "stand_pelvis.csv").c_str());
-  const bool retarget_ok = demo_retarget(o.out) && demo_reconstruct(o.out);
+  const bool retarget_ok = demo_retarget(o.out) && demo_reconstruct(o.out) && demo_policy(o.out);
   const bool ok = max_dz < 0.03 && received.load() == steps && crc_ok.load() == steps && retarget_ok;
   std::printf("demo: %s\n", ok ? "ok" : "FAILED");
   return ok ? 0 : 1;
