@@ -3,6 +3,7 @@
 # robot-side binary links it, and no MuJoCo, PCL or libtorch may come with it.
 set(sources
   src/transport/participant.cpp
+  src/transport/heartbeat.cpp
   src/robot/crc.cpp
   src/robot/g1_model.cpp
   src/core/config.cpp

@@ -1,1 +1,3 @@
-# services: see docs/STATUS.md
+# services/: the deployment services (laptop side), each its own executable on DESIGN.md's topics.
+add_subdirectory(policy)
+add_subdirectory(reference)

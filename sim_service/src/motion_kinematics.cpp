@@ -1,8 +1,11 @@
 #include "scenebot/sim/motion_kinematics.hpp"
 
-#include "scenebot/sim/mujoco.hpp"
-
+#include <algorithm>
 #include <stdexcept>
+#include <string>
+
+#include "scenebot/robot/g1.hpp"
+#include "scenebot/sim/mujoco.hpp"
 
 namespace scenebot::sim {
 
@@ -70,6 +73,57 @@ motion::BodyTrajectories forward_kinematics(const mjModel* model, const motion::
     }
     out.joint_vel[ff] = span > 0 ? motion::JointVector((motion.joint_pos[fc] - motion.joint_pos[fa]) / span)
                                  : motion::JointVector::Zero();
+  }
+  return out;
+}
+
+namespace {
+
+msg::Pose pose_in(const Eigen::Quaterniond& root_q, const Eigen::Vector3d& root_p, const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
+  msg::Pose out;
+  const Eigen::Vector3d local = root_q.conjugate() * (p - root_p);
+  const Eigen::Quaterniond lq = (root_q.conjugate() * q).normalized();
+  for (int k = 0; k < 3; ++k) out.position[static_cast<std::size_t>(k)] = static_cast<float>(local[k]);
+  out.quat_wxyz = {static_cast<float>(lq.w()), static_cast<float>(lq.x()), static_cast<float>(lq.y()), static_cast<float>(lq.z())};
+  return out;
+}
+
+std::size_t body_index(const motion::BodyTrajectories& bodies, std::string_view name) {
+  const auto it = std::find(bodies.body_names.begin(), bodies.body_names.end(), name);
+  if (it == bodies.body_names.end()) throw std::invalid_argument("reference frames: no body '" + std::string(name) + "'");
+  return static_cast<std::size_t>(it - bodies.body_names.begin());
+}
+
+}  // namespace
+
+std::vector<msg::ReferenceFrame> reference_frames(const motion::RobotMotion& m, const motion::BodyTrajectories& bodies,
+                                                  const std::vector<std::array<std::uint8_t, 10>>& labels) {
+  namespace g1 = robot::g1;
+  const auto n = static_cast<std::size_t>(m.num_frames());
+  if (!labels.empty() && labels.size() != n) throw std::invalid_argument("reference frames: label rows do not match the frames");
+  // the head is part of the torso link: its pose stands for the head's
+  const std::size_t head = body_index(bodies, g1::kTorso), lw = body_index(bodies, g1::kLeftWrist),
+                    rw = body_index(bodies, g1::kRightWrist);
+  std::vector<msg::ReferenceFrame> out(n);
+  for (std::size_t f = 0; f < n; ++f) {
+    msg::ReferenceFrame& r = out[f];
+    r.frame_index = static_cast<std::uint32_t>(f);
+    for (std::size_t j = 0; j < g1::kNumJoints; ++j) {
+      r.joint_pos[j] = static_cast<float>(m.joint_pos[f][static_cast<Eigen::Index>(j)]);
+      r.joint_vel[j] = static_cast<float>(bodies.joint_vel[f][static_cast<Eigen::Index>(j)]);
+    }
+    const Eigen::Vector3d& p = m.root_pos_w[f];
+    const Eigen::Quaterniond& q = m.root_quat_w[f];
+    for (std::size_t k = 0; k < 3; ++k) {
+      r.root_pos_w[k] = static_cast<float>(p[static_cast<Eigen::Index>(k)]);
+      r.root_lin_vel_w[k] = static_cast<float>(bodies.lin_vel_w[f][0][static_cast<Eigen::Index>(k)]);
+      r.root_ang_vel_w[k] = static_cast<float>(bodies.ang_vel_w[f][0][static_cast<Eigen::Index>(k)]);
+    }
+    r.root_quat_wxyz = {static_cast<float>(q.w()), static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z())};
+    r.head_b = pose_in(q, p, bodies.pos_w[f][head], bodies.quat_w[f][head]);
+    r.left_wrist_b = pose_in(q, p, bodies.pos_w[f][lw], bodies.quat_w[f][lw]);
+    r.right_wrist_b = pose_in(q, p, bodies.pos_w[f][rw], bodies.quat_w[f][rw]);
+    if (!labels.empty()) r.contact_labels = labels[f];
   }
   return out;
 }

@@ -28,15 +28,6 @@ constexpr const char* kContactLinks[] = {"left_ankle_roll_link", "right_ankle_ro
 
 double angle_between(const Quaterniond& a, const Quaterniond& b) { return a.angularDistance(b); }
 
-msg::Pose pose_in(const Quaterniond& root_q, const Vector3d& root_p, const Vector3d& p, const Quaterniond& q) {
-  msg::Pose out;
-  const Vector3d local = root_q.conjugate() * (p - root_p);
-  const Quaterniond lq = (root_q.conjugate() * q).normalized();
-  for (int k = 0; k < 3; ++k) out.position[static_cast<std::size_t>(k)] = static_cast<float>(local[k]);
-  out.quat_wxyz = {static_cast<float>(lq.w()), static_cast<float>(lq.x()), static_cast<float>(lq.y()), static_cast<float>(lq.z())};
-  return out;
-}
-
 }  // namespace
 
 std::string_view reward_term_name(int term) {
@@ -44,10 +35,6 @@ std::string_view reward_term_name(int term) {
       "root_orientation", "root_position", "body_position", "body_orientation", "body_lin_vel", "body_ang_vel",
       "contact_correct",  "contact_duration", "action_rate", "joint_limit", "undesired_contacts"};
   return term >= 0 && term < kNumRewardTerms ? kNames[term] : "?";
-}
-
-double TrackingEnv::action_scale(std::size_t joint) {
-  return 0.25 * g1::kJoints[joint].effort_nm / g1::training_kp(joint);
 }
 
 TrackingEnv::TrackingEnv(const std::string& scene, motion::RobotMotion reference,
@@ -66,6 +53,7 @@ TrackingEnv::TrackingEnv(const std::string& scene, motion::RobotMotion reference
   }
   const mjModel* m = robot_.model();
   ref_bodies_ = forward_kinematics(m, reference_);
+  frames_ = reference_frames(reference_, ref_bodies_, labels_);
   for (const char* name : kTrackedBodies) {
     const int b = mj_name2id(m, mjOBJ_BODY, name);
     if (b < 0) throw std::invalid_argument(robot_.scene_path() + ": no body '" + name + "'");
@@ -178,7 +166,7 @@ StepResult TrackingEnv::step(std::span<const float> action) {
   for (std::size_t j = 0; j < g1::kNumJoints; ++j) {
     auto& mc = cmd.motor_cmd[j];
     mc.mode = 1;
-    mc.q = static_cast<float>(g1::kJoints[j].default_rad + action_scale(j) * action_[j]);
+    mc.q = static_cast<float>(g1::kJoints[j].default_rad + g1::action_scale(j) * action_[j]);
     mc.kp = static_cast<float>(g1::training_kp(j));
     mc.kd = static_cast<float>(g1::training_kd(j));
   }
@@ -202,31 +190,6 @@ StepResult TrackingEnv::score_reference(int frame) {
   frame_ = std::clamp(frame, 0, num_frames() - 1);
   set_state_from_reference(frame_);
   return evaluate(action_);
-}
-
-msg::ReferenceFrame TrackingEnv::reference_frame(int frame) const {
-  const auto f = static_cast<std::size_t>(frame);
-  msg::ReferenceFrame r;
-  r.frame_index = static_cast<std::uint32_t>(frame);
-  for (std::size_t j = 0; j < g1::kNumJoints; ++j) {
-    r.joint_pos[j] = static_cast<float>(reference_.joint_pos[f][static_cast<Eigen::Index>(j)]);
-    r.joint_vel[j] = static_cast<float>(ref_bodies_.joint_vel[f][static_cast<Eigen::Index>(j)]);
-  }
-  const Vector3d& p = reference_.root_pos_w[f];
-  const Quaterniond& q = reference_.root_quat_w[f];
-  for (int k = 0; k < 3; ++k) {
-    r.root_pos_w[static_cast<std::size_t>(k)] = static_cast<float>(p[k]);
-    r.root_lin_vel_w[static_cast<std::size_t>(k)] = static_cast<float>(ref_bodies_.lin_vel_w[f][0][k]);
-    r.root_ang_vel_w[static_cast<std::size_t>(k)] = static_cast<float>(ref_bodies_.ang_vel_w[f][0][k]);
-  }
-  r.root_quat_wxyz = {static_cast<float>(q.w()), static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z())};
-  // the head is part of the torso link: its pose stands for the head's
-  const auto body = [&](int tracked) { return static_cast<std::size_t>(tracked_ref_index_[static_cast<std::size_t>(tracked)]); };
-  r.head_b = pose_in(q, p, ref_bodies_.pos_w[f][body(0)], ref_bodies_.quat_w[f][body(0)]);
-  r.left_wrist_b = pose_in(q, p, ref_bodies_.pos_w[f][body(11)], ref_bodies_.quat_w[f][body(11)]);
-  r.right_wrist_b = pose_in(q, p, ref_bodies_.pos_w[f][body(12)], ref_bodies_.quat_w[f][body(12)]);
-  r.contact_labels = labels_[f];
-  return r;
 }
 
 StepResult TrackingEnv::evaluate(std::span<const float> action) {
@@ -359,7 +322,7 @@ StepResult TrackingEnv::evaluate(std::span<const float> action) {
   privileged_[priv++] = static_cast<float>(floor_friction());
 
   // observation for the new state
-  const msg::ReferenceFrame ref = reference_frame(frame_);
+  const msg::ReferenceFrame& ref = frames_[f];
   if (!control::build_observation(layout_, options_.ablation, s, ref, action_, observation_)) {
     out.termination = Termination::kFall;  // a non-finite state: the simulation diverged
   }

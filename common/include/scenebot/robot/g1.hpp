@@ -68,6 +68,8 @@ inline constexpr std::array<JointSpec, kNumJoints> kJoints{{
 constexpr double training_kp(std::size_t joint) { return kJoints[joint].armature_kgm2 * kNaturalFreqRad * kNaturalFreqRad; }
 /// Training damping: 2 * zeta * armature * wn, N*m*s/rad.
 constexpr double training_kd(std::size_t joint) { return 2.0 * kDampingRatio * kJoints[joint].armature_kgm2 * kNaturalFreqRad; }
+/// Policy action scale, 0.25 * tau_max / kp (BeyondMimic): q* = default + action_scale * a.
+constexpr double action_scale(std::size_t joint) { return 0.25 * kJoints[joint].effort_nm / training_kp(joint); }
 
 /// Key links (DESIGN.md): contact-label links plus torso, as MJCF body names.
 inline constexpr std::string_view kPelvis = "pelvis";

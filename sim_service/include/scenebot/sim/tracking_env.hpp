@@ -81,7 +81,7 @@ class TrackingEnv final {
 
   /// Reference-state initialisation: the robot takes reference frame `frame` (pose and velocity).
   void reset(int frame);
-  /// One policy step: q* = q_default + scale * action (BeyondMimic's per-joint scale), 4 physics
+  /// One policy step: q* = q_default + g1::action_scale * action (BeyondMimic's), 4 physics
   /// steps, then observation, reward and termination for the new state.
   StepResult step(std::span<const float> action);
   /// Puts the robot exactly on reference frame `frame` (no physics) and scores it: for tests and
@@ -107,17 +107,15 @@ class TrackingEnv final {
   /// The magic force, when the scene has an object.
   const ObjectAssist* object_assist() const { return assist_ ? &*assist_ : nullptr; }
   int action_delay() const { return action_delay_; }
-  /// Per-joint action scale, 0.25 * tau_max / kp (BeyondMimic).
-  static double action_scale(std::size_t joint);
 
  private:
   void set_state_from_reference(int frame);
   StepResult evaluate(std::span<const float> action);
-  msg::ReferenceFrame reference_frame(int frame) const;
 
   SimRobot robot_;
   motion::RobotMotion reference_;
   motion::BodyTrajectories ref_bodies_;
+  std::vector<msg::ReferenceFrame> frames_;  ///< the policy's reference, one per frame
   std::vector<std::array<std::uint8_t, control::kNumLabels>> labels_;
   EnvOptions options_;
   control::Layout layout_;

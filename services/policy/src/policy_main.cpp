@@ -1,0 +1,161 @@
+// scenebot-policy: the exported policy (Eigen, no libtorch) at 50 Hz on the robot's wire. Each
+// joint-state sample from the bridge (200-500 Hz) that comes 20 ms or more after the last step
+// triggers one: the newest root state (fusion) and reference frame (the reference streamer), the
+// observation from the simulator's own table and code, the actor, joint targets out. Input-to-
+// publish latency is measured per step (receive callback entry to publish return) and reported in
+// the heartbeat and at exit. It refuses to start on a policy of another observation layout, and
+// publishes nothing while the root state or the reference is missing or older than 100 ms.
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <mutex>
+#include <optional>
+#include <thread>
+#include <vector>
+
+#include "scenebot/core/config.hpp"
+#include "scenebot/services/policy_runner.hpp"
+#include "scenebot/transport/heartbeat.hpp"
+#include "scenebot/transport/topics.hpp"
+#include "scenebot/transport/transport.hpp"
+
+namespace {
+
+namespace st = scenebot::transport;
+namespace msg = scenebot::msg;
+using Clock = std::chrono::steady_clock;
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_stop(int) { g_stop.store(true); }
+
+struct Options {
+  std::string policy, config, dds;
+  int domain = -1;
+  double rate_hz = 50.0;
+  double stale_ms = 100.0;
+};
+
+struct Latest {
+  std::mutex mutex;
+  std::optional<msg::RootState> root;
+  Clock::time_point root_at{};
+  std::optional<msg::ReferenceFrame> reference;
+  Clock::time_point reference_at{};
+};
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(p * static_cast<double>(v.size() - 1))];
+}
+
+int run(const Options& o) {
+  // the policy first: a bad file commands no motion (nothing is published)
+  scenebot::control::Policy policy = scenebot::control::Policy::load(o.policy);
+  scenebot::services::PolicyRunner runner(std::move(policy));
+  st::TransportConfig transport = st::TransportConfig::from_environment();
+  if (!o.config.empty()) {
+    transport = scenebot::config::transport_from_yaml(scenebot::config::load_yaml_file(o.config)["transport"], o.config, transport);
+  }
+  if (!o.dds.empty()) transport.vendor = st::parse_vendor(o.dds);
+  if (o.domain >= 0) transport.domain_id = o.domain;
+  auto participant = st::Participant::create(transport);
+  st::Heartbeat heartbeat(*participant, "policy");
+  st::Publisher<msg::JointTargets> targets(*participant, scenebot::topics::kJointTargets, st::Qos::sensor());
+  Latest latest;
+  st::Subscriber<msg::RootState> root(*participant, scenebot::topics::kRootState, st::Qos::sensor(), [&](const msg::RootState& r) {
+    std::lock_guard lock(latest.mutex);
+    latest.root = r;
+    latest.root_at = Clock::now();
+  });
+  st::Subscriber<msg::ReferenceFrame> reference(*participant, scenebot::topics::kReference, st::Qos::sensor(),
+                                                [&](const msg::ReferenceFrame& r) {
+                                                  std::lock_guard lock(latest.mutex);
+                                                  latest.reference = r;
+                                                  latest.reference_at = Clock::now();
+                                                });
+  const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(0.98 / o.rate_hz));
+  const auto stale = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o.stale_ms / 1000));
+  std::mutex step_mutex;
+  Clock::time_point last_step{};
+  std::vector<double> latency_us;
+  std::atomic<long> steps{0}, skipped{0};
+  std::string waiting = "waiting for root state and reference";
+  msg::JointTargets out;
+  st::Subscriber<msg::JointState> joints(*participant, scenebot::topics::kJointState, st::Qos::sensor(), [&](const msg::JointState& js) {
+    const auto t_in = Clock::now();
+    std::lock_guard step_lock(step_mutex);
+    if (t_in - last_step < period) return;
+    msg::RootState r;
+    msg::ReferenceFrame ref;
+    {
+      std::lock_guard lock(latest.mutex);
+      if (!latest.root || !latest.reference || t_in - latest.root_at > stale || t_in - latest.reference_at > stale) {
+        waiting = !latest.root || t_in - latest.root_at > stale ? "no fresh root state" : "no fresh reference";
+        ++skipped;
+        return;
+      }
+      r = *latest.root;
+      ref = *latest.reference;
+    }
+    last_step = t_in;
+    out.stamp_ns = js.stamp_ns;  // the state it answers
+    out.seq = static_cast<std::uint64_t>(steps.load() + 1);
+    if (!runner.step(scenebot::services::robot_state(js, r), ref, out)) {
+      waiting = "non-finite observation or action: nothing sent";
+      ++skipped;
+      return;
+    }
+    targets.publish(out);
+    latency_us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t_in).count());
+    ++steps;
+    waiting.clear();
+  });
+  std::printf("scenebot-policy: %s (%d inputs, layout v%d), dds %s domain %d, %.0f Hz\n", o.policy.c_str(),
+              runner.policy().obs_dim(), scenebot::control::Layout::kVersion, std::string(st::to_string(transport.vendor)).c_str(),
+              transport.domain_id, o.rate_hz);
+  std::fflush(stdout);
+  while (!g_stop.load()) {
+    std::string detail;
+    double p99 = 0;
+    {
+      std::lock_guard lock(step_mutex);
+      p99 = percentile(latency_us.size() > 1000 ? std::vector<double>(latency_us.end() - 1000, latency_us.end()) : latency_us, 0.99);
+      detail = waiting.empty() ? "steps " + std::to_string(steps.load()) + ", input-to-publish p99 " + std::to_string(static_cast<int>(p99)) + " us"
+                               : waiting;
+    }
+    heartbeat.update(waiting.empty() ? st::Lifecycle::kActive : st::Lifecycle::kInactive, detail);
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  heartbeat.finish();
+  std::lock_guard lock(step_mutex);
+  std::printf("scenebot-policy: %ld steps, %ld skipped; input-to-publish p50 %.0f us, p99 %.0f us\n", steps.load(), skipped.load(),
+              percentile(latency_us, 0.5), percentile(latency_us, 0.99));
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"scenebot-policy: the trained policy on the robot's wire (50 Hz joint targets)"};
+  Options o;
+  app.add_option("policy", o.policy, "policy file (.safetensors from scenebot train)")->required();
+  app.add_option("--config", o.config, "YAML file with a `transport:` section");
+  app.add_option("--dds", o.dds, "DDS vendor (env SCENEBOT_DDS)")->check(CLI::IsMember({"fastdds", "cyclonedds"}));
+  app.add_option("--domain", o.domain, "DDS domain id (env SCENEBOT_DOMAIN)");
+  app.add_option("--rate", o.rate_hz, "control rate, Hz")->check(CLI::Range(1.0, 500.0));
+  app.add_option("--stale-ms", o.stale_ms, "inputs older than this stop the targets")->check(CLI::Range(1.0, 10000.0));
+  CLI11_PARSE(app, argc, argv);
+  std::signal(SIGINT, on_stop);
+  std::signal(SIGTERM, on_stop);
+  try {
+    return run(o);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "scenebot-policy: %s\n", e.what());
+    return 2;
+  }
+}

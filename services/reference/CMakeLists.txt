@@ -1,0 +1,7 @@
+# scenebot-reference: clip streaming at 50 Hz with contact commands (laptop side; loads motions
+# with the trainer's readers and MuJoCo forward kinematics).
+add_library(scenebot_reference_streamer STATIC src/reference_streamer.cpp)
+target_include_directories(scenebot_reference_streamer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(scenebot_reference_streamer PUBLIC scenebot::common)
+add_executable(scenebot-reference src/reference_main.cpp)
+target_link_libraries(scenebot-reference PRIVATE scenebot_reference_streamer scenebot::trainer CLI11::CLI11)
