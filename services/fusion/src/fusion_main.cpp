@@ -1,0 +1,94 @@
+// scenebot-fusion: the root state at the IMU's rate (200 Hz from the bridge) on rt/scenebot/root_state,
+// from the pelvis IMU (rt/scenebot/imu) and the LiDAR-inertial odometry (rt/scenebot/odometry).
+// See services/fusion/include/scenebot/services/state_fusion.hpp for the filter.
+#include <CLI/CLI.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <mutex>
+#include <thread>
+
+#include "scenebot/core/config.hpp"
+#include "scenebot/services/state_fusion.hpp"
+#include "scenebot/transport/heartbeat.hpp"
+#include "scenebot/transport/topics.hpp"
+#include "scenebot/transport/transport.hpp"
+
+namespace {
+
+namespace st = scenebot::transport;
+namespace msg = scenebot::msg;
+std::atomic<bool> g_stop{false};
+extern "C" void on_stop(int) { g_stop.store(true); }
+
+struct Options {
+  std::string config, dds;
+  int domain = -1;
+};
+
+int run(const Options& o) {
+  st::TransportConfig transport = st::TransportConfig::from_environment();
+  if (!o.config.empty()) {
+    transport = scenebot::config::transport_from_yaml(scenebot::config::load_yaml_file(o.config)["transport"], o.config, transport);
+  }
+  if (!o.dds.empty()) transport.vendor = st::parse_vendor(o.dds);
+  if (o.domain >= 0) transport.domain_id = o.domain;
+  auto participant = st::Participant::create(transport);
+  st::Heartbeat heartbeat(*participant, "fusion");
+  st::Publisher<msg::RootState> out(*participant, scenebot::topics::kRootState, st::Qos::sensor());
+  scenebot::services::StateFusion fusion;
+  std::mutex mutex;
+  long imu_samples = 0, odometry_samples = 0, published = 0;
+  st::Subscriber<msg::Odometry> odometry(*participant, scenebot::topics::kOdometry, st::Qos::sensor(), [&](const msg::Odometry& od) {
+    std::lock_guard lock(mutex);
+    if (!od.imu_propagated) ++odometry_samples;
+    fusion.add_odometry(od);
+  });
+  st::Subscriber<msg::Imu> imu(*participant, scenebot::topics::kImu, st::Qos::sensor(), [&](const msg::Imu& s) {
+    std::lock_guard lock(mutex);
+    ++imu_samples;
+    fusion.add_imu(s.stamp_ns, s.pelvis);
+    if (const auto state = fusion.state()) {
+      out.publish(*state);
+      ++published;
+    }
+  });
+  std::printf("scenebot-fusion: dds %s domain %d\n", std::string(st::to_string(transport.vendor)).c_str(), transport.domain_id);
+  std::fflush(stdout);
+  while (!g_stop.load()) {
+    std::string detail;
+    bool active = false;
+    {
+      std::lock_guard lock(mutex);
+      active = published > 0;
+      detail = std::to_string(imu_samples) + " IMU, " + std::to_string(odometry_samples) + " odometry, " + std::to_string(published) +
+               " root states; yaw sigma " + std::to_string(fusion.yaw_sigma()) + " rad";
+    }
+    heartbeat.update(active ? st::Lifecycle::kActive : st::Lifecycle::kInactive, active ? detail : "waiting for odometry: " + detail);
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  heartbeat.finish();
+  std::printf("scenebot-fusion: %ld IMU samples, %ld odometry poses, %ld root states\n", imu_samples, odometry_samples, published);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"scenebot-fusion: root state at 200 Hz from the pelvis IMU and the odometry"};
+  Options o;
+  app.add_option("--config", o.config, "YAML file with a `transport:` section");
+  app.add_option("--dds", o.dds, "DDS vendor (env SCENEBOT_DDS)")->check(CLI::IsMember({"fastdds", "cyclonedds"}));
+  app.add_option("--domain", o.domain, "DDS domain id (env SCENEBOT_DOMAIN)");
+  CLI11_PARSE(app, argc, argv);
+  std::signal(SIGINT, on_stop);
+  std::signal(SIGTERM, on_stop);
+  try {
+    return run(o);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "scenebot-fusion: %s\n", e.what());
+    return 2;
+  }
+}
