@@ -18,6 +18,8 @@ packages=(
   libopenblas-dev
   # the trainer's PPO (trainer/rl/ppo.cpp): libtorch 1.13, CPU
   libtorch-dev
+  # state fusion's SE(3) poses (services/fusion), the odometry's point-cloud tools (services/odometry)
+  libmrpt-dev libpcl-dev
   # offscreen rendering (EGL surfaceless) and PNG
   libegl-dev libopengl-dev libegl-mesa0 libgl1-mesa-dri libpng-dev
 )
