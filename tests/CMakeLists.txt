@@ -104,3 +104,58 @@ scenebot_gtest(render_test SOURCES sim/render_test.cpp LIBS scenebot::sim FILTER
 scenebot_gtest(observation_test SOURCES control/observation_test.cpp LIBS scenebot::common)
 scenebot_gtest(tracking_env_test SOURCES sim/tracking_env_test.cpp LIBS scenebot::sim)
 scenebot_gtest(ray_caster_test SOURCES sim/ray_caster_test.cpp LIBS scenebot::sim)
+
+# --- robot bridge --------------------------------------------------------------------------------
+# robot_safety_test: the SafetyController and the wire helpers in process. robot.wire.*: scenebot-robot
+# (on either vendor) between scenebot-sim and the test (both Cyclone DDS), three processes over loopback
+# DDS. RUN_SERIAL: it asserts the watchdog's 60 ms damping bound (docs/ROBOT_SERVICE.md), which a
+# saturated 2-core machine can miss.
+scenebot_gtest(robot_safety_test SOURCES robot/safety_test.cpp LIBS scenebot::robot)
+add_executable(robot_service_test robot/robot_service_test.cpp)
+target_link_libraries(robot_service_test PRIVATE scenebot::robot GTest::gtest_main scenebot_test_support)
+set_target_properties(robot_service_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin/tests)
+add_dependencies(robot_service_test scenebot-robot scenebot-sim)
+foreach(robot_vendor cyclonedds fastdds)
+  if((robot_vendor STREQUAL "fastdds" AND NOT SCENEBOT_WITH_FASTDDS) OR NOT SCENEBOT_WITH_CYCLONEDDS)
+    continue()
+  endif()
+  scenebot_next_domain(domain)
+  set(name robot.wire.HoldsDampsWithinWatchdogAndNeverSendsNonFinite.robot_${robot_vendor})
+  add_test(NAME ${name}
+           COMMAND robot_service_test --gtest_filter=RobotServiceWire.HoldsDampsWithinWatchdogAndNeverSendsNonFinite)
+  set_tests_properties(${name} PROPERTIES
+    ENVIRONMENT "SCENEBOT_TEST_DOMAIN=${domain};SCENEBOT_TEST_ROBOT_DDS=${robot_vendor}"
+    LABELS "dds;integration" TIMEOUT 120 RUN_SERIAL TRUE)
+endforeach()
+# The robot-side binary links no MuJoCo, PCL or libtorch (DESIGN.md "Layout").
+add_test(NAME robot.LinksNoMujocoPclOrTorch
+         COMMAND sh -c "out=$(ldd \"$1\") && ! printf '%s\\n' \"$out\" | grep -iE 'mujoco|libpcl|torch|libGL|libEGL'"
+                 sh $<TARGET_FILE:scenebot-robot>)
+set_tests_properties(robot.LinksNoMujocoPclOrTorch PROPERTIES LABELS unit)
+
+# --- trainer (issue #6) -----------------------------------------------------------------------------
+scenebot_gtest(policy_file_test SOURCES control/policy_file_test.cpp LIBS scenebot::common)
+find_package(Torch REQUIRED)
+scenebot_gtest(ppo_test SOURCES rl/ppo_test.cpp LIBS scenebot::learner ${TORCH_LIBRARIES})
+target_include_directories(ppo_test PRIVATE ${CMAKE_SOURCE_DIR}/trainer/rl)
+# train_cli_test: `scenebot train` and `scenebot-worker` processes (the worker case over loopback DDS).
+add_executable(train_cli_test rl/train_cli_test.cpp)
+target_link_libraries(train_cli_test PRIVATE scenebot::common GTest::gtest_main scenebot_test_support)
+set_target_properties(train_cli_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin/tests)
+add_dependencies(train_cli_test scenebot scenebot-worker)
+foreach(case RewardRisesOnATinyTask ResumesExactlyAfterSigkill AKilledWorkerCostsThroughputOnly BadConfigAndCheckpointAreNamed)
+  scenebot_next_domain(domain)
+  add_test(NAME train.${case} COMMAND train_cli_test --gtest_filter=TrainCli.${case})
+  set_tests_properties(train.${case} PROPERTIES ENVIRONMENT "SCENEBOT_TEST_DOMAIN=${domain}" LABELS "integration" TIMEOUT 900)
+endforeach()
+
+# --- deployment services (issue #7) ------------------------------------------------------------------
+scenebot_gtest(services_unit_test SOURCES services/services_unit_test.cpp
+               LIBS scenebot_state_fusion scenebot_reference_streamer scenebot_policy_runner)
+
+# --- odometry (issue #7) ---------------------------------------------------------------------------
+# odometry_test: scenebot_odometry in process: config errors, the G1 sensor frames against MuJoCo, the
+# voxel map against brute force, and the accuracy on a synthetic 30 s walk onto a platform
+# (odometry/walk_sequence.hpp: the sim's LiDAR pattern and ray caster, exact ground truth).
+scenebot_gtest(odometry_test SOURCES odometry/lio_estimator_test.cpp odometry/walk_sequence.cpp
+               LIBS scenebot::odometry scenebot::sim)

@@ -14,6 +14,9 @@ inline constexpr const char* kReference = "rt/scenebot/reference";
 inline constexpr const char* kContactCommand = "rt/scenebot/contact_command";
 inline constexpr const char* kJointTargets = "rt/scenebot/joint_targets";
 inline constexpr const char* kEStop = "rt/scenebot/estop";
+/// Operator commands to robot_service, as EStop_ samples whose `reason` is "arm", "active" or "disarm"
+/// (docs/ROBOT_SERVICE.md).
+inline constexpr const char* kArm = "rt/scenebot/arm";
 inline constexpr const char* kHealth = "rt/scenebot/health";
 inline constexpr const char* kGroundTruth = "rt/scenebot/ground_truth";
 inline constexpr const char* kRolloutWeights = "rt/scenebot/rollout/weights";
