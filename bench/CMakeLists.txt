@@ -30,3 +30,16 @@ find_package(Torch REQUIRED)
 add_executable(scenebot-bench-ppo ppo_speed.cpp)
 target_link_libraries(scenebot-bench-ppo PRIVATE scenebot::learner ${TORCH_LIBRARIES} CLI11::CLI11)
 target_include_directories(scenebot-bench-ppo PRIVATE ${CMAKE_SOURCE_DIR}/trainer/rl)
+
+# LiDAR-inertial odometry: ms per 20,000-point scan on one core, beside PCL on the same scans and map
+# (a kd-tree build over the local map, and GICP). PCL stays in this one file (DESIGN.md: its headers
+# cost ~30 s and 1.3 GB to compile); find_package(PCL) needs C and MPI first on Debian 12.
+find_package(MPI COMPONENTS C)
+find_package(PCL 1.13 COMPONENTS common kdtree registration)
+if(PCL_FOUND)
+  add_executable(scenebot-bench-odometry odometry_speed.cpp ${CMAKE_SOURCE_DIR}/tests/odometry/walk_sequence.cpp)
+  target_include_directories(scenebot-bench-odometry SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  target_link_libraries(scenebot-bench-odometry PRIVATE scenebot::odometry scenebot::sim CLI11::CLI11 ${PCL_LIBRARIES})
+else()
+  message(STATUS "PCL not found: scenebot-bench-odometry is not built")
+endif()

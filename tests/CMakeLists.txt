@@ -159,3 +159,35 @@ scenebot_gtest(services_unit_test SOURCES services/services_unit_test.cpp
 # (odometry/walk_sequence.hpp: the sim's LiDAR pattern and ray caster, exact ground truth).
 scenebot_gtest(odometry_test SOURCES odometry/lio_estimator_test.cpp odometry/walk_sequence.cpp
                LIBS scenebot::odometry scenebot::sim)
+# odometry_wire_test: scenebot-odometry as a process: its command line, and odometry.wire.*: between
+# scenebot-sim (Cyclone DDS, band on, real time, a yard scene) and this test over loopback DDS, the odometry on
+# either vendor, counting Odometry_ samples and comparing them with the sim's ground truth.
+add_executable(odometry_wire_test odometry/odometry_wire_test.cpp odometry/walk_sequence.cpp)
+target_link_libraries(odometry_wire_test PRIVATE scenebot::odometry scenebot::sim GTest::gtest_main scenebot_test_support)
+set_target_properties(odometry_wire_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin/tests)
+add_dependencies(odometry_wire_test scenebot-odometry scenebot-sim)
+gtest_discover_tests(odometry_wire_test TEST_PREFIX "odometry." TEST_FILTER "OdometryCli.*" DISCOVERY_TIMEOUT 30
+                     PROPERTIES LABELS unit)
+foreach(odom_vendor cyclonedds fastdds)
+  if(NOT SCENEBOT_WITH_CYCLONEDDS OR (odom_vendor STREQUAL "fastdds" AND NOT SCENEBOT_WITH_FASTDDS))
+    continue()
+  endif()
+  scenebot_next_domain(domain)
+  set(name odometry.wire.TracksTheStandingSimAndCountsItsSamples.odometry_${odom_vendor})
+  add_test(NAME ${name} COMMAND odometry_wire_test --gtest_filter=OdometryWire.TracksTheStandingSimAndCountsItsSamples)
+  set_tests_properties(${name} PROPERTIES
+    ENVIRONMENT "SCENEBOT_TEST_DOMAIN=${domain};SCENEBOT_TEST_ODOM_DDS=${odom_vendor}" LABELS "dds;integration" TIMEOUT 120)
+endforeach()
+target_compile_definitions(odometry_wire_test PRIVATE SCENEBOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+# --- the deployment loop end to end (issue #7): six services under scenebot-launch, loopback DDS.
+# RUN_SERIAL: it asserts the watchdog's damping bound on a 2-core machine.
+add_executable(deploy_loop_test e2e/deploy_loop_test.cpp)
+target_link_libraries(deploy_loop_test PRIVATE scenebot::common GTest::gtest_main scenebot_test_support)
+target_compile_definitions(deploy_loop_test PRIVATE SCENEBOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+set_target_properties(deploy_loop_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin/tests)
+add_dependencies(deploy_loop_test scenebot-launch scenebot-sim scenebot-robot scenebot-odometry scenebot-fusion
+                 scenebot-reference scenebot-policy)
+scenebot_next_domain(domain)
+add_test(NAME e2e.DeployLoop COMMAND deploy_loop_test)
+set_tests_properties(e2e.DeployLoop PROPERTIES ENVIRONMENT "SCENEBOT_TEST_DOMAIN=${domain}" LABELS "e2e;dds" TIMEOUT 300 RUN_SERIAL TRUE)

@@ -10,5 +10,6 @@ void add_retarget_command(CLI::App& app, int& exit_code);
 void add_reconstruct_command(CLI::App& app, int& exit_code);
 void add_train_command(CLI::App& app, int& exit_code);
 void add_play_command(CLI::App& app, int& exit_code);
+void add_teleop_command(CLI::App& app, int& exit_code);
 
 }  // namespace scenebot::cli

@@ -1,6 +1,8 @@
-// scenebot-fusion: the root state at the IMU's rate (200 Hz from the bridge) on rt/scenebot/root_state,
-// from the pelvis IMU (rt/scenebot/imu) and the LiDAR-inertial odometry (rt/scenebot/odometry).
-// See services/fusion/include/scenebot/services/state_fusion.hpp for the filter.
+// scenebot-fusion: the root state at the IMU's rate on rt/scenebot/root_state, from the pelvis IMU
+// and the LiDAR-inertial odometry (rt/scenebot/odometry). The IMU is read from rt/lowstate (the
+// robot's own topic, 200-500 Hz): its tick is the clock the odometry stamps its scans with, so a
+// late odometry pose can be replayed against the right IMU samples (the bridge's rt/scenebot/imu
+// carries wall-clock stamps). See services/fusion/include/scenebot/services/state_fusion.hpp.
 #include <CLI/CLI.hpp>
 
 #include <atomic>
@@ -11,6 +13,8 @@
 #include <thread>
 
 #include "scenebot/core/config.hpp"
+#include "scenebot/msg/unitree_hg.hpp"
+#include "scenebot/robot/crc.hpp"
 #include "scenebot/services/state_fusion.hpp"
 #include "scenebot/transport/heartbeat.hpp"
 #include "scenebot/transport/topics.hpp"
@@ -46,10 +50,26 @@ int run(const Options& o) {
     if (!od.imu_propagated) ++odometry_samples;
     fusion.add_odometry(od);
   });
-  st::Subscriber<msg::Imu> imu(*participant, scenebot::topics::kImu, st::Qos::sensor(), [&](const msg::Imu& s) {
+  std::int64_t tick_base = 0;  // LowState.tick is a 32-bit millisecond counter: unwrapped here
+  std::uint32_t last_tick = 0;
+  long bad_crc = 0;
+  st::Subscriber<unitree_hg::msg::LowState> imu(*participant, scenebot::topics::kLowState, st::Qos::sensor(),
+                                                [&](const unitree_hg::msg::LowState& s) {
     std::lock_guard lock(mutex);
+    if (!scenebot::robot::crc_ok(s)) {
+      ++bad_crc;
+      return;
+    }
+    if (imu_samples > 0 && s.tick < last_tick && last_tick - s.tick > (1u << 31)) tick_base += std::int64_t{1} << 32;
+    last_tick = s.tick;
     ++imu_samples;
-    fusion.add_imu(s.stamp_ns, s.pelvis);
+    msg::ImuSample sample;
+    for (std::size_t k = 0; k < 4; ++k) sample.quat_wxyz[k] = s.imu_state.quaternion[k];
+    for (std::size_t k = 0; k < 3; ++k) {
+      sample.gyro_rad_s[k] = s.imu_state.gyroscope[k];
+      sample.accel_m_s2[k] = s.imu_state.accelerometer[k];
+    }
+    fusion.add_imu(static_cast<std::uint64_t>(tick_base + s.tick) * 1'000'000ull, sample);
     if (const auto state = fusion.state()) {
       out.publish(*state);
       ++published;
@@ -63,7 +83,7 @@ int run(const Options& o) {
     {
       std::lock_guard lock(mutex);
       active = published > 0;
-      detail = std::to_string(imu_samples) + " IMU, " + std::to_string(odometry_samples) + " odometry, " + std::to_string(published) +
+      detail = std::to_string(imu_samples) + " IMU (" + std::to_string(bad_crc) + " bad CRC), " + std::to_string(odometry_samples) + " odometry, " + std::to_string(published) +
                " root states; yaw sigma " + std::to_string(fusion.yaw_sigma()) + " rad";
     }
     heartbeat.update(active ? st::Lifecycle::kActive : st::Lifecycle::kInactive, active ? detail : "waiting for odometry: " + detail);

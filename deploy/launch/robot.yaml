@@ -1,0 +1,8 @@
+# The robot side on hardware: only the bridge (DDS and Eigen; no MuJoCo, PCL or libtorch). It starts
+# in ZERO_TORQUE and waits for the operator's arm command on rt/scenebot/arm (docs/ROBOT_SERVICE.md).
+name: robot
+transport: {domain_id: 0}
+services:
+  - name: robot
+    command: [scenebot-robot, --config, "${LAUNCH_DIR}/../config/robot.yaml"]
+    max_restarts: 0   # a crashed bridge stays down: the motors are in damping by Unitree's own watchdog
