@@ -7,7 +7,9 @@ name: sim
 transport: {domain_id: 0}
 services:
   - name: sim
-    command: [scenebot-sim]
+    # on the elastic band (a real first start hangs in a gantry), released at 12 s of sim time,
+    # after the bridge has ramped (2 s), held and gone ACTIVE on the policy's targets
+    command: [scenebot-sim, --band, --band-release-s, "12"]
   - name: robot
     command: [scenebot-robot, --arm, --auto-active]
   - name: odometry
