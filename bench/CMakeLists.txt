@@ -43,3 +43,8 @@ if(PCL_FOUND)
 else()
   message(STATUS "PCL not found: scenebot-bench-odometry is not built")
 endif()
+
+# The deployed policy's step against the bare actor forward pass (scenebot-policy's latency).
+add_executable(scenebot-bench-policy policy_latency.cpp)
+target_link_libraries(scenebot-bench-policy PRIVATE scenebot_policy_runner)
+target_compile_definitions(scenebot-bench-policy PRIVATE SCENEBOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
