@@ -152,6 +152,9 @@ endforeach()
 # --- deployment services (issue #7) ------------------------------------------------------------------
 scenebot_gtest(services_unit_test SOURCES services/services_unit_test.cpp
                LIBS scenebot_state_fusion scenebot_reference_streamer scenebot_policy_runner)
+scenebot_gtest(services_cli_test SOURCES services/services_cli_test.cpp LIBS scenebot::common)
+target_compile_definitions(services_cli_test PRIVATE SCENEBOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_dependencies(services_cli_test scenebot-policy scenebot-launch)
 
 # --- odometry (issue #7) ---------------------------------------------------------------------------
 # odometry_test: scenebot_odometry in process: config errors, the G1 sensor frames against MuJoCo, the

@@ -1,0 +1,69 @@
+// The services refuse bad input before they command anything: a corrupted policy file or one of
+// another observation layout stops scenebot-policy with the file named and exit code 2; a bad
+// launch file stops scenebot-launch with the file, line and field named.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "scenebot/control/policy.hpp"
+#include "support/process.hpp"
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+
+namespace {
+std::string bin(const std::string& name) { return scenebot::testing::bin_dir() + "/../" + name; }
+fs::path temp_dir() {
+  char tmpl[] = "/tmp/scenebot_services_cli_XXXXXX";
+  return fs::path(mkdtemp(tmpl));
+}
+}  // namespace
+
+TEST(PolicyCli, RefusesACorruptedFileAndAnotherLayout) {
+  const fs::path dir = temp_dir();
+  { std::ofstream(dir / "garbage.safetensors") << "this is not a policy"; }
+  scenebot::testing::Process garbage({bin("scenebot-policy"), (dir / "garbage.safetensors").string(), "--domain", "201"});
+  EXPECT_EQ(garbage.wait(30s), 2);
+  EXPECT_NE(garbage.output().find("garbage.safetensors: not a safetensors file"), std::string::npos) << garbage.output();
+  EXPECT_EQ(garbage.output().find("50 Hz"), std::string::npos) << "it must not have started";
+
+  const auto committed = fs::path(SCENEBOT_SOURCE_DIR) / "trainer/policies/stand/policy.safetensors";
+  auto file = scenebot::control::SafeTensors::read(committed.string());
+  file.metadata["layout_version"] = "2";
+  file.write((dir / "v2.safetensors").string());
+  scenebot::testing::Process other({bin("scenebot-policy"), (dir / "v2.safetensors").string(), "--domain", "201"});
+  EXPECT_EQ(other.wait(30s), 2);
+  EXPECT_NE(other.output().find("observation layout version 2, this build uses 1"), std::string::npos) << other.output();
+  fs::remove_all(dir);
+}
+
+TEST(LaunchCli, BadLaunchFilesAreNamed) {
+  const fs::path dir = temp_dir();
+  { std::ofstream(dir / "typo.yaml") << "name: x\nservices:\n  - {name: a, comand: [true]}\n"; }
+  scenebot::testing::Process typo({bin("scenebot-launch"), (dir / "typo.yaml").string()});
+  EXPECT_EQ(typo.wait(30s), 2);
+  EXPECT_NE(typo.output().find("typo.yaml:3: unknown field 'services[0].comand'"), std::string::npos) << typo.output();
+  { std::ofstream(dir / "unset.yaml") << "services:\n  - name: a\n    command: [\"${SCENEBOT_SURELY_UNSET_VAR}\"]\n"; }
+  scenebot::testing::Process unset({bin("scenebot-launch"), (dir / "unset.yaml").string()});
+  EXPECT_EQ(unset.wait(30s), 2);
+  EXPECT_NE(unset.output().find("unset.yaml:3: ${SCENEBOT_SURELY_UNSET_VAR} is not set"), std::string::npos) << unset.output();
+  fs::remove_all(dir);
+}
+
+TEST(LaunchCli, RestartsACrashingServiceThenGivesUp) {
+  const fs::path dir = temp_dir();
+  {
+    std::ofstream(dir / "crash.yaml") << "name: crash\ntransport: {domain_id: 202}\nservices:\n"
+                                      << "  - {name: crasher, command: [sh, -c, 'exit 3'], max_restarts: 2}\n"
+                                      << "  - {name: sleeper, command: [sleep, '30']}\n";
+  }
+  scenebot::testing::Process launch({bin("scenebot-launch"), (dir / "crash.yaml").string(), "--seconds", "6", "--log-dir", (dir / "logs").string()});
+  EXPECT_EQ(launch.wait(60s), 1) << "a service that was given up on: exit 1\n" << launch.output();
+  const std::string out = launch.output();
+  EXPECT_NE(out.find("restarted crasher (pid"), std::string::npos) << out;
+  EXPECT_NE(out.find("restart 2)"), std::string::npos) << out;
+  EXPECT_NE(out.find("crasher not restarted (2 restart(s) used)"), std::string::npos) << out;
+  EXPECT_NE(out.find("sleeper: signal"), std::string::npos) << "the sleeper is stopped at the end\n" << out;
+  fs::remove_all(dir);
+}
