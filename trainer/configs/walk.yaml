@@ -3,7 +3,7 @@
 # so the budget can be spent over several runs. BeyondMimic's PPO settings except:
 # - 2 epochs x 2 minibatches (not 5 x 4): on 2 CPU cores one epoch over a sample costs about what
 #   collecting a fresh sample costs (0.14 vs 0.15 ms), so fresh samples beat reuse; iterations
-#   0-124 of the committed run used 5 epochs;
+#   iterations 0-140 of the committed run used 5 epochs;
 # - an initial noise std of 0.5 (at 1.0 the action-rate penalty of pure noise outweighs all
 #   tracking terms for hundreds of iterations at this batch size).
 seed: 1
