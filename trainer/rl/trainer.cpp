@@ -259,6 +259,18 @@ void write_text_atomic(const std::string& path, const std::string& text) {
   fs::rename(tmp, path);
 }
 
+/// Trailing mean over `window` values (per-iteration figures are noisy at small batches).
+std::vector<double> smooth(const std::vector<double>& v, std::size_t window) {
+  std::vector<double> out(v.size());
+  double sum = 0;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    sum += v[i];
+    if (i >= window) sum -= v[i - window];
+    out[i] = sum / static_cast<double>(std::min(i + 1, window));
+  }
+  return out;
+}
+
 void plot(const std::string& dir, const std::vector<std::string>& rows) {
   if (rows.size() < 2) return;
   std::vector<double> x, reward, length, success;
@@ -271,16 +283,14 @@ void plot(const std::string& dir, const std::vector<std::string>& rows) {
     x.push_back(v[0]);
     reward.push_back(v[3]);
     length.push_back(v[4 + sim::kNumRewardTerms]);
-    success.push_back(v[5 + sim::kNumRewardTerms]);
+    success.push_back(10 * v[5 + sim::kNumRewardTerms]);
   }
-  core::write_png(core::plot_curves(x, {{"mean reward per step", reward}}, "Training reward", "iteration", "reward"),
+  const std::size_t w = 25;
+  core::write_png(core::plot_curves(x, {{"mean reward per step", smooth(reward, w)}}, "Training reward (mean of 25 iterations)",
+                                    "iteration", "reward"),
                   (fs::path(dir) / "curves.png").string());
-  core::write_png(core::plot_curves(x, {{"episode length (s)", length}, {"success (x10)", [&] {
-                                          std::vector<double> s = success;
-                                          for (double& v : s) v *= 10;
-                                          return s;
-                                        }()}},
-                                    "Episodes", "iteration", ""),
+  core::write_png(core::plot_curves(x, {{"episode length (s)", smooth(length, w)}, {"success (x10)", smooth(success, w)}},
+                                    "Episodes (mean of 25 iterations)", "iteration", ""),
                   (fs::path(dir) / "episodes.png").string());
 }
 
@@ -377,6 +387,7 @@ TrainSummary train(const TrainConfig& c, const TrainOptions& options) {
   }
   bar.finish();
   if (summary.iteration == 0) summary.iteration = iteration;
+  if (end <= iteration) plot(c.output, rows);  // nothing to train: the pictures of what is there
   return summary;
 }
 
