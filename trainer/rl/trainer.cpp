@@ -325,11 +325,13 @@ TrainSummary train(const TrainConfig& c, const TrainOptions& options) {
       throw std::runtime_error("iteration " + std::to_string(done) + ": the update diverged (non-finite weights); " +
                                checkpoint + " is left as it was");
     }
-    learner.save(checkpoint, done);
-    learner.policy(done - 1).to_safetensors().write(policy_path);
+    // metrics first: a run killed between the two resumes from the older checkpoint and drops
+    // the rows after it; the other order would lose the rows before it
     std::string text = csv_header() + "\n";
     for (const auto& r : rows) text += r + "\n";
     write_text_atomic(metrics_path, text);
+    learner.save(checkpoint, done);
+    learner.policy(done - 1).to_safetensors().write(policy_path);
     plot(c.output, rows);
   };
   for (int it = iteration; it < end; ++it) {
