@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "commands.hpp"
+#include "scenebot/core/config.hpp"
 #include "scenebot/msg/scenebot.hpp"
 #include "scenebot/transport/topics.hpp"
 #include "scenebot/transport/transport.hpp"
@@ -53,9 +54,7 @@ const char* kLabelNames[10] = {"l wrist terrain", "l wrist object", "r wrist ter
                                "l foot object",   "r foot terrain", "r foot object",   "pelvis terrain", "pelvis object"};
 
 int run_teleop(const TeleopArgs& a) {
-  st::TransportConfig t = st::TransportConfig::from_environment();
-  if (!a.dds.empty()) t.vendor = st::parse_vendor(a.dds);
-  if (a.domain >= 0) t.domain_id = a.domain;
+  const st::TransportConfig t = scenebot::config::service_transport("", a.dds, a.domain);
   auto participant = st::Participant::create(t);
   st::Publisher<msg::ContactCommand> contacts(*participant, scenebot::topics::kContactCommand, st::Qos::command(8));
   st::Publisher<msg::EStop> arm(*participant, scenebot::topics::kArm, st::Qos::command(8));

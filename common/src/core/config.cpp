@@ -71,4 +71,12 @@ transport::TransportConfig transport_from_yaml(const YAML::Node& node, const std
   return c;
 }
 
+transport::TransportConfig service_transport(const std::string& config_file, const std::string& dds, int domain) {
+  transport::TransportConfig t = transport::TransportConfig::from_environment();
+  if (!config_file.empty()) t = transport_from_yaml(load_yaml_file(config_file)["transport"], config_file, t);
+  if (!dds.empty()) t.vendor = transport::parse_vendor(dds);
+  if (domain >= 0) t.domain_id = domain;
+  return t;
+}
+
 }  // namespace scenebot::config

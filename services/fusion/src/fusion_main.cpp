@@ -33,12 +33,7 @@ struct Options {
 };
 
 int run(const Options& o) {
-  st::TransportConfig transport = st::TransportConfig::from_environment();
-  if (!o.config.empty()) {
-    transport = scenebot::config::transport_from_yaml(scenebot::config::load_yaml_file(o.config)["transport"], o.config, transport);
-  }
-  if (!o.dds.empty()) transport.vendor = st::parse_vendor(o.dds);
-  if (o.domain >= 0) transport.domain_id = o.domain;
+  const st::TransportConfig transport = scenebot::config::service_transport(o.config, o.dds, o.domain);
   auto participant = st::Participant::create(transport);
   st::Heartbeat heartbeat(*participant, "fusion");
   st::Publisher<msg::RootState> out(*participant, scenebot::topics::kRootState, st::Qos::sensor());

@@ -57,12 +57,7 @@ int run(const Options& o) {
   // the policy first: a bad file commands no motion (nothing is published)
   scenebot::control::Policy policy = scenebot::control::Policy::load(o.policy);
   scenebot::services::PolicyRunner runner(std::move(policy));
-  st::TransportConfig transport = st::TransportConfig::from_environment();
-  if (!o.config.empty()) {
-    transport = scenebot::config::transport_from_yaml(scenebot::config::load_yaml_file(o.config)["transport"], o.config, transport);
-  }
-  if (!o.dds.empty()) transport.vendor = st::parse_vendor(o.dds);
-  if (o.domain >= 0) transport.domain_id = o.domain;
+  const st::TransportConfig transport = scenebot::config::service_transport(o.config, o.dds, o.domain);
   auto participant = st::Participant::create(transport);
   st::Heartbeat heartbeat(*participant, "policy");
   st::Publisher<msg::JointTargets> targets(*participant, scenebot::topics::kJointTargets, st::Qos::sensor());

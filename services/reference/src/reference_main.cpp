@@ -55,12 +55,7 @@ int run(const Options& o) {
   const std::size_t n = frames.size();
   scenebot::services::ReferenceStreamer streamer(std::move(frames), clip.name, o.blend_s);
 
-  st::TransportConfig transport = st::TransportConfig::from_environment();
-  if (!o.config.empty()) {
-    transport = scenebot::config::transport_from_yaml(scenebot::config::load_yaml_file(o.config)["transport"], o.config, transport);
-  }
-  if (!o.dds.empty()) transport.vendor = st::parse_vendor(o.dds);
-  if (o.domain >= 0) transport.domain_id = o.domain;
+  const st::TransportConfig transport = scenebot::config::service_transport(o.config, o.dds, o.domain);
   auto participant = st::Participant::create(transport);
   st::Heartbeat heartbeat(*participant, "reference");
   st::Publisher<msg::ReferenceFrame> out(*participant, scenebot::topics::kReference, st::Qos::sensor());

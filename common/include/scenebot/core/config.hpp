@@ -23,4 +23,8 @@ YAML::Node load_yaml_file(const std::string& path);
 transport::TransportConfig transport_from_yaml(const YAML::Node& node, const std::string& path,
                                                transport::TransportConfig base = {});
 
+/// A service's transport: the environment (SCENEBOT_DDS, SCENEBOT_DOMAIN), then the `transport:`
+/// section of `config_file` (if given), then the --dds (if not empty) and --domain (if >= 0) flags.
+transport::TransportConfig service_transport(const std::string& config_file, const std::string& dds, int domain);
+
 }  // namespace scenebot::config
