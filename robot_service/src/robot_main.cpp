@@ -97,15 +97,9 @@ class Inbox {
 };
 
 int run(const Options& o) {
-  st::TransportConfig transport;
+  const st::TransportConfig transport = scenebot::config::service_transport(o.config, o.dds, o.domain);
   rs::SafetyConfig safety;
-  if (!o.config.empty()) {
-    const YAML::Node root = scenebot::config::load_yaml_file(o.config);
-    transport = scenebot::config::transport_from_yaml(root["transport"], o.config);
-    safety = rs::safety_from_yaml(root["safety"], o.config);
-  }
-  if (!o.dds.empty()) transport.vendor = st::parse_vendor(o.dds);
-  if (o.domain >= 0) transport.domain_id = o.domain;
+  if (!o.config.empty()) safety = rs::safety_from_yaml(scenebot::config::load_yaml_file(o.config)["safety"], o.config);
   if (o.auto_active) safety.auto_active = true;
   rs::SafetyController controller(safety);
 

@@ -99,15 +99,9 @@ scenebot::msg::Odometry to_msg(const od::PelvisState& s) {
 }
 
 int run(const Options& o) {
-  st::TransportConfig transport;
+  const st::TransportConfig transport = scenebot::config::service_transport(o.config, o.dds, o.domain);
   od::OdometryServiceConfig cfg;
-  if (!o.config.empty()) {
-    const YAML::Node root = scenebot::config::load_yaml_file(o.config);
-    transport = scenebot::config::transport_from_yaml(root["transport"], o.config);
-    cfg = od::odometry_config_from_yaml(root["odometry"], o.config);
-  }
-  if (!o.dds.empty()) transport.vendor = st::parse_vendor(o.dds);
-  if (o.domain >= 0) transport.domain_id = o.domain;
+  if (!o.config.empty()) cfg = od::odometry_config_from_yaml(scenebot::config::load_yaml_file(o.config)["odometry"], o.config);
   od::LioEstimator lio(cfg.lio);
 
   auto participant = st::Participant::create(transport);
