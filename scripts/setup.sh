@@ -22,6 +22,8 @@ packages=(
   libmrpt-dev libpcl-dev
   # offscreen rendering (EGL surfaceless) and PNG
   libegl-dev libopengl-dev libegl-mesa0 libgl1-mesa-dri libpng-dev
+  # rollout videos (scenebot render): frames piped to ffmpeg's H.264 encoder
+  ffmpeg
 )
 
 sudo=""

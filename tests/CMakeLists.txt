@@ -149,6 +149,18 @@ foreach(case RewardRisesOnATinyTask ResumesExactlyAfterSigkill AKilledWorkerCost
   set_tests_properties(train.${case} PROPERTIES ENVIRONMENT "SCENEBOT_TEST_DOMAIN=${domain}" LABELS "integration" TIMEOUT 900)
 endforeach()
 
+# eval_test: the evaluation suite, tables and plots in-process; `scenebot eval` and `scenebot render`.
+add_executable(eval_test rl/eval_test.cpp)
+target_link_libraries(eval_test PRIVATE scenebot::trainer GTest::gtest_main scenebot_test_support)
+set_target_properties(eval_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin/tests)
+target_compile_definitions(eval_test PRIVATE SCENEBOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_dependencies(eval_test scenebot)
+foreach(case GeneratedSitKeepsTheFeetPlantedAndReachesTheSeat SuiteErrorsNameTheFileLineAndField SuccessRulesPerCategory
+        StandingPolicyStandsButDoesNotSit CommandsWriteTheTableAndTheVideo)
+  add_test(NAME eval.${case} COMMAND eval_test --gtest_filter=Eval.${case})
+  set_tests_properties(eval.${case} PROPERTIES LABELS "integration" TIMEOUT 600)
+endforeach()
+
 # --- deployment services (issue #7) ------------------------------------------------------------------
 scenebot_gtest(services_unit_test SOURCES services/services_unit_test.cpp
                LIBS scenebot_state_fusion scenebot_reference_streamer scenebot_policy_runner)

@@ -17,6 +17,8 @@ int main(int argc, char** argv) {
   scenebot::cli::add_train_command(app, exit_code);
   scenebot::cli::add_play_command(app, exit_code);
   scenebot::cli::add_teleop_command(app, exit_code);
+  scenebot::cli::add_eval_command(app, exit_code);
+  scenebot::cli::add_render_command(app, exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

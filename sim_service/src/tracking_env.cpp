@@ -37,6 +37,17 @@ std::string_view reward_term_name(int term) {
   return term >= 0 && term < kNumRewardTerms ? kNames[term] : "?";
 }
 
+std::string_view termination_name(Termination t) {
+  switch (t) {
+    case Termination::kNone: return "none";
+    case Termination::kFall: return "fall";
+    case Termination::kContactMismatch: return "contact mismatch";
+    case Termination::kDrift: return "root drift";
+    case Termination::kTimeOut: return "clip end";
+  }
+  return "?";
+}
+
 TrackingEnv::TrackingEnv(const std::string& scene, motion::RobotMotion reference,
                          std::vector<std::array<std::uint8_t, control::kNumLabels>> labels, EnvOptions options)
     : robot_(scene), reference_(std::move(reference)), labels_(std::move(labels)), options_(options),
@@ -309,8 +320,11 @@ StepResult TrackingEnv::evaluate(std::span<const float> action) {
     fell = fell || std::abs(d->xpos[3 * b + 2] - ref_bodies_.pos_w[f][static_cast<std::size_t>(tracked_ref_index_[i])].z()) >
                        options_.fall_height_error_m;
   }
+  const double drift = (s.root_pos_w - ref_p).head<2>().norm();
   if (fell) {
     out.termination = Termination::kFall;
+  } else if (options_.max_root_drift_m > 0 && drift > options_.max_root_drift_m) {
+    out.termination = Termination::kDrift;
   } else if (out.termination == Termination::kNone && frame_ >= num_frames() - 1) {
     out.termination = Termination::kTimeOut;
   }

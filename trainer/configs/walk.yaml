@@ -5,9 +5,12 @@
 #   collecting a fresh sample costs (0.14 vs 0.15 ms), so fresh samples beat reuse; iterations
 #   iterations 0-140 of the committed run used 5 epochs;
 # - an initial noise std of 0.5 (at 1.0 the action-rate penalty of pure noise outweighs all
-#   tracking terms for hundreds of iterations at this batch size).
+#   tracking terms for hundreds of iterations at this batch size);
+# - from iteration 3000 on, an episode ends when the root is 0.5 m from the reference horizontally:
+#   the first 3000 iterations learnt to balance and step but not to follow the path (root error
+#   2.8 m), which costs only the small root-position term.
 seed: 1
-iterations: 3000
+iterations: 6000
 output: ../policies/walk
 checkpoint_every: 25
 envs: 48
@@ -27,6 +30,7 @@ ppo:
   torch_threads: 2
 env:
   randomization: false
+  max_root_drift_m: 0.5
 motions:
   - name: walk1_subject1
     motion: data:g1_lafan1_csv/walk1_subject1.csv

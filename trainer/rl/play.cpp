@@ -5,11 +5,10 @@
 
 namespace scenebot::rl {
 
-PlayResult play(const Clip& clip, const control::Policy& policy, const EnvConfig& env, int start_frame) {
-  sim::EnvOptions o;
-  o.ablation = env.ablation;
-  o.fall_height_error_m = env.fall_height_error_m;
-  o.fall_tilt = env.fall_tilt;
+PlayResult play(const Clip& clip, const control::Policy& policy, const EnvConfig& env, int start_frame,
+                const StepObserver& observer) {
+  sim::EnvOptions o = env.options();
+  o.max_root_drift_m = 0;  // a drift is measured here (root error), not a reason to stop
   sim::TrackingEnv e(clip.scene, clip.motion, clip.labels, o);
   if (policy.obs_dim() != static_cast<int>(e.layout().dim())) {
     throw std::invalid_argument("policy takes " + std::to_string(policy.obs_dim()) + " observations, the environment gives " +
@@ -22,6 +21,16 @@ PlayResult play(const Clip& clip, const control::Policy& policy, const EnvConfig
   r.ended_by = "clip end";
   std::vector<float> action(robot::g1::kNumJoints);
   int steps = 0;
+  long labelled = 0, matched = 0;
+  const sim::ObjectAssist* assist = e.object_assist();
+  r.has_object = assist != nullptr;
+  // the grasp: the frames whose labels put both wrists on the object (indices 1 and 3)
+  int grasp_end = -1;
+  for (int f = 0; f < static_cast<int>(clip.labels.size()); ++f) {
+    if (clip.labels[static_cast<std::size_t>(f)][1] && clip.labels[static_cast<std::size_t>(f)][3]) grasp_end = f;
+    r.wants_seat = r.wants_seat || clip.labels[static_cast<std::size_t>(f)][8];
+  }
+  bool object_ok = true;
   while (true) {
     policy.act(e.observation(), action);
     const sim::StepResult s = e.step(action);
@@ -39,7 +48,30 @@ PlayResult play(const Clip& clip, const control::Policy& policy, const EnvConfig
       joint += std::abs(d->qpos[m->jnt_qposadr[j + 1]] - clip.motion.joint_pos[f][static_cast<Eigen::Index>(j)]);
     }
     joint /= robot::g1::kNumJoints;
-    const double root = (Eigen::Vector3d(d->qpos[0], d->qpos[1], d->qpos[2]) - clip.motion.root_pos_w[f]).norm();
+    const Eigen::Vector3d root_pos(d->qpos[0], d->qpos[1], d->qpos[2]);
+    const double root = (root_pos - clip.motion.root_pos_w[f]).norm();
+    const Eigen::Quaterniond root_quat(d->qpos[3], d->qpos[4], d->qpos[5], d->qpos[6]);
+    r.root_orientation_error_rad += root_quat.normalized().angularDistance(clip.motion.root_quat_w[f]);
+    r.max_root_height_error_m = std::max(r.max_root_height_error_m, std::abs(root_pos.z() - clip.motion.root_pos_w[f].z()));
+    if (!clip.labels.empty()) {
+      const auto truth = e.robot().ground_truth();
+      const auto& want = clip.labels[std::min(f, clip.labels.size() - 1)];
+      for (std::size_t i = 0; i < control::kNumLabels; ++i) {
+        if (!want[i]) continue;
+        ++labelled;
+        matched += truth.contacts[i] != 0;
+        if (i == 8 && truth.contacts[i]) r.seat_touched = true;
+      }
+    }
+    if (assist) {
+      r.object_released = r.object_released || assist->released();
+      if (assist->released() && static_cast<int>(f) <= grasp_end) {
+        const double err = assist->position_error(d, static_cast<double>(f) / clip.motion.fps);
+        r.object_max_error_m = std::max(r.object_max_error_m, err);
+        object_ok = object_ok && err < 0.2;
+      }
+    }
+    if (observer) observer(e);
     r.mean_reward += s.reward;
     r.body_error_m += body;
     r.joint_error_rad += joint;
@@ -50,8 +82,8 @@ PlayResult play(const Clip& clip, const control::Policy& policy, const EnvConfig
     r.reference_height_m.push_back(clip.motion.root_pos_w[f].z());
     r.body_error_per_step_m.push_back(body);
     if (s.termination != sim::Termination::kNone) {
-      if (s.termination == sim::Termination::kFall) r.ended_by = "fall";
-      if (s.termination == sim::Termination::kContactMismatch) r.ended_by = "contact mismatch";
+      r.ended_by = sim::termination_name(s.termination);
+      r.fell = s.termination != sim::Termination::kTimeOut;
       break;
     }
   }
@@ -60,6 +92,9 @@ PlayResult play(const Clip& clip, const control::Policy& policy, const EnvConfig
   r.body_error_m /= steps;
   r.joint_error_rad /= steps;
   r.root_error_m /= steps;
+  r.root_orientation_error_rad /= steps;
+  r.contact_accuracy = labelled > 0 ? static_cast<double>(matched) / static_cast<double>(labelled) : std::nan("");
+  r.object_held = r.object_released && object_ok && !r.fell;
   return r;
 }
 

@@ -196,11 +196,7 @@ sim::TrackingEnv& RolloutEngine::env_for(Slot& slot, int clip) {
   auto& env = slot.envs[static_cast<std::size_t>(clip)];
   if (!env) {
     const Clip& c = library_.clip(clip);
-    sim::EnvOptions o;
-    o.ablation = config_.env.ablation;
-    o.fall_height_error_m = config_.env.fall_height_error_m;
-    o.fall_tilt = config_.env.fall_tilt;
-    o.randomization.enabled = config_.env.randomization;
+    sim::EnvOptions o = config_.env.options();
     o.randomization.seed = mix(seed_, 7919 * static_cast<std::uint64_t>(clip) + 104729 * static_cast<std::uint64_t>(slot.index) + 1);
     env = std::make_unique<sim::TrackingEnv>(c.scene, c.motion, c.labels, o);
   }

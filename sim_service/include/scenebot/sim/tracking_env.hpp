@@ -41,7 +41,8 @@ inline constexpr std::array<RewardSpec, kNumRewardTerms> kRewardSpecs{{
     {0.5, 0.4}, {0.5, 0.3}, {1.0, 0.3}, {1.0, 0.4}, {1.0, 1.0}, {1.0, 3.14},
     {0.5, 0.0}, {0.5, 0.0}, {-0.1, 0.0}, {-10.0, 0.0}, {-0.1, 0.0}}};
 
-enum class Termination { kNone, kFall, kContactMismatch, kTimeOut };
+enum class Termination { kNone, kFall, kContactMismatch, kDrift, kTimeOut };
+std::string_view termination_name(Termination t);
 
 /// Domain randomization, drawn per environment at construction (physics) and per episode (pushes,
 /// delay) from `seed`. Ranges are [min, max].
@@ -61,6 +62,9 @@ struct EnvOptions {
   control::Ablation ablation{};
   double fall_height_error_m = 0.25;   ///< BeyondMimic's root / key-link height error
   double fall_tilt = 0.8;              ///< |projected gravity - reference's|
+  /// Horizontal root position error that ends the episode (kDrift); 0 = never. Without it a
+  /// policy that keeps its balance but lags the reference loses only the small root term.
+  double max_root_drift_m = 0;
   double contact_window_s = 0.5;       ///< a desired contact not made within this ends the episode
   double soft_limit_factor = 0.95;     ///< joint-limit penalty outside this share of the range
   double undesired_contact_n = 1.0;    ///< forces above this on links other than ankles and wrists

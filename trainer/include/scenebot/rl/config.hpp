@@ -17,7 +17,7 @@
 //         value_coef: 1.0, max_grad_norm: 1.0, init_noise_std: 1.0, reward_scale: 0.02,
 //         torch_threads: 2}
 //   env: {randomization: false, local: false, no_labels: false, no_foot_labels: false,
-//         fall_height_error_m: 0.25, fall_tilt: 0.8}
+//         fall_height_error_m: 0.25, fall_tilt: 0.8, max_root_drift_m: 0}   # 0: no drift end
 //   motions:
 //     - {motion: data:g1_lafan1_csv/walk1_subject1.csv, fps: 30, start_s: 0, end_s: 12,
 //        scene: flat, labels: "", weight: 1}
@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "scenebot/control/observation.hpp"
+#include "scenebot/sim/tracking_env.hpp"
 #include "scenebot/transport/transport.hpp"
 
 namespace scenebot::rl {
@@ -54,6 +55,9 @@ struct EnvConfig {
   control::Ablation ablation{};
   double fall_height_error_m = 0.25;
   double fall_tilt = 0.8;
+  double max_root_drift_m = 0;
+  /// The environment options these give (randomization seeded by the caller).
+  sim::EnvOptions options() const;
 };
 
 struct ClipConfig {

@@ -3,6 +3,7 @@
 // the clip's first frame to its end or the first termination: how long it survives and how well it
 // tracks. `scenebot play POLICY CONFIG` prints this; the demo runs it on the committed policy.
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -15,16 +16,36 @@ struct PlayResult {
   std::string clip;
   double duration_s = 0;     ///< the clip's length
   double survived_s = 0;     ///< until the end or the termination
-  std::string ended_by;      ///< "clip end", "fall", "contact mismatch"
+  std::string ended_by;      ///< sim::termination_name(): "clip end", "fall", "contact mismatch"
+  bool fell = false;         ///< ended by anything but the clip's end
   double mean_reward = 0;    ///< per step (Table 2 terms, unscaled)
   double body_error_m = 0;   ///< mean over steps of the mean tracked-body position error, root frame
   double joint_error_rad = 0;  ///< mean absolute joint-angle error over steps and joints
   double root_error_m = 0;   ///< mean global root position error
   double max_root_error_m = 0;
+  double root_orientation_error_rad = 0;  ///< mean angle between the root orientations
+  double max_root_height_error_m = 0;     ///< terrain success: under 0.2 m
+  /// Labelled contacts (label = 1) that the simulation also shows, over all labelled (link, frame)
+  /// pairs; NaN for a clip without labels.
+  double contact_accuracy = 0;
+  // objects (a scene with an "object" body and its trajectory)
+  bool has_object = false;
+  bool object_released = false;  ///< the magic force let go: the hands took the object
+  /// From the magic force's release to the end of the grasp (or of the run), the object stayed
+  /// within 0.2 m of its reference trajectory. False when the force never let go.
+  bool object_held = false;
+  double object_max_error_m = 0;  ///< over the frames after the release, up to the grasp's end
+  // sitting (a pelvis-on-terrain label)
+  bool wants_seat = false;
+  bool seat_touched = false;     ///< the pelvis touched the terrain while its label asked for it
   std::vector<double> time_s, pelvis_height_m, reference_height_m, body_error_per_step_m;
 };
 
+/// Called after every policy step with the environment's new state (for videos).
+using StepObserver = std::function<void(const sim::TrackingEnv& env)>;
+
 /// Throws std::invalid_argument when the policy's layout does not fit the environment config.
-PlayResult play(const Clip& clip, const control::Policy& policy, const EnvConfig& env, int start_frame = 0);
+PlayResult play(const Clip& clip, const control::Policy& policy, const EnvConfig& env, int start_frame = 0,
+                const StepObserver& observer = {});
 
 }  // namespace scenebot::rl

@@ -1,0 +1,114 @@
+// `scenebot eval --policy P --suite S`: the paper's sim-to-sim table (trainer/include/scenebot/rl/eval.hpp)
+// for a policy and its ablations, as Markdown, CSV and a radar plot.
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+
+#include "commands.hpp"
+#include "scenebot/core/image.hpp"
+#include "scenebot/rl/eval.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+namespace rl = scenebot::rl;
+
+struct EvalArgs {
+  std::string policy, suite, out = "eval_out", method = "SceneBot (ours)";
+  std::vector<std::string> ablations;  // NAME=POLICY
+  bool zeroed_row = true;
+  bool via_dds = false;
+  std::string dds = "cyclonedds";
+  int domain = 60;
+};
+
+void write_file(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << text;
+    if (!out) throw std::runtime_error(path + ": cannot write");
+  }
+  fs::rename(tmp, path);
+}
+
+struct Method {
+  std::string name, policy;
+  rl::EnvConfig env;
+};
+
+int run_eval(const EvalArgs& a) {
+  const rl::EvalSuite suite = rl::load_eval_suite(a.suite);
+  // every method, checked before any work: names, files, layouts
+  std::vector<Method> methods{{a.method, a.policy, suite.env}};
+  if (a.zeroed_row) {
+    Method m{a.method + ", labels zeroed at test time", a.policy, suite.env};
+    m.env.ablation.no_labels = true;
+    methods.push_back(m);
+  }
+  static const std::map<std::string, std::string> kAblations{
+      {"no-label", "No label"}, {"no-foot-label", "No foot label"}, {"local", "Local"}};
+  for (const std::string& spec : a.ablations) {
+    const auto eq = spec.find('=');
+    const std::string name = spec.substr(0, eq);
+    if (eq == std::string::npos || !kAblations.count(name)) {
+      throw std::invalid_argument("--ablation '" + spec + "': expected NAME=POLICY with NAME one of no-label, no-foot-label, local");
+    }
+    Method m{kAblations.at(name), spec.substr(eq + 1), suite.env};
+    if (!fs::is_regular_file(m.policy)) throw std::invalid_argument("--ablation " + name + ": no such policy file " + m.policy);
+    m.env.ablation.no_labels = name == "no-label";
+    m.env.ablation.no_foot_labels = name == "no-foot-label";
+    m.env.ablation.local = name == "local";
+    methods.push_back(m);
+  }
+  fs::create_directories(a.out);
+  std::printf("suite %s: %zu sequence(s); preparing scenes in %s/scenes\n", a.suite.c_str(), suite.sequences.size(), a.out.c_str());
+  const auto clips = rl::prepare_suite(suite, a.out, [](const std::string& line) { std::printf("  %s\n", line.c_str()); });
+  for (const auto& c : clips) {
+    std::printf("  %-8s %-28s %5.2f s  %s\n", rl::category_name(c.category), c.clip.name.c_str(),
+                c.clip.motion.duration_s(), c.origin.c_str());
+  }
+  std::vector<rl::MethodResult> results;
+  for (const Method& m : methods) {
+    const scenebot::control::Policy policy = scenebot::control::Policy::load(m.policy);
+    std::printf("%s%s: %s\n", m.name.c_str(), a.via_dds ? " (deployment services over DDS)" : "", m.policy.c_str());
+    auto progress = [](const rl::SequenceResult& r) {
+      std::printf("  %-8s %-28s %s  %.2f of %.2f s (%s), E_root %.3f m, E_ori %.3f rad, E_joint %.3f rad\n",
+                  rl::category_name(r.category), r.name.c_str(), r.success ? "success" : "failure", r.play.survived_s,
+                  r.play.duration_s, r.play.ended_by.c_str(), r.play.root_error_m, r.play.root_orientation_error_rad,
+                  r.play.joint_error_rad);
+      std::fflush(stdout);
+    };
+    {
+      results.push_back(rl::evaluate(m.name, policy, clips, m.env, progress));
+    }
+  }
+  const std::string md = rl::table_markdown(results);
+  std::printf("\n%s\n", md.c_str());
+  write_file((fs::path(a.out) / "table.md").string(), md);
+  write_file((fs::path(a.out) / "table.csv").string(), rl::table_csv(results));
+  scenebot::core::write_png(rl::radar_plot(results, "SceneBot sim-to-sim evaluation" + std::string(a.via_dds ? " (via DDS)" : "")),
+                            (fs::path(a.out) / "radar.png").string());
+  std::printf("wrote %s/table.md, table.csv, radar.png\n", a.out.c_str());
+  return 0;
+}
+
+}  // namespace
+
+namespace scenebot::cli {
+
+void add_eval_command(CLI::App& app, int& exit_code) {
+  auto a = std::make_shared<EvalArgs>();
+  CLI::App* cmd = app.add_subcommand("eval", "Sim-to-sim evaluation of a policy (and its ablations) over a suite: the paper's table");
+  cmd->add_option("--policy", a->policy, "policy file (.safetensors, from scenebot train)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--suite", a->suite, "evaluation suite (YAML; trainer/configs/eval_suite.yaml)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("-o,--out", a->out, "output folder: table.md, table.csv, radar.png, scenes/")->capture_default_str();
+  cmd->add_option("--method", a->method, "the policy's row name")->capture_default_str();
+  cmd->add_option("--ablation", a->ablations,
+                  "NAME=POLICY, a policy trained with an ablation switch (NAME: no-label, no-foot-label, local); repeatable");
+  cmd->add_flag("!--no-zeroed-row", a->zeroed_row, "leave out the row with the contact labels zeroed at test time");
+  cmd->callback([a, &exit_code] { exit_code = run_eval(*a); });
+}
+
+}  // namespace scenebot::cli

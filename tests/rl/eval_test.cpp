@@ -1,0 +1,215 @@
+// The evaluation (issue #8): the generated sitting clip and its reconstructed seat, the suite file
+// and its errors, the success rules, the tables and the radar plot; and `scenebot eval` /
+// `scenebot render` as a user runs them, with the committed standing policy.
+#include <gtest/gtest.h>
+#include <mujoco/mujoco.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "scenebot/core/config.hpp"
+#include "scenebot/core/data.hpp"
+#include "scenebot/rl/eval.hpp"
+#include "scenebot/robot/g1.hpp"
+#include "scenebot/scene/scene.hpp"
+#include "scenebot/sim/mujoco.hpp"
+#include "support/process.hpp"
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+namespace rl = scenebot::rl;
+using scenebot::testing::Process;
+
+namespace {
+
+fs::path temp_dir() {
+  char tmpl[] = "/tmp/scenebot_eval_XXXXXX";
+  return fs::path(mkdtemp(tmpl));
+}
+
+std::string scenebot_exe() { return scenebot::testing::bin_dir() + "/../scenebot"; }
+std::string stand_policy() { return std::string(SCENEBOT_SOURCE_DIR) + "/trainer/policies/stand/policy.safetensors"; }
+std::string stand_clip() { return std::string(SCENEBOT_SOURCE_DIR) + "/deploy/motions/stand.csv"; }
+
+std::string write(const fs::path& path, const std::string& text) {
+  std::ofstream(path) << text;
+  return path.string();
+}
+
+// A suite of the committed standing clip (free, 3 s) and a generated seat (sit, 7 s).
+std::string tiny_suite(const fs::path& dir) {
+  return write(dir / "suite.yaml", "env: {fall_height_error_m: 0.25}\nsequences:\n"
+                                   "  - {category: free, name: stand, motion: " + stand_clip() + ", fps: 30}\n"
+                                   "  - {category: sit, name: sit, generate: sit, seat_height_m: 0.36}\n");
+}
+
+}  // namespace
+
+TEST(Eval, GeneratedSitKeepsTheFeetPlantedAndReachesTheSeat) {
+  const auto m = rl::generate_sit_motion(0.36);
+  ASSERT_EQ(m.num_frames(), 351);  // 7 s at 50 Hz
+  const auto model = scenebot::sim::load_model(scenebot::robot::g1::asset_path("g1.xml"));
+  mjData* d = mj_makeData(model.get());
+  const int left = mj_name2id(model.get(), mjOBJ_SITE, "left_foot_site");
+  double max_foot_motion = 0, lowest_pelvis = 10;
+  Eigen::Vector3d first_foot;
+  for (int f = 0; f < m.num_frames(); ++f) {
+    d->qpos[0] = m.root_pos_w[f].x(), d->qpos[1] = m.root_pos_w[f].y(), d->qpos[2] = m.root_pos_w[f].z();
+    d->qpos[3] = 1, d->qpos[4] = d->qpos[5] = d->qpos[6] = 0;
+    for (int j = 0; j < 29; ++j) d->qpos[model->jnt_qposadr[j + 1]] = m.joint_pos[f][j];
+    mj_kinematics(model.get(), d);
+    const Eigen::Vector3d foot(d->site_xpos + 3 * left);
+    if (f == 0) first_foot = foot;
+    max_foot_motion = std::max(max_foot_motion, (foot - first_foot).norm());
+    lowest_pelvis = std::min(lowest_pelvis, m.root_pos_w[f].z());
+  }
+  mj_deleteData(d);
+  std::printf("foot moved at most %.2f mm; lowest pelvis %.3f m\n", 1000 * max_foot_motion, lowest_pelvis);
+  EXPECT_LT(max_foot_motion, 1e-3);
+  EXPECT_NEAR(first_foot.z(), 0.0, 1e-6);  // soles on the floor
+  EXPECT_NEAR(lowest_pelvis - 0.10, 0.36, 0.01);
+  EXPECT_NEAR(m.root_pos_w.front().z(), m.root_pos_w.back().z(), 1e-9);  // stands up again
+
+  // the reconstruction finds the seat under the pelvis, and labels the pelvis on it while seated
+  const auto r = scenebot::scene::reconstruct(model.get(), m);
+  int seats = 0;
+  double seat_top = 0;
+  for (const auto& b : r.terrain) {
+    if (b.seat) ++seats, seat_top = b.top_m;
+  }
+  int pelvis_frames = 0;
+  for (const auto& l : r.labels) pelvis_frames += l[8];
+  std::printf("%zu terrain box(es), %d seat(s) (top %.3f m), pelvis labelled on %d frames\n", r.terrain.size(), seats,
+              seat_top, pelvis_frames);
+  EXPECT_EQ(seats, 1);
+  EXPECT_NEAR(seat_top, 0.36, 0.05);
+  EXPECT_GT(pelvis_frames, 50);   // the 2 s seated phase is 100 frames
+  EXPECT_LT(pelvis_frames, 250);  // not while standing
+  EXPECT_THROW(rl::generate_sit_motion(0.9), std::invalid_argument);
+}
+
+TEST(Eval, SuiteErrorsNameTheFileLineAndField) {
+  const fs::path dir = temp_dir();
+  auto error_of = [&](const std::string& yaml) {
+    const std::string path = write(dir / "bad.yaml", yaml);
+    try {
+      rl::load_eval_suite(path);
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string clip = stand_clip();
+  std::string e = error_of("sequences:\n  - {category: swim, motion: " + clip + "}\n");
+  EXPECT_NE(e.find("bad.yaml:2"), std::string::npos) << e;
+  EXPECT_NE(e.find("sequences[0].category"), std::string::npos) << e;
+  e = error_of("sequences:\n  - {category: free, motion: " + clip + "}\n  - {category: free, motion: nowhere.csv}\n");
+  EXPECT_NE(e.find("bad.yaml:3"), std::string::npos) << e;
+  EXPECT_NE(e.find("no such file"), std::string::npos) << e;
+  e = error_of("sequences:\n  - {category: sit, generate: sit, seat_height_m: 1.5}\n");
+  EXPECT_NE(e.find("sequences[0].seat_height_m"), std::string::npos) << e;
+  e = error_of("sequences:\n  - {motion: " + clip + "}\n");
+  EXPECT_NE(e.find("category': missing"), std::string::npos) << e;
+  e = error_of("sequence: []\n");
+  EXPECT_NE(e.find("unknown field 'sequence'"), std::string::npos) << e;
+  fs::remove_all(dir);
+}
+
+TEST(Eval, SuccessRulesPerCategory) {
+  rl::PlayResult ok;
+  ok.ended_by = "clip end";
+  EXPECT_TRUE(rl::success(rl::Category::kFree, ok));
+  rl::PlayResult fell = ok;
+  fell.fell = true;
+  for (int c = 0; c < rl::kNumCategories; ++c) EXPECT_FALSE(rl::success(static_cast<rl::Category>(c), fell));
+  rl::PlayResult high = ok;
+  high.max_root_height_error_m = 0.21;
+  EXPECT_FALSE(rl::success(rl::Category::kTerrain, high));
+  high.max_root_height_error_m = 0.19;
+  EXPECT_TRUE(rl::success(rl::Category::kTerrain, high));
+  EXPECT_FALSE(rl::success(rl::Category::kObject, ok));  // never released by the magic force
+  ok.object_held = true;
+  EXPECT_TRUE(rl::success(rl::Category::kObject, ok));
+  EXPECT_FALSE(rl::success(rl::Category::kSit, ok));
+  ok.seat_touched = true;
+  EXPECT_TRUE(rl::success(rl::Category::kSit, ok));
+}
+
+// The standing policy on the tiny suite, in-process: it stands (free: success, centimetre errors)
+// and does not sit (sit: failure). The table, CSV and radar plot carry those numbers.
+TEST(Eval, StandingPolicyStandsButDoesNotSit) {
+  const fs::path dir = temp_dir();
+  const rl::EvalSuite suite = rl::load_eval_suite(tiny_suite(dir));
+  const auto clips = rl::prepare_suite(suite, (dir / "work").string());
+  ASSERT_EQ(clips.size(), 2u);
+  EXPECT_TRUE(fs::is_regular_file(dir / "work/scenes/sit/scene.xml"));
+  const auto policy = scenebot::control::Policy::load(stand_policy());
+  const rl::MethodResult m = rl::evaluate("stand", policy, clips, suite.env);
+  ASSERT_EQ(m.sequences.size(), 2u);
+  const auto& free = m.sequences[0];
+  const auto& sit = m.sequences[1];
+  std::printf("free: %s %.2f s, E_root %.3f m, E_joint %.3f; sit: %s (%s), pelvis on the seat %d, E_root %.3f m\n",
+              free.success ? "success" : "failure", free.play.survived_s, free.play.root_error_m, free.play.joint_error_rad,
+              sit.success ? "success" : "failure", sit.play.ended_by.c_str(), sit.play.seat_touched, sit.play.root_error_m);
+  EXPECT_TRUE(free.success);
+  EXPECT_LT(free.play.root_error_m, 0.05);
+  EXPECT_LT(free.play.joint_error_rad, 0.1);
+  EXPECT_TRUE(sit.play.wants_seat);
+  EXPECT_FALSE(sit.success);
+  EXPECT_FALSE(sit.play.seat_touched);
+  const auto& cell = m.cells[static_cast<std::size_t>(rl::Category::kFree)];
+  EXPECT_EQ(cell.sequences, 1);
+  EXPECT_EQ(cell.successes, 1);
+  EXPECT_DOUBLE_EQ(cell.root_position_error_m, free.play.root_error_m);
+
+  const std::string md = rl::table_markdown({m});
+  EXPECT_NE(md.find("| paper, Table 3 (Ours) | 100 % | 0.089 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| stand | 100 % (1/1) |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| - | - | - | - | - | - | - | - | 0 % (0/1) |"), std::string::npos) << md;  // terrain, object empty
+  const std::string csv = rl::table_csv({m});
+  EXPECT_NE(csv.find("category,stand,free,,1,1.0000,"), std::string::npos) << csv;
+  EXPECT_NE(csv.find("sequence,stand,sit,sit,1,0,"), std::string::npos) << csv;
+  // the radar plot has the method's colour on it (only free and sit axes: 6 axes)
+  const auto img = rl::radar_plot({m}, "test");
+  int coloured = 0;
+  for (int y = 0; y < img.height; ++y) {
+    for (int x = 0; x < img.width; ++x) coloured += img.get(x, y) == scenebot::core::palette(0);
+  }
+  EXPECT_GT(coloured, 500);
+  fs::remove_all(dir);
+}
+
+// `scenebot eval` and `scenebot render` as a user runs them.
+TEST(Eval, CommandsWriteTheTableAndTheVideo) {
+  const fs::path dir = temp_dir();
+  const std::string suite = tiny_suite(dir);
+  Process eval({scenebot_exe(), "eval", "--policy", stand_policy(), "--suite", suite, "-o", (dir / "out").string()});
+  ASSERT_EQ(eval.wait(300s), 0) << eval.output();
+  std::printf("%s\n", eval.output().c_str());
+  for (const char* f : {"table.md", "table.csv", "radar.png"}) EXPECT_TRUE(fs::is_regular_file(dir / "out" / f)) << f;
+  std::ifstream csv(dir / "out/table.csv");
+  std::stringstream text;
+  text << csv.rdbuf();
+  EXPECT_NE(text.str().find("category,SceneBot (ours),free,,1,1.0000,"), std::string::npos) << text.str();
+  EXPECT_NE(text.str().find("labels zeroed at test time"), std::string::npos) << text.str();
+
+  Process bad({scenebot_exe(), "eval", "--policy", stand_policy(), "--suite", suite, "--ablation", "nolabel=x.safetensors"});
+  EXPECT_NE(bad.wait(60s), 0);
+  EXPECT_NE(bad.output().find("--ablation 'nolabel=x.safetensors'"), std::string::npos) << bad.output();
+
+  if (std::system("command -v ffmpeg >/dev/null 2>&1") != 0) GTEST_SKIP() << "ffmpeg not installed (scripts/setup.sh installs it)";
+  const std::string mp4 = (dir / "stand.mp4").string();
+  Process render({scenebot_exe(), "render", stand_policy(), suite, "--sequence", "stand", "-o", mp4, "--work",
+                  (dir / "work").string(), "--width", "320", "--height", "240"});
+  ASSERT_EQ(render.wait(300s), 0) << render.output();
+  ASSERT_TRUE(fs::is_regular_file(mp4)) << render.output();
+  // the clip is 2.96 s (90 frames at 30 Hz, 149 at 50 Hz): 148 policy steps, 74 video frames at 25 fps
+  Process probe({"/usr/bin/ffprobe", "-v", "error", "-count_frames", "-select_streams", "v:0", "-show_entries",
+                 "stream=nb_read_frames,width,height", "-of", "csv=p=0", mp4});
+  ASSERT_EQ(probe.wait(60s), 0) << probe.output();
+  std::printf("ffprobe: %s", probe.output().c_str());
+  EXPECT_NE(probe.output().find("320,240,74"), std::string::npos) << probe.output();
+  fs::remove_all(dir);
+}

@@ -1,0 +1,122 @@
+#pragma once
+// Sim-to-sim evaluation (`scenebot eval`): a policy on a suite of sequences in four categories
+// (free, terrain, object, sit), each in its reconstructed scene, with the paper's metrics (its
+// appendix): joint error (rad), root position error (m), root orientation error (rad), success.
+//
+//   success  free     no fall
+//            terrain  no fall and the root height error stays under 0.2 m
+//            object   no fall and the object held from grasp to release (the magic force let go,
+//                     then the object stayed within 0.2 m of its trajectory to the grasp's end)
+//            sit      no fall and the pelvis touches the seat while its label asks for it
+//
+// A suite file (YAML; paths relative to it, "data:" = the shared data folder):
+//
+//   env: {fall_height_error_m: 0.25}       # the training config's env fields (optional)
+//   sequences:
+//     - {category: free, motion: data:g1_lafan1_csv/walk1_subject1.csv, fps: 30, end_s: 12}
+//     - {category: terrain, reconstruct: true, motion: data:holosoma/climb/.../joints.npy, fps: 120}
+//     - {category: object, dir: scenes/carry}          # a `scenebot reconstruct` folder
+//     - {category: sit, generate: sit, seat_height_m: 0.45}
+//
+// `reconstruct: true` runs the hindsight scene reconstruction on the motion (retargeting a human
+// one first) before the evaluation; `generate: sit` makes a sitting clip on the G1 (stand, sit
+// down, sit, stand up, with the feet planted) and reconstructs its seat. Both go into the
+// evaluation's work folder.
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "scenebot/control/policy.hpp"
+#include "scenebot/core/image.hpp"
+#include "scenebot/rl/config.hpp"
+#include "scenebot/rl/play.hpp"
+#include "scenebot/rl/rollout.hpp"
+
+namespace scenebot::rl {
+
+enum class Category : int { kFree = 0, kTerrain, kObject, kSit };
+inline constexpr int kNumCategories = 4;
+const char* category_name(Category c);
+
+struct EvalSequence {
+  Category category = Category::kFree;
+  ClipConfig clip;            ///< after preparation: a motion with its scene and labels
+  bool reconstruct = false;   ///< build the scene from the motion first
+  std::string generate;       ///< "sit": a generated clip (clip.motion unused)
+  double seat_height_m = 0.45;
+};
+
+struct EvalSuite {
+  std::string source;
+  EnvConfig env{};
+  std::vector<EvalSequence> sequences;
+};
+
+/// Throws config::ConfigError naming the file, line and field.
+EvalSuite load_eval_suite(const std::string& path);
+
+/// A G1 sitting clip at 50 Hz: 1 s standing, 1.5 s down, 2 s seated, 1.5 s up, 1 s standing; the
+/// thighs end level at `seat_height_m` (pelvis over a seat behind the feet), feet planted (the
+/// root follows from forward kinematics). Throws std::invalid_argument for a seat out of
+/// 0.3..0.6 m.
+motion::RobotMotion generate_sit_motion(double seat_height_m);
+
+struct EvalClip {
+  Category category = Category::kFree;
+  Clip clip;
+  std::string origin;  ///< where it came from (file, "reconstructed from ...", "generated")
+};
+
+/// Runs the reconstructions and generations of the suite into `work_dir` (scenes/<name>/) and
+/// loads every sequence. `log` gets one line per prepared scene.
+std::vector<EvalClip> prepare_suite(const EvalSuite& suite, const std::string& work_dir,
+                                    const std::function<void(const std::string&)>& log = {});
+
+struct SequenceResult {
+  std::string name;
+  Category category = Category::kFree;
+  bool success = false;
+  PlayResult play;
+};
+
+/// The success rule of the sequence's category (above).
+bool success(Category category, const PlayResult& r);
+
+/// One row of the table: a method (a policy and its test-time switches) over the suite.
+struct MethodResult {
+  std::string method;
+  std::vector<SequenceResult> sequences;
+  struct Cell {
+    int sequences = 0, successes = 0;
+    double joint_error_rad = 0, root_position_error_m = 0, root_orientation_error_rad = 0;  ///< means
+    double success_rate() const { return sequences ? static_cast<double>(successes) / sequences : 0.0; }
+  };
+  std::array<Cell, kNumCategories> cells{};
+  void add(SequenceResult r);
+};
+
+/// `policy` on every clip, with `env` (its ablation switches included: the policy's layout must
+/// match). `progress` is called after each sequence.
+MethodResult evaluate(const std::string& method, const control::Policy& policy, const std::vector<EvalClip>& clips,
+                      const EnvConfig& env, const std::function<void(const SequenceResult&)>& progress = {});
+
+/// The paper's Table 3 ("Ours"), per category: success, root position error (m), joint error (rad).
+struct PaperFigures {
+  double success, root_position_error_m, joint_error_rad;
+};
+inline constexpr std::array<PaperFigures, kNumCategories> kPaperOurs{{
+    {1.00, 0.089, 0.098}, {1.00, 0.147, 0.141}, {0.95, 0.122, 0.184}, {1.00, 0.070, 0.134}}};
+
+/// The table in the paper's layout: a row per method, per category success / E_root / E_ori /
+/// E_joint; categories without sequences are "-". With `paper`, the paper's row comes first.
+std::string table_markdown(const std::vector<MethodResult>& methods, bool paper = true);
+/// One row per method and category, and one per sequence (kind "sequence").
+std::string table_csv(const std::vector<MethodResult>& methods);
+/// A radar plot: one axis per (category, metric) shown, scored so that outward is better
+/// (success as is, errors as 1 - min(err / worst, 1) with fixed worst values); one polygon per
+/// method.
+core::Image radar_plot(const std::vector<MethodResult>& methods, const std::string& title);
+
+}  // namespace scenebot::rl
