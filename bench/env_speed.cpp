@@ -12,6 +12,7 @@
 #include "scenebot/sim/mujoco.hpp"
 #include "scenebot/sim/tracking_env.hpp"
 #include "scenebot/sim/vector_env.hpp"
+#include "report.hpp"
 
 namespace {
 
@@ -90,5 +91,7 @@ int main(int argc, char** argv) {
   const double v1 = vector_steps_per_s(4, 1, steps / 4), v2 = vector_steps_per_s(4, 2, steps / 4);
   std::printf("| VectorEnv, 4 envs, 1 thread | %.0f | %.2f |\n", v1, v1 / bare);
   std::printf("| VectorEnv, 4 envs, 2 threads | %.0f | %.2f (x%.2f over 1 thread) |\n", v2, v2 / bare, v2 / v1);
+  scenebot::bench::report_ratio("env", "TrackingEnv steps/s vs bare mj_step + PD (overhead <= 15 %)", env / bare, "bare mj_step + PD", 1 / 1.15);
+  scenebot::bench::report_ratio("env", "VectorEnv 2 threads vs 1 thread", v2 / v1, "VectorEnv, 1 thread");
   return 0;
 }

@@ -29,6 +29,7 @@
 
 #include "../tests/odometry/walk_sequence.hpp"
 #include "scenebot/odometry/lio_estimator.hpp"
+#include "report.hpp"
 
 namespace {
 
@@ -165,8 +166,10 @@ int main(int argc, char** argv) {
                 gicp_points, gicp_map, gicp_ms.size(), g, percentile(gicp_ms, 0.5), percentile(gicp_ms, 0.95),
                 percentile(gicp_ms, 1.0));
     std::printf("\nours / GICP = %.3f   [%.2f ms / %.1f ms]\n", mean / g, mean, g);
+    scenebot::bench::report_ratio("odometry", "ms per scan, ours vs PCL GICP", mean / g, "PCL GICP of the same scan", NAN, 1.0);
   }
   std::printf("ours / kd-tree baseline = %.2f (median of per-scan ratios)\n", percentile(kd_ratio, 0.5));
+  scenebot::bench::report_ratio("odometry", "ms per scan, ours vs PCL kd-tree build + 5-NN", percentile(kd_ratio, 0.5), "PCL kd-tree + 5-NN over the map");
   std::printf("IMU propagation: %.1f us per sample (mean)\n",
               std::accumulate(imu_us.begin(), imu_us.end(), 0.0) / std::max<std::size_t>(1, imu_us.size()));
   std::printf("goal: <= 20 ms per 20,000-point scan on one core: %s (p95 %.2f ms)\n",

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "scenebot/services/policy_runner.hpp"
+#include "report.hpp"
 
 namespace {
 using Clock = std::chrono::steady_clock;
@@ -48,5 +49,6 @@ int main(int argc, char** argv) {
   std::printf("| policy step (observation + actor + targets), [512,256,128] | p50 %.1f us | p99 %.1f us |\n", pct(step_us, 0.5), pct(step_us, 0.99));
   std::printf("| bare actor forward on a ready observation | p50 %.1f us | p99 %.1f us |\n", pct(bare_us, 0.5), pct(bare_us, 0.99));
   std::printf("step p99 / bare p99 = %.2f; goal: input-to-publish p99 <= 200 us\n", pct(step_us, 0.99) / pct(bare_us, 0.99));
+  scenebot::bench::report_ratio("policy", "policy step p99 vs bare actor forward p99", pct(step_us, 0.99) / pct(bare_us, 0.99), "bare actor forward");
   return 0;
 }

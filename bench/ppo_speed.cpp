@@ -11,6 +11,7 @@
 #include "ppo.hpp"
 #include "scenebot/core/data.hpp"
 #include "scenebot/rl/rollout.hpp"
+#include "report.hpp"
 
 namespace {
 
@@ -92,6 +93,7 @@ int main(int argc, char** argv) {
   std::printf("| PPO update, %d samples, %d epochs x %d minibatches, [512,256,128], %d torch threads | %.0f samples/s | %.2f of bare |\n",
               static_cast<int>(batch.samples()), config.epochs, config.minibatches, torch_threads, ppo_rate, ppo_rate / bare);
   std::printf("| bare forward + backward + Adam, same networks and minibatches | %.0f samples/s | 1.00 |\n", bare);
+  scenebot::bench::report_ratio("ppo", "PPO update samples/s vs bare forward+backward+Adam", ppo_rate / bare, "bare forward + backward + Adam", 0.8);
 
   const auto clip = scenebot::data::shared_data_file("g1_lafan1_csv/walk1_subject1.csv");
   if (!clip) {
@@ -112,6 +114,7 @@ int main(int argc, char** argv) {
     const double rate = static_cast<double>(b.samples()) / seconds(t0);
     if (threads == 1) one = rate;
     std::printf("| rollout, %d envs, Eigen policy, %d thread(s) | %.0f steps/s | %.2fx one thread |\n", envs, threads, rate, rate / one);
+    if (threads == 2) scenebot::bench::report_ratio("ppo", "rollout engine steps/s, 2 threads vs 1", rate / one, "the rollout engine on 1 thread");
   }
   return 0;
 }

@@ -20,6 +20,7 @@
 #include "scenebot/sim/lidar.hpp"
 #include "scenebot/sim/mujoco.hpp"
 #include "scenebot/sim/ray_caster.hpp"
+#include "report.hpp"
 
 namespace {
 
@@ -149,6 +150,7 @@ int main(int argc, char** argv) {
   }
   std::printf("%-26s %14s %14s %8s %7s %14s\n", "scene", "ours rays/s", "mj_ray rays/s", "ratio", "hits", "LiDAR scan ms");
   for (const Row& r : rows) {
+    scenebot::bench::report_ratio("raycast", std::string("rays/s vs mj_ray, ") + r.scene, r.ours / r.theirs, "mj_ray", 1.0);
     std::printf("%-26s %14.3e %14.3e %7.1fx %6.1f%% %14.3f\n", r.scene, r.ours, r.theirs, r.ours / r.theirs,
                 100 * r.hit_fraction, r.lidar_scan_ms);
   }

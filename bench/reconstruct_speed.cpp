@@ -13,6 +13,7 @@
 #include "scenebot/scene/scene.hpp"
 #include "scenebot/sim/motion_kinematics.hpp"
 #include "scenebot/sim/mujoco.hpp"
+#include "report.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"scenebot-bench-reconstruct: hindsight scene reconstruction speed"};
@@ -55,6 +56,8 @@ int main(int argc, char** argv) {
       fk = std::min(fk, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     }
     const double duration = motion.duration_s();
+    scenebot::bench::report_ratio("reconstruct", std::string("reconstruction time vs one forward-kinematics pass, ") + c.name, best / fk,
+                                  "forward kinematics of the clip");
     std::printf("| %s | %.1f | %.2f | %.0fx | %.2f | %.1fx |\n", c.name, duration, best * 1000, duration / best, fk * 1000,
                 best / fk);
     ++measured;

@@ -12,6 +12,7 @@
 #include "scenebot/retarget/retargeter.hpp"
 #include "scenebot/robot/g1.hpp"
 #include "scenebot/sim/mujoco.hpp"
+#include "report.hpp"
 
 namespace {
 
@@ -73,6 +74,7 @@ int main(int argc, char** argv) {
       best = std::min(best, seconds_since(t0));
     }
     const double fps = frames / best;
+    scenebot::bench::report_ratio("retarget", std::string("time per frame in bare IK iterations, ") + c.name, base / fps, "bare IK iterations");
     std::printf("| %s | %d frames @ %.0f Hz | %d | %.3f | %.0f | %.0fx | %.1f |\n", c.name, human.num_frames(), human.fps,
                 frames, best, fps, fps / 70.0, base / fps);
     ++measured;

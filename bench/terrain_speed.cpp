@@ -14,6 +14,7 @@
 
 #include "scenebot/robot/g1.hpp"
 #include "scenebot/sim/mujoco.hpp"
+#include "report.hpp"
 
 namespace {
 
@@ -89,6 +90,7 @@ int main() {
   std::printf("| plain floor | %.0f | %.2fx |\n", floor_rate, floor_rate / hfield_rate);
   std::printf("| plateau as a static box | %.0f | %.2fx |\n", box_rate, box_rate / hfield_rate);
   std::printf("| plateau as a heightfield (81 x 81) | %.0f | 1.00x |\n", hfield_rate);
+  scenebot::bench::report_ratio("terrain", "mj_step/s, plateau as a static box vs as a heightfield", box_rate / hfield_rate, "the same plateau as a heightfield", 1.0);
   fs::remove_all(dir);
   return 0;
 }

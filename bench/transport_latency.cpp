@@ -40,6 +40,7 @@
 
 #include "scenebot/msg/all_types.hpp"
 #include "scenebot/transport/transport.hpp"
+#include "report.hpp"
 
 extern char** environ;
 
@@ -741,6 +742,8 @@ void print_report(const Options& o, std::size_t payload, const std::vector<PairR
               << ")   [" << fmt(ours) << " us / " << fmt(theirs) << " us]\n";
   };
   ratio_line("p50", v.ratio_p50, cc ? cc->rtt.p50 : NAN, d.rtt.p50);
+  scenebot::bench::report_ratio("transport", "Cyclone round trip p50 vs ddsperf", v.ratio_p50, "ddsperf ping/pong", NAN, kRatioGoal);
+  scenebot::bench::report_ratio("transport", "Cyclone round trip p99 vs ddsperf", v.ratio_p99, "ddsperf ping/pong", NAN, kRatioGoal);
   ratio_line("p99", v.ratio_p99, cc ? cc->rtt.p99 : NAN, d.rtt.p99);
   std::cout << "every pair p99 < " << fmt(kP99GoalUs, 0) << " us: " << (v.all_p99_under ? "yes" : "no") << "\n";
 }

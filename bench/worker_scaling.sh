@@ -40,3 +40,9 @@ YAML
   echo "| $n | $rate | $(awk -v a="$rate" -v b="$one" 'BEGIN {printf "%.2fx", a/b}') |"
   domain=$((domain + 1))
 done
+# for bench/run_all (bench/report.hpp's format)
+if [ -n "${SCENEBOT_BENCH_JSON:-}" ]; then
+  ratio=$(awk -v a="$rate" -v b="$one" 'BEGIN {printf "%.4f", a/b}')
+  met=$(awk -v r="$ratio" 'BEGIN {print (r >= 1.5) ? "true" : "false"}')
+  echo "{\"bench\": \"workers\", \"metric\": \"rollout samples/s, 2 DDS workers vs 1\", \"ratio\": $ratio, \"baseline\": \"1 worker\", \"goal\": \">= 1.5\", \"met\": $met}" >> "$SCENEBOT_BENCH_JSON"
+fi

@@ -1,5 +1,5 @@
 # deploy/: launch files, the launcher, and the `scenebot` command (demo and every stage).
-add_executable(scenebot src/scenebot_main.cpp src/cmd_demo.cpp src/cmd_retarget.cpp src/cmd_reconstruct.cpp src/cmd_train.cpp src/cmd_play.cpp src/cmd_teleop.cpp src/cmd_eval.cpp src/cmd_render.cpp)
+add_executable(scenebot src/scenebot_main.cpp src/cmd_demo.cpp src/cmd_retarget.cpp src/cmd_reconstruct.cpp src/cmd_train.cpp src/cmd_play.cpp src/cmd_teleop.cpp src/cmd_eval.cpp src/eval_dds.cpp src/cmd_render.cpp)
 target_link_libraries(scenebot PRIVATE scenebot::learner scenebot::trainer scenebot::sim scenebot::common CLI11::CLI11)
 target_compile_definitions(scenebot PRIVATE SCENEBOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 

@@ -155,10 +155,13 @@ target_link_libraries(eval_test PRIVATE scenebot::trainer GTest::gtest_main scen
 set_target_properties(eval_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin/tests)
 target_compile_definitions(eval_test PRIVATE SCENEBOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(eval_test scenebot)
+add_dependencies(eval_test scenebot-launch scenebot-sim scenebot-robot scenebot-odometry scenebot-fusion scenebot-reference
+                 scenebot-policy)
 foreach(case GeneratedSitKeepsTheFeetPlantedAndReachesTheSeat SuiteErrorsNameTheFileLineAndField SuccessRulesPerCategory
-        StandingPolicyStandsButDoesNotSit CommandsWriteTheTableAndTheVideo)
+        StandingPolicyStandsButDoesNotSit CommandsWriteTheTableAndTheVideo ViaDdsTheStandingPolicyStands)
+  scenebot_next_domain(domain)
   add_test(NAME eval.${case} COMMAND eval_test --gtest_filter=Eval.${case})
-  set_tests_properties(eval.${case} PROPERTIES LABELS "integration" TIMEOUT 600)
+  set_tests_properties(eval.${case} PROPERTIES ENVIRONMENT "SCENEBOT_TEST_DOMAIN=${domain}" LABELS "integration" TIMEOUT 600)
 endforeach()
 
 # --- deployment services (issue #7) ------------------------------------------------------------------

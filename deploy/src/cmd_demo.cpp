@@ -1,5 +1,7 @@
 // `scenebot demo`: runs everything that exists so far, end to end, and says what does not exist yet.
 #include "commands.hpp"
+#include "eval_dds.hpp"
+#include "rollout_video.hpp"
 
 #include <mujoco/mujoco.h>
 
@@ -17,6 +19,7 @@
 #include "scenebot/core/data.hpp"
 #include "scenebot/core/image.hpp"
 #include "scenebot/rl/config.hpp"
+#include "scenebot/rl/eval.hpp"
 #include "scenebot/rl/play.hpp"
 #include "scenebot/motion/resample.hpp"
 #include "scenebot/retarget/motion_io.hpp"
@@ -90,7 +93,7 @@ bool demo_retarget(const std::string& out_dir) {
   for (const Clip& c : clips) {
     const auto path = scenebot::data::shared_data_file(c.relative);
     if (!path) {
-      std::printf("[4/6] retarget: %s not found, skipped (set SCENEBOT_DATA to the shared data folder)\n", c.relative);
+      std::printf("[4/8] retarget: %s not found, skipped (set SCENEBOT_DATA to the shared data folder)\n", c.relative);
       continue;
     }
     const rt::LoadedMotion in = rt::load_motion(*path);
@@ -99,7 +102,7 @@ bool demo_retarget(const std::string& out_dir) {
     const auto robot = retargeter.retarget(*in.human, &r);
     const std::string out = (fs::path(out_dir) / c.output).string();
     rt::save_robot_motion(robot, out, model.get());
-    std::printf("[4/6] Retargeted %s (%s) -> %s: %d frames at 50 Hz in %.0f ms, scale %.3f, %d joint-limit violations,\n"
+    std::printf("[4/8] Retargeted %s (%s) -> %s: %d frames at 50 Hz in %.0f ms, scale %.3f, %d joint-limit violations,\n"
                 "      planted feet slide %.2f mm/frame (max %.2f), lowest sole %+.1f mm\n",
                 c.relative, rt::to_string(r.skeleton), out.c_str(), r.frames, r.seconds * 1000, r.scale,
                 r.joint_limit_violations, r.mean_stance_slide_m * 1000, r.max_stance_slide_m * 1000, r.lowest_sole_m * 1000);
@@ -122,7 +125,7 @@ bool demo_reconstruct(const std::string& out_dir) {
   for (const Clip& c : clips) {
     const auto path = scenebot::data::shared_data_file(c.relative);
     if (!path) {
-      std::printf("[5/6] reconstruct: %s not found, skipped (set SCENEBOT_DATA)\n", c.relative);
+      std::printf("[5/8] reconstruct: %s not found, skipped (set SCENEBOT_DATA)\n", c.relative);
       continue;
     }
     const scenebot::retarget::LoadedMotion in = scenebot::retarget::load_motion(*path);
@@ -132,7 +135,7 @@ bool demo_reconstruct(const std::string& out_dir) {
     sc::export_scene(r, robot, dir, {});
     int contacts = 0;
     for (const auto& e : r.edges) contacts += !e.pruned;
-    std::printf("[5/6] Reconstructed the scene of %s -> %s/: %d contacts, %zu terrain box(es)%s%s, %.1f ms\n",
+    std::printf("[5/8] Reconstructed the scene of %s -> %s/: %d contacts, %zu terrain box(es)%s%s, %.1f ms\n",
                 c.relative, dir.c_str(), contacts, r.terrain.size(), r.object ? ", an object of width " : "",
                 r.object ? (std::to_string(r.object->size_m.y()).substr(0, 4) + " m").c_str() : "", r.seconds * 1000);
     for (const auto& b : r.terrain) std::printf("      box %.2f x %.2f m, top %.3f m\n", b.max.x() - b.min.x(), b.max.y() - b.min.y(), b.top_m);
@@ -147,18 +150,18 @@ bool demo_policy(const std::string& out) {
   const fs::path policy_path = root / "trainer/policies/walk/policy.safetensors";
   const fs::path config_path = root / "trainer/configs/walk.yaml";
   if (!scenebot::data::shared_data_dir()) {
-    std::printf("[6/6] policy: the shared data folder was not found, skipped (set SCENEBOT_DATA)\n");
+    std::printf("[6/8] policy: the shared data folder was not found, skipped (set SCENEBOT_DATA)\n");
     return true;
   }
   if (!fs::exists(policy_path)) {
-    std::printf("[6/6] policy: %s not found, skipped (train one: scenebot train %s)\n", policy_path.c_str(), config_path.c_str());
+    std::printf("[6/8] policy: %s not found, skipped (train one: scenebot train %s)\n", policy_path.c_str(), config_path.c_str());
     return true;
   }
   const auto config = scenebot::rl::load_train_config(config_path.string());
   const auto policy = scenebot::control::Policy::load(policy_path.string());
   const auto clips = scenebot::rl::load_clips(config);
   const auto r = scenebot::rl::play(clips.front(), policy, config.env);
-  std::printf("[6/6] Played %s (PPO iteration %s) on %s in MuJoCo: %.2f of %.2f s (%s), body error %.1f cm,\n"
+  std::printf("[6/8] Played %s (PPO iteration %s) on %s in MuJoCo: %.2f of %.2f s (%s), body error %.1f cm,\n"
               "      joint error %.3f rad, root error %.1f cm\n",
               policy_path.filename().c_str(), policy.metadata().count("iteration") ? policy.metadata().at("iteration").c_str() : "?",
               r.clip.c_str(), r.survived_s, r.duration_s, r.ended_by.c_str(), 100 * r.body_error_m, r.joint_error_rad,
@@ -175,11 +178,66 @@ bool demo_policy(const std::string& out) {
   return true;
 }
 
+// 7. the sim-to-sim evaluation of the committed walking policy over the paper's four categories,
+//    and a video of its walk; 8. the deployment services over loopback DDS with the standing policy.
+bool demo_evaluate(const std::string& out, const DemoOptions& o) {
+  namespace rl = scenebot::rl;
+  const fs::path root(SCENEBOT_SOURCE_DIR);
+  if (!scenebot::data::shared_data_dir()) {
+    std::printf("[7/8] evaluation: the shared data folder was not found, skipped (set SCENEBOT_DATA)\n");
+    return true;
+  }
+  const std::string suite_path = (root / "trainer/configs/eval_suite.yaml").string();
+  const rl::EvalSuite suite = rl::load_eval_suite(suite_path);
+  const auto clips = rl::prepare_suite(suite, (fs::path(out) / "eval").string());
+  const auto policy = scenebot::control::Policy::load((root / "trainer/policies/walk/policy.safetensors").string());
+  const rl::MethodResult m = rl::evaluate("SceneBot walk policy (iteration " +
+                                              (policy.metadata().count("iteration") ? policy.metadata().at("iteration") : std::string("?")) + ")",
+                                          policy, clips, suite.env);
+  std::printf("[7/8] Evaluated the walking policy on %zu sequences of %s (scenes rebuilt in %s/eval/scenes):\n\n%s\n",
+              clips.size(), suite_path.c_str(), out.c_str(), rl::table_markdown({m}).c_str());
+  std::ofstream((fs::path(out) / "eval" / "table.md")) << rl::table_markdown({m});
+  std::ofstream((fs::path(out) / "eval" / "table.csv")) << rl::table_csv({m});
+  scenebot::core::write_png(rl::radar_plot({m}, "SceneBot sim-to-sim evaluation"), (fs::path(out) / "eval" / "radar.png").string());
+  std::printf("      wrote %s/eval/table.md, table.csv, radar.png\n", out.c_str());
+  try {
+    const std::string mp4 = (fs::path(out) / "rollout_walk.mp4").string();
+    const auto v = scenebot::cli::render_rollout(clips.front(), policy, suite.env, {mp4, 640, 480});
+    std::printf("      wrote %s (%d frames, %s)\n", mp4.c_str(), v.frames, clips.front().clip.name.c_str());
+  } catch (const std::exception& e) {
+    std::printf("      video skipped: %s\n", e.what());
+  }
+
+  // 8. the same scoring through the deployment path: six services under scenebot-launch
+  rl::EvalSuite stand;
+  stand.source = "demo";
+  rl::EvalSequence s;
+  s.clip.name = "stand";
+  s.clip.motion = (root / "deploy/motions/stand.csv").string();
+  s.clip.fps = 30;
+  s.clip.scene = "flat";
+  stand.sequences.push_back(s);
+  const auto stand_clips = rl::prepare_suite(stand, (fs::path(out) / "eval").string());
+  scenebot::cli::DdsEvalOptions d;
+  d.dds = o.dds;
+  d.domain = o.domain;
+  d.work_dir = (fs::path(out) / "dds").string();
+  const auto r = scenebot::cli::evaluate_via_dds("standing policy via DDS", (root / "trainer/policies/stand/policy.safetensors").string(),
+                                                 stand_clips, stand.env, d);
+  const auto& p = r.sequences.front().play;
+  std::printf("[8/8] Deployment loop on loopback DDS (%s, domain %d): scenebot-sim, -robot, -odometry, -fusion,\n"
+              "      -reference, -policy under scenebot-launch, the standing policy on the policy's fused state:\n"
+              "      %.2f of %.2f s (%s), root error %.1f cm, joint error %.3f rad (logs in %s/dds)\n",
+              o.dds.c_str(), o.domain, p.survived_s, p.duration_s, p.ended_by.c_str(), 100 * p.root_error_m, p.joint_error_rad,
+              out.c_str());
+  return !p.fell;
+}
+
 int run_demo(const DemoOptions& o) {
   st::TransportConfig transport;
   if (!o.config.empty()) {
     const auto yaml = scenebot::config::load_yaml_file(o.config);
-    transport = scenebot::config::transport_from_yaml(yaml["transport"], o.config);
+    transport = scenebot::config::transport_from_yaml(scenebot::config::yaml_section(yaml, "transport", o.config), o.config);
   }
   transport.vendor = st::parse_vendor(o.dds);
   transport.domain_id = o.domain;
@@ -189,10 +247,9 @@ int run_demo(const DemoOptions& o) {
                     : st::parse_vendor(o.peer_dds);
   fs::create_directories(o.out);
 
-  std::printf("SceneBot demo: what exists today is the foundation (wire types on both DDS vendors, the\n"
-              "typed transport, Unitree's CRC, our G1 model), retargeting, hindsight scene reconstruction, the\n"
-              "training environment and the PPO trainer with its committed walking policy.\n"
-              "Still to come, in order: the deployment services, evaluation.\n\n");
+  std::printf("SceneBot demo: the wire types on both DDS vendors with Unitree's CRC, our G1 model, retargeting,\n"
+              "hindsight scene reconstruction, the committed walking policy, the sim-to-sim evaluation with a\n"
+              "video, and the deployment services on loopback DDS.\n\n");
 
   // 1. the model
   const std::string model_path = g1::asset_path("g1_flat.xml");
@@ -204,7 +261,7 @@ int run_demo(const DemoOptions& o) {
   mj_forward(model.get(), data.get());
   double mass = 0;
   for (int b = 0; b < model->nbody; ++b) mass += model->body_mass[b];
-  std::printf("[1/6] G1 model %s\n      %d hinge joints in Unitree motor order, %d actuators, %.2f kg, pelvis at %.3f m\n",
+  std::printf("[1/8] G1 model %s\n      %d hinge joints in Unitree motor order, %d actuators, %.2f kg, pelvis at %.3f m\n",
               model_path.c_str(), model->njnt - 1, model->nu, mass, data->qpos[2]);
 
   // 2 + 3. stand under the balance-PD hold while the "robot" publishes rt/lowstate on one vendor
@@ -244,14 +301,14 @@ int run_demo(const DemoOptions& o) {
     std::this_thread::sleep_until(wall0 + std::chrono::microseconds(static_cast<long>((k + 1) * 5000)));
   }
   st::detail::wait_until([&] { return received.load() >= steps; }, std::chrono::seconds(2));
-  std::printf("[2/6] Stood %.1f s in MuJoCo 2.2 (dt 0.005) under the balance-PD hold: pelvis moved at most %.1f mm\n",
+  std::printf("[2/8] Stood %.1f s in MuJoCo 2.2 (dt 0.005) under the balance-PD hold: pelvis moved at most %.1f mm\n",
               o.seconds, max_dz * 1000);
-  std::printf("[3/6] rt/lowstate %s -> %s on loopback, domain %d: %d of %d samples received, %d with a good CRC\n",
+  std::printf("[3/8] rt/lowstate %s -> %s on loopback, domain %d: %d of %d samples received, %d with a good CRC\n",
               std::string(st::to_string(transport.vendor)).c_str(), std::string(st::to_string(peer.vendor)).c_str(),
               o.domain, received.load(), steps, crc_ok.load());
   std::printf("\nWrote %s (pelvis height and left knee angle over time, CSV).\n",
               (fs::path(o.out) / "stand_pelvis.csv").c_str());
-  const bool retarget_ok = demo_retarget(o.out) && demo_reconstruct(o.out) && demo_policy(o.out);
+  const bool retarget_ok = demo_retarget(o.out) && demo_reconstruct(o.out) && demo_policy(o.out) && demo_evaluate(o.out, o);
   const bool ok = max_dz < 0.03 && received.load() == steps && crc_ok.load() == steps && retarget_ok;
   std::printf("demo: %s\n", ok ? "ok" : "FAILED");
   return ok ? 0 : 1;

@@ -6,6 +6,7 @@
 #include <map>
 
 #include "commands.hpp"
+#include "eval_dds.hpp"
 #include "scenebot/core/image.hpp"
 #include "scenebot/rl/eval.hpp"
 
@@ -80,7 +81,13 @@ int run_eval(const EvalArgs& a) {
                   r.play.joint_error_rad);
       std::fflush(stdout);
     };
-    {
+    if (a.via_dds) {
+      scenebot::cli::DdsEvalOptions o;
+      o.dds = a.dds;
+      o.domain = a.domain;
+      o.work_dir = (fs::path(a.out) / "dds").string();
+      results.push_back(scenebot::cli::evaluate_via_dds(m.name, m.policy, clips, m.env, o, progress));
+    } else {
       results.push_back(rl::evaluate(m.name, policy, clips, m.env, progress));
     }
   }
@@ -108,6 +115,11 @@ void add_eval_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--ablation", a->ablations,
                   "NAME=POLICY, a policy trained with an ablation switch (NAME: no-label, no-foot-label, local); repeatable");
   cmd->add_flag("!--no-zeroed-row", a->zeroed_row, "leave out the row with the contact labels zeroed at test time");
+  cmd->add_flag("--via-dds", a->via_dds,
+                "run each sequence through the deployment services over loopback DDS (scenebot-sim, -robot, -odometry, "
+                "-fusion, -reference, -policy under scenebot-launch) instead of in-process");
+  cmd->add_option("--dds", a->dds, "DDS vendor for --via-dds")->check(CLI::IsMember({"fastdds", "cyclonedds"}))->capture_default_str();
+  cmd->add_option("--domain", a->domain, "DDS domain for --via-dds")->check(CLI::Range(0, 232))->capture_default_str();
   cmd->callback([a, &exit_code] { exit_code = run_eval(*a); });
 }
 

@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "rollout_video.hpp"
 #include "scenebot/core/image.hpp"
 #include "scenebot/rl/eval.hpp"
 #include "scenebot/sim/render.hpp"
@@ -16,6 +17,8 @@ namespace {
 namespace fs = std::filesystem;
 namespace rl = scenebot::rl;
 namespace core = scenebot::core;
+namespace sim = scenebot::sim;
+namespace control = scenebot::control;
 
 struct RenderArgs {
   std::string policy, suite, sequence, out = "rollout.mp4", work = "render_out";
@@ -34,6 +37,86 @@ struct PipeCloser {
   }
 };
 
+}  // namespace
+
+namespace scenebot::cli {
+
+VideoResult render_rollout(const rl::EvalClip& clip, const control::Policy& policy, const rl::EnvConfig& env,
+                           const VideoOptions& a) {
+  if (a.width % 2 || a.height % 2) throw std::invalid_argument("video width and height must be even (H.264 with 4:2:0 colour)");
+  if (std::system("command -v ffmpeg >/dev/null 2>&1") != 0) {
+    throw std::runtime_error("ffmpeg not found: install it (Debian: apt-get install ffmpeg; scripts/setup.sh does)");
+  }
+  const fs::path out = fs::absolute(a.out);
+  if (out.has_parent_path()) fs::create_directories(out.parent_path());
+  const std::string tmp = out.string() + ".part.mp4";
+  const std::string command = "ffmpeg -loglevel error -y -f rawvideo -pix_fmt rgb24 -s " + std::to_string(a.width) + "x" +
+                              std::to_string(a.height) + " -r 25 -i - -c:v libx264 -pix_fmt yuv420p -preset veryfast '" + tmp + "'";
+  std::unique_ptr<FILE, PipeCloser> pipe(popen(command.c_str(), "w"));
+  if (!pipe) throw std::runtime_error("cannot start ffmpeg");
+
+  std::unique_ptr<sim::OffscreenRenderer> renderer;
+  std::vector<std::uint8_t> rgb;
+  std::array<double, 3> lookat{};
+  int steps = 0;
+  VideoResult result;
+  bool write_failed = false;
+  auto observer = [&](const sim::TrackingEnv& e) {
+    const mjModel* m = e.robot().model();
+    const mjData* d = e.robot().data();
+    if (!renderer) {
+      renderer = std::make_unique<sim::OffscreenRenderer>(m, a.width, a.height);
+      lookat = {d->qpos[0], d->qpos[1], d->qpos[2]};
+    }
+    if (steps++ % 2 != 0) return;  // 50 Hz policy, 25 fps video
+    for (int k = 0; k < 3; ++k) lookat[static_cast<std::size_t>(k)] += 0.1 * (d->qpos[k] - lookat[static_cast<std::size_t>(k)]);
+    const auto& labels = clip.clip.labels.empty() ? std::array<std::uint8_t, 10>{} :
+                         clip.clip.labels[std::min(static_cast<std::size_t>(e.frame()), clip.clip.labels.size() - 1)];
+    const auto truth = e.robot().ground_truth();
+    std::vector<sim::Marker> markers;
+    std::string active;
+    for (int link = 0; link < 5; ++link) {
+      for (int scene = 0; scene < 2; ++scene) {
+        const auto i = static_cast<std::size_t>(2 * link + scene);
+        if (!labels[i]) continue;
+        const int body = mj_name2id(m, mjOBJ_BODY, kLinkBodies[link]);
+        if (body < 0) continue;
+        sim::Marker mk;
+        mk.pos = {d->xpos[3 * body], d->xpos[3 * body + 1], d->xpos[3 * body + 2]};
+        mk.radius = link == 4 ? 0.09 : 0.06;
+        const float alpha = truth.contacts[i] ? 0.95f : 0.35f;
+        mk.rgba = scene == 0 ? std::array<float, 4>{0.84f, 0.51f, 0.16f, alpha} : std::array<float, 4>{0.16f, 0.43f, 0.82f, alpha};
+        markers.push_back(mk);
+        active += std::string(active.empty() ? "" : ", ") + kLinkNames[link] + (scene == 0 ? " terrain" : " object");
+      }
+    }
+    renderer->render(d, sim::RenderCamera::framing({lookat[0], lookat[1], lookat[2]}, 1.4), markers, rgb);
+    core::Image img = core::Image::from_rgb(a.width, a.height, std::move(rgb));
+    char line[160];
+    std::snprintf(line, sizeof line, "%s  t %.2f s  frame %d", clip.clip.name.c_str(), e.frame() / 50.0, e.frame());
+    core::draw_text(img, 8, 8, line, core::colors::kBlack, 2);
+    core::draw_text(img, 8, 30, "labels: " + (active.empty() ? std::string("none (free space)") : active),
+                    core::colors::kBlack, 1);
+    if (env.ablation.no_labels) core::draw_text(img, 8, 44, "(labels zeroed for the policy)", core::colors::kGrey, 1);
+    write_failed = write_failed || std::fwrite(img.rgb.data(), 1, img.rgb.size(), pipe.get()) != img.rgb.size();
+    rgb = std::move(img.rgb);
+    ++result.frames;
+  };
+  result.play = rl::play(clip.clip, policy, env, 0, observer);
+  const int status = pclose(pipe.release());
+  if (write_failed || status != 0 || result.frames == 0) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw std::runtime_error("ffmpeg failed writing " + out.string() + " (status " + std::to_string(status) + ")");
+  }
+  fs::rename(tmp, out);
+  return result;
+}
+
+}  // namespace scenebot::cli
+
+namespace {
+
 int run_render(const RenderArgs& a) {
   const rl::EvalSuite full = rl::load_eval_suite(a.suite);
   rl::EvalSuite suite = full;
@@ -47,81 +130,16 @@ int run_render(const RenderArgs& a) {
     for (const auto& s : full.sequences) names += (names.empty() ? "" : ", ") + s.clip.name;
     throw std::invalid_argument(a.suite + ": no sequence named '" + a.sequence + "' (there are: " + names + ")");
   }
-  if (a.width % 2 || a.height % 2) throw std::invalid_argument("--width and --height must be even (H.264 with 4:2:0 colour)");
-  if (std::system("command -v ffmpeg >/dev/null 2>&1") != 0) {
-    throw std::runtime_error("ffmpeg not found: install it (Debian: apt-get install ffmpeg; scripts/setup.sh does)");
-  }
   const auto clips = rl::prepare_suite(suite, a.work);
   const rl::EvalClip& clip = clips.front();
   const scenebot::control::Policy policy = scenebot::control::Policy::load(a.policy);
   rl::EnvConfig env = suite.env;
   env.ablation.no_labels = a.zero_labels;
-
-  const fs::path out = fs::absolute(a.out);
-  if (out.has_parent_path()) fs::create_directories(out.parent_path());
-  const std::string tmp = out.string() + ".part.mp4";
-  const std::string command = "ffmpeg -loglevel error -y -f rawvideo -pix_fmt rgb24 -s " + std::to_string(a.width) + "x" +
-                              std::to_string(a.height) + " -r 25 -i - -c:v libx264 -pix_fmt yuv420p -preset veryfast '" + tmp + "'";
-  std::unique_ptr<FILE, PipeCloser> pipe(popen(command.c_str(), "w"));
-  if (!pipe) throw std::runtime_error("cannot start ffmpeg");
-
-  std::unique_ptr<scenebot::sim::OffscreenRenderer> renderer;
-  std::vector<std::uint8_t> rgb;
-  std::array<double, 3> lookat{};
-  int steps = 0, frames = 0;
-  bool write_failed = false;
-  auto observer = [&](const scenebot::sim::TrackingEnv& e) {
-    const mjModel* m = e.robot().model();
-    const mjData* d = e.robot().data();
-    if (!renderer) {
-      renderer = std::make_unique<scenebot::sim::OffscreenRenderer>(m, a.width, a.height);
-      lookat = {d->qpos[0], d->qpos[1], d->qpos[2]};
-    }
-    if (steps++ % 2 != 0) return;  // 50 Hz policy, 25 fps video
-    for (int k = 0; k < 3; ++k) lookat[static_cast<std::size_t>(k)] += 0.1 * (d->qpos[k] - lookat[static_cast<std::size_t>(k)]);
-    const auto& labels = clip.clip.labels.empty() ? std::array<std::uint8_t, 10>{} :
-                         clip.clip.labels[std::min(static_cast<std::size_t>(e.frame()), clip.clip.labels.size() - 1)];
-    const auto truth = e.robot().ground_truth();
-    std::vector<scenebot::sim::Marker> markers;
-    std::string active;
-    for (int link = 0; link < 5; ++link) {
-      for (int scene = 0; scene < 2; ++scene) {
-        const auto i = static_cast<std::size_t>(2 * link + scene);
-        if (!labels[i]) continue;
-        const int body = mj_name2id(m, mjOBJ_BODY, kLinkBodies[link]);
-        if (body < 0) continue;
-        scenebot::sim::Marker mk;
-        mk.pos = {d->xpos[3 * body], d->xpos[3 * body + 1], d->xpos[3 * body + 2]};
-        mk.radius = link == 4 ? 0.09 : 0.06;
-        const float alpha = truth.contacts[i] ? 0.95f : 0.35f;
-        mk.rgba = scene == 0 ? std::array<float, 4>{0.84f, 0.51f, 0.16f, alpha} : std::array<float, 4>{0.16f, 0.43f, 0.82f, alpha};
-        markers.push_back(mk);
-        active += std::string(active.empty() ? "" : ", ") + kLinkNames[link] + (scene == 0 ? " terrain" : " object");
-      }
-    }
-    renderer->render(d, scenebot::sim::RenderCamera::framing({lookat[0], lookat[1], lookat[2]}, 1.4), markers, rgb);
-    core::Image img = core::Image::from_rgb(a.width, a.height, std::move(rgb));
-    char line[160];
-    std::snprintf(line, sizeof line, "%s  t %.2f s  frame %d", clip.clip.name.c_str(), e.frame() / 50.0, e.frame());
-    core::draw_text(img, 8, 8, line, core::colors::kBlack, 2);
-    core::draw_text(img, 8, 30, "labels: " + (active.empty() ? std::string("none (free space)") : active),
-                    core::colors::kBlack, 1);
-    if (a.zero_labels) core::draw_text(img, 8, 44, "(labels zeroed for the policy)", core::colors::kGrey, 1);
-    write_failed = write_failed || std::fwrite(img.rgb.data(), 1, img.rgb.size(), pipe.get()) != img.rgb.size();
-    rgb = std::move(img.rgb);
-    ++frames;
-  };
-  const rl::PlayResult r = rl::play(clip.clip, policy, env, 0, observer);
-  const int status = pclose(pipe.release());
-  if (write_failed || status != 0 || frames == 0) {
-    std::error_code ec;
-    fs::remove(tmp, ec);
-    throw std::runtime_error("ffmpeg failed writing " + out.string() + " (status " + std::to_string(status) + ")");
-  }
-  fs::rename(tmp, out);
+  const auto v = scenebot::cli::render_rollout(clip, policy, env, {a.out, a.width, a.height});
+  const auto& r = v.play;
   std::printf("%s: %s, %d frames at 25 fps (%.2f of %.2f s, %s; E_root %.3f m, E_joint %.3f rad) -> %s\n",
-              clip.clip.name.c_str(), rl::category_name(clip.category), frames, r.survived_s, r.duration_s,
-              r.ended_by.c_str(), r.root_error_m, r.joint_error_rad, out.c_str());
+              clip.clip.name.c_str(), rl::category_name(clip.category), v.frames, r.survived_s, r.duration_s,
+              r.ended_by.c_str(), r.root_error_m, r.joint_error_rad, fs::absolute(a.out).c_str());
   return 0;
 }
 

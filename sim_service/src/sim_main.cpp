@@ -19,6 +19,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "scenebot/core/config.hpp"
 #include "scenebot/robot/g1.hpp"
@@ -63,6 +64,7 @@ struct Options {
   double seconds = 0;
   bool lidar = true;
   bool imu_noise = false;
+  std::vector<double> start_pose;  // x, y, yaw; empty: the scene's own start
 };
 
 // Commands received on the vendor's thread, consumed one physics step each (lock-step mode). Bounded:
@@ -119,6 +121,7 @@ int run(const Options& o) {
   sim_options.band.enabled = o.band;
   sim_options.band.release_after_s = o.band_release_s;
   if (o.imu_noise) sim_options.imu = scenebot::sim::ImuNoise::typical();
+  if (!o.start_pose.empty()) sim_options.start_pose = {o.start_pose[0], o.start_pose[1], o.start_pose[2]};
   SimRobot robot(o.scene, sim_options);
 
   auto participant = st::Participant::create(transport);
@@ -303,6 +306,9 @@ int main(int argc, char** argv) {
   app.add_option("--band-release-s", o.band_release_s, "release the band at this sim time (0: only on SIGUSR1)")
       ->needs(band)
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--start-pose", o.start_pose, "X,Y,YAW: start the robot standing there (m, m, rad) instead of at the scene's origin")
+      ->delimiter(',')
+      ->expected(3);
   app.add_option("--seconds", o.seconds, "wall-clock run time, 0 = until SIGINT/SIGTERM")
       ->check(CLI::Range(0.0, 1e7));
   CLI11_PARSE(app, argc, argv);

@@ -61,6 +61,18 @@ SimRobot::SimRobot(const std::string& scene, SimRobotOptions options)
     : scene_path_(resolve_scene(scene)), options_(std::move(options)), model_(load_model(scene_path_)) {
   check_model();
   data_ = make_data(model_.get(), "default");
+  if (options_.start_pose) {
+    const auto& [x, y, yaw] = *options_.start_pose;
+    if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(yaw)) throw std::invalid_argument("start pose: not finite");
+    mjtNum* q = data_->qpos;  // free joint: position, quaternion wxyz
+    const mjtNum turn[4] = {std::cos(yaw / 2), 0, 0, std::sin(yaw / 2)};
+    mjtNum rotated[4];
+    mju_mulQuat(rotated, turn, q + 3);
+    q[0] = x;
+    q[1] = y;
+    mju_copy4(q + 3, rotated);
+    mj_forward(model_.get(), data_.get());
+  }
   imu_rng_.seed(options_.imu.seed);
   for (auto& b : imu_bias_) {
     std::uniform_real_distribution<double> g(-options_.imu.gyro_bias_rad_s, options_.imu.gyro_bias_rad_s);

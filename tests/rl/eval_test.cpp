@@ -213,3 +213,33 @@ TEST(Eval, CommandsWriteTheTableAndTheVideo) {
   EXPECT_NE(probe.output().find("320,240,74"), std::string::npos) << probe.output();
   fs::remove_all(dir);
 }
+
+// `scenebot eval --via-dds`: the standing clip through the six deployment services over loopback
+// DDS (sim, robot bridge, odometry, fusion, reference, policy) with the standing policy: it stands
+// to the clip's end, within centimetres of the reference, as in-process.
+TEST(Eval, ViaDdsTheStandingPolicyStands) {
+  const char* domain = std::getenv("SCENEBOT_TEST_DOMAIN");
+  const fs::path dir = temp_dir();
+  const std::string suite = write(dir / "suite.yaml", "sequences:\n  - {category: free, name: stand, motion: " + stand_clip() +
+                                                          ", fps: 30}\n");
+  Process eval({scenebot_exe(), "eval", "--policy", stand_policy(), "--suite", suite, "-o", (dir / "out").string(),
+                "--no-zeroed-row", "--via-dds", "--domain", domain ? domain : "61"});
+  ASSERT_EQ(eval.wait(180s), 0) << eval.output();
+  std::printf("%s\n", eval.output().c_str());
+  std::ifstream csv(dir / "out/table.csv");
+  std::string line, row;
+  while (std::getline(csv, line)) {
+    if (line.rfind("sequence,", 0) == 0) row = line;
+  }
+  // sequence,method,category,name,1,success,root_pos,root_ori,joint,survived,duration,ended_by
+  std::vector<std::string> cells;
+  std::stringstream split(row);
+  for (std::string c; std::getline(split, c, ',');) cells.push_back(c);
+  ASSERT_EQ(cells.size(), 12u) << row;
+  EXPECT_EQ(cells[5], "1") << row;                // success: no fall
+  EXPECT_LT(std::stod(cells[6]), 0.10) << row;   // root position error (m): the fused state, not the sim's
+  EXPECT_LT(std::stod(cells[8]), 0.10) << row;   // joint error (rad)
+  EXPECT_NEAR(std::stod(cells[9]), std::stod(cells[10]), 0.05) << row;  // survived the whole clip
+  EXPECT_EQ(cells[11], "clip end") << row;
+  fs::remove_all(dir);
+}

@@ -13,8 +13,9 @@ env:
   fall_height_error_m: 0.25
 sequences:
   - {category: free, motion: "data:g1_lafan1_csv/walk1_subject1.csv", fps: 30, start_s: 0, end_s: 12}
-  - {category: free, motion: "data:g1_lafan1_csv/walk1_subject2.csv", fps: 30, start_s: 0, end_s: 10}
-  - {category: free, motion: "data:g1_lafan1_csv/walk2_subject3.csv", fps: 30, start_s: 0, end_s: 10}
+  # (the LAFAN1 takes open with a T-pose calibration: these excerpts start after it, mid-walk)
+  - {category: free, motion: "data:g1_lafan1_csv/walk1_subject2.csv", fps: 30, start_s: 16, end_s: 26}
+  - {category: free, motion: "data:g1_lafan1_csv/walk2_subject3.csv", fps: 30, start_s: 4, end_s: 14}
   - category: terrain
     name: climb_seq_1
     reconstruct: true

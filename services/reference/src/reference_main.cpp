@@ -28,13 +28,16 @@ namespace {
 namespace st = scenebot::transport;
 namespace msg = scenebot::msg;
 std::atomic<bool> g_stop{false};
+std::atomic<bool> g_start{false};
 extern "C" void on_stop(int) { g_stop.store(true); }
+extern "C" void on_start(int) { g_start.store(true); }
 
 struct Options {
   std::string motion, labels, format, config, dds;
   double fps = 0, start_s = 0, end_s = 0, blend_s = 0.5;
   int domain = -1;
   bool no_anchor = false;
+  bool wait_start = false;
 };
 
 std::uint64_t wall_ns() {
@@ -53,6 +56,8 @@ int run(const Options& o) {
       scenebot::sim::reference_frames(clip.motion, scenebot::sim::forward_kinematics(model.get(), clip.motion), clip.labels);
   if (!o.no_anchor) scenebot::services::anchor_at_origin(frames);
   const std::size_t n = frames.size();
+  const msg::ReferenceFrame first = frames.front();
+  if (!o.wait_start) g_start.store(true);
   scenebot::services::ReferenceStreamer streamer(std::move(frames), clip.name, o.blend_s);
 
   const st::TransportConfig transport = scenebot::config::service_transport(o.config, o.dds, o.domain);
@@ -79,7 +84,10 @@ int run(const Options& o) {
   while (!g_stop.load()) {
     msg::ReferenceFrame f;
     std::string detail;
-    {
+    if (!g_start.load()) {
+      f = first;
+      detail = "frame 0/" + std::to_string(n - 1) + ", waiting for SIGUSR1 to start";
+    } else {
       std::lock_guard lock(mutex);
       f = streamer.next();
       detail = (streamer.external_frame() ? std::string("commanded frame") : "frame " + std::to_string(streamer.index()) + "/" + std::to_string(n - 1)) +
@@ -108,6 +116,7 @@ int main(int argc, char** argv) {
   app.add_option("--start-s", o.start_s, "first second of the clip");
   app.add_option("--end-s", o.end_s, "last second of the clip (0: to the end)");
   app.add_option("--blend-s", o.blend_s, "blend time when the source switches")->check(CLI::Range(0.02, 5.0));
+  app.add_flag("--wait-start", o.wait_start, "stream the first frame until SIGUSR1, then play (e.g. once the robot is active)");
   app.add_flag("--no-anchor", o.no_anchor, "keep the clip's own x, y and heading (default: start at the world origin facing +x)");
   app.add_option("--config", o.config, "YAML file with a `transport:` section");
   app.add_option("--dds", o.dds, "DDS vendor (env SCENEBOT_DDS)")->check(CLI::IsMember({"fastdds", "cyclonedds"}));
@@ -115,6 +124,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   std::signal(SIGINT, on_stop);
   std::signal(SIGTERM, on_stop);
+  std::signal(SIGUSR1, on_start);
   try {
     return run(o);
   } catch (const std::exception& e) {

@@ -13,6 +13,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <random>
 #include <string>
 
@@ -60,6 +61,9 @@ struct ImuNoise {
 struct SimRobotOptions {
   ElasticBand band{};
   ImuNoise imu{};
+  /// Where the robot starts: x, y (m) and heading (rad) of the pelvis on the scene's floor, in the
+  /// default standing pose (the "default" keyframe moved there). None: the keyframe's own place.
+  std::optional<std::array<double, 3>> start_pose;
 };
 
 /// Why a LowCmd was not applied.
