@@ -6,6 +6,7 @@
 set -euo pipefail
 build="${1:-build}"; iterations="${2:-8}"; envs="${3:-24}"
 root="$(cd "$(dirname "$0")/.." && pwd)"
+case "$build" in /*) ;; *) build="$root/$build" ;; esac
 data="${SCENEBOT_DATA:-$root/../shared/data}"
 [ -f "$data/g1_lafan1_csv/walk1_subject1.csv" ] || { echo "shared data not found (set SCENEBOT_DATA)"; exit 0; }
 work="$(mktemp -d)"; trap 'kill $(jobs -p) 2>/dev/null || true; rm -rf "$work"' EXIT
@@ -29,10 +30,10 @@ motions:
 YAML
   pids=()
   for w in $(seq 1 "$n"); do
-    "$root/$build/bin/scenebot-worker" "$work/train$n.yaml" --threads 1 --envs "$envs" --name "w$w" > "$work/w$n$w.log" 2>&1 &
+    "$build/bin/scenebot-worker" "$work/train$n.yaml" --threads 1 --envs "$envs" --name "w$w" > "$work/w$n$w.log" 2>&1 &
     pids+=($!)
   done
-  "$root/$build/bin/scenebot" train "$work/train$n.yaml" --fresh > "$work/learner$n.log" 2>&1
+  "$build/bin/scenebot" train "$work/train$n.yaml" --fresh > "$work/learner$n.log" 2>&1
   kill "${pids[@]}" 2>/dev/null || true; wait "${pids[@]}" 2>/dev/null || true
   # skip the first two iterations (discovery, first weights)
   rate=$(awk -F, -v n="$iterations" 'NR>3 {s+=$2; t+=$(NF-1)} END {printf "%.0f", s/t}' "$work/out$n/metrics.csv")
