@@ -4,6 +4,8 @@
 set(sources
   src/transport/participant.cpp
   src/transport/heartbeat.cpp
+  src/transport/security.cpp
+  src/transport/faults.cpp
   src/robot/crc.cpp
   src/robot/g1_model.cpp
   src/core/config.cpp

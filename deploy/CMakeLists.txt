@@ -3,6 +3,10 @@ add_executable(scenebot src/scenebot_main.cpp src/cmd_demo.cpp src/cmd_retarget.
 target_link_libraries(scenebot PRIVATE scenebot::learner scenebot::trainer scenebot::sim scenebot::common CLI11::CLI11)
 target_compile_definitions(scenebot PRIVATE SCENEBOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
-# scenebot-launch: starts, watches and restarts the services of a launch file (deploy/launch/).
+# scenebot-launch: starts, watches and restarts the services of a launch file (deploy/launch/); the
+# launch-file reader is its own library so the tests and the fuzz target call it in process.
+add_library(scenebot_launch_file STATIC src/launch_file.cpp)
+target_include_directories(scenebot_launch_file PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(scenebot_launch_file PUBLIC scenebot::common)
 add_executable(scenebot-launch src/launch_main.cpp)
-target_link_libraries(scenebot-launch PRIVATE scenebot::common CLI11::CLI11)
+target_link_libraries(scenebot-launch PRIVATE scenebot_launch_file CLI11::CLI11)

@@ -14,18 +14,38 @@ function(scenebot_next_domain var)
   set(${var} ${d} PARENT_SCOPE)
 endfunction()
 
-# scenebot_gtest(<target> SOURCES ... LIBS ... [FILTER gtest-filter]): one gtest binary, each case
-# discovered as a ctest test (FILTER leaves out helper cases that only child processes run).
+# scenebot_unit_target(<target>...): binaries the `unit`-labelled tests need, built by the target
+# `scenebot-unit-tests` (what scripts/test_sanitizers.sh builds under ASan + UBSan).
+set_property(GLOBAL PROPERTY SCENEBOT_UNIT_TARGETS "")
+function(scenebot_unit_target)
+  set_property(GLOBAL APPEND PROPERTY SCENEBOT_UNIT_TARGETS ${ARGN})
+endfunction()
+
+# scenebot_gtest(<target> SOURCES ... LIBS ... [FILTER gtest-filter] [TORCH] [LABELS extra...]): one gtest
+# binary, each case discovered as a ctest test labelled `unit` and LABELS (FILTER leaves out helper
+# cases that only child processes run). TORCH: it needs libtorch or a binary linking it; such tests are
+# also labelled `torch` and stay out of `scenebot-unit-tests`, because libtorch's headers would double
+# the sanitizer build. The label `transport` marks what the TSan stage runs (scripts/test_sanitizers.sh).
 function(scenebot_gtest target)
-  cmake_parse_arguments(T "" "FILTER" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "TORCH" "FILTER" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${target} ${T_SOURCES})
   target_link_libraries(${target} PRIVATE ${T_LIBS} GTest::gtest_main scenebot_test_support)
   set_target_properties(${target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin/tests)
-  if(T_FILTER)
-    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 30 TEST_FILTER ${T_FILTER} PROPERTIES LABELS unit)
+  set(labels unit ${T_LABELS})
+  if(T_TORCH)
+    list(APPEND labels torch)
   else()
-    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 30 PROPERTIES LABELS unit)
+    scenebot_unit_target(${target})
   endif()
+  if(T_FILTER)
+    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 30 TEST_FILTER ${T_FILTER})
+  else()
+    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 30)
+  endif()
+  # The labels go on after discovery: gtest_discover_tests' PROPERTIES cannot carry a list (CMake 3.25).
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/${target}_labels.cmake
+       "if(DEFINED ${target}_TESTS)\n  set_tests_properties(\${${target}_TESTS} PROPERTIES LABELS \"${labels}\")\nendif()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/${target}_labels.cmake)
 endfunction()
 
 # --- transport -------------------------------------------------------------------------------
@@ -47,11 +67,15 @@ foreach(case EveryTypeRoundTripsFieldForField LateJoinerGetsTenOfTenLatched Poin
     add_test(NAME transport.${case}.${pair}
              COMMAND transport_interop_test --gtest_filter=Vendors/Interop.${case}/${pair})
     set_tests_properties(transport.${case}.${pair} PROPERTIES
-      ENVIRONMENT "SCENEBOT_TEST_DOMAIN=${domain}" LABELS "dds;integration" TIMEOUT 120)
+      ENVIRONMENT "SCENEBOT_TEST_DOMAIN=${domain}" LABELS "dds;integration;transport" TIMEOUT 120)
   endforeach()
 endforeach()
 
-scenebot_gtest(transport_unit_test SOURCES transport/transport_unit_test.cpp LIBS scenebot::common)
+scenebot_gtest(transport_unit_test SOURCES transport/transport_unit_test.cpp LIBS scenebot::common LABELS transport)
+# wire_decode_test: the Fast DDS decoder of every wire type against malformed samples (fuzz_wire's findings)
+if(SCENEBOT_WITH_FASTDDS)
+  scenebot_gtest(wire_decode_test SOURCES transport/wire_decode_test.cpp LIBS scenebot::common fastrtps fastcdr)
+endif()
 scenebot_gtest(crc_test SOURCES robot/crc_test.cpp LIBS scenebot::common)
 
 # --- the G1 model ------------------------------------------------------------------------------
@@ -60,11 +84,12 @@ target_compile_definitions(g1_model_test PRIVATE SCENEBOT_ASSET_DIR="${CMAKE_SOU
 
 # --- motion formats ----------------------------------------------------------------------------
 scenebot_gtest(motion_formats_test SOURCES motion/formats_test.cpp LIBS scenebot::common)
+target_compile_definitions(motion_formats_test PRIVATE SCENEBOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")  # corpus findings
 
 # --- retargeting ---------------------------------------------------------------------------------
 scenebot_gtest(retarget_synthetic_test SOURCES retarget/retarget_synthetic_test.cpp LIBS scenebot::trainer)
 scenebot_gtest(retarget_data_test SOURCES retarget/retarget_data_test.cpp LIBS scenebot::trainer)
-scenebot_gtest(retarget_cli_test SOURCES retarget/retarget_cli_test.cpp LIBS scenebot::common)
+scenebot_gtest(retarget_cli_test SOURCES retarget/retarget_cli_test.cpp LIBS scenebot::common TORCH)  # runs `scenebot`
 add_dependencies(retarget_cli_test scenebot)
 
 # --- simulation service ------------------------------------------------------------------------
@@ -76,6 +101,7 @@ set_target_properties(sim_service_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMA
 add_dependencies(sim_service_test scenebot-sim)
 gtest_discover_tests(sim_service_test TEST_PREFIX "sim." TEST_FILTER "SimRobot.*" DISCOVERY_TIMEOUT 30
                      PROPERTIES LABELS unit)
+scenebot_unit_target(sim_service_test)
 if(SCENEBOT_WITH_FASTDDS AND SCENEBOT_WITH_CYCLONEDDS)
   foreach(pair "cyclonedds;fastdds" "fastdds;cyclonedds")
     list(GET pair 0 sim_vendor)
@@ -95,6 +121,8 @@ endif()
 find_package(nlohmann_json 3 REQUIRED)
 scenebot_gtest(scene_test SOURCES scene/scene_test.cpp LIBS scenebot::trainer nlohmann_json::nlohmann_json)
 target_compile_definitions(scene_test PRIVATE SCENEBOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+# scene_folder_test: object_trajectory.csv against rows the magic force cannot use (fuzz_scene_folder's findings)
+scenebot_gtest(scene_folder_test SOURCES scene/scene_folder_test.cpp LIBS scenebot::sim)
 
 # --- pictures ------------------------------------------------------------------------------------
 scenebot_gtest(image_test SOURCES core/image_test.cpp LIBS scenebot::common)
@@ -132,11 +160,12 @@ add_test(NAME robot.LinksNoMujocoPclOrTorch
          COMMAND sh -c "out=$(ldd \"$1\") && ! printf '%s\\n' \"$out\" | grep -iE 'mujoco|libpcl|torch|libGL|libEGL'"
                  sh $<TARGET_FILE:scenebot-robot>)
 set_tests_properties(robot.LinksNoMujocoPclOrTorch PROPERTIES LABELS unit)
+scenebot_unit_target(scenebot-robot)
 
 # --- trainer (issue #6) -----------------------------------------------------------------------------
 scenebot_gtest(policy_file_test SOURCES control/policy_file_test.cpp LIBS scenebot::common)
 find_package(Torch REQUIRED)
-scenebot_gtest(ppo_test SOURCES rl/ppo_test.cpp LIBS scenebot::learner ${TORCH_LIBRARIES})
+scenebot_gtest(ppo_test SOURCES rl/ppo_test.cpp LIBS scenebot::learner ${TORCH_LIBRARIES} TORCH)
 target_include_directories(ppo_test PRIVATE ${CMAKE_SOURCE_DIR}/trainer/rl)
 # train_cli_test: `scenebot train` and `scenebot-worker` processes (the worker case over loopback DDS).
 add_executable(train_cli_test rl/train_cli_test.cpp)
@@ -171,6 +200,11 @@ scenebot_gtest(services_cli_test SOURCES services/services_cli_test.cpp LIBS sce
 target_compile_definitions(services_cli_test PRIVATE SCENEBOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(services_cli_test scenebot-policy scenebot-launch)
 
+# --- configuration files: every YAML reader against non-configurations (fuzz_yaml_config's findings) --
+scenebot_gtest(config_files_test SOURCES core/config_files_test.cpp
+               LIBS scenebot::robot scenebot::odometry scenebot::trainer scenebot_launch_file)
+target_compile_definitions(config_files_test PRIVATE SCENEBOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
 # --- odometry (issue #7) ---------------------------------------------------------------------------
 # odometry_test: scenebot_odometry in process: config errors, the G1 sensor frames against MuJoCo, the
 # voxel map against brute force, and the accuracy on a synthetic 30 s walk onto a platform
@@ -186,6 +220,7 @@ set_target_properties(odometry_wire_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${C
 add_dependencies(odometry_wire_test scenebot-odometry scenebot-sim)
 gtest_discover_tests(odometry_wire_test TEST_PREFIX "odometry." TEST_FILTER "OdometryCli.*" DISCOVERY_TIMEOUT 30
                      PROPERTIES LABELS unit)
+scenebot_unit_target(odometry_wire_test)
 foreach(odom_vendor cyclonedds fastdds)
   if(NOT SCENEBOT_WITH_CYCLONEDDS OR (odom_vendor STREQUAL "fastdds" AND NOT SCENEBOT_WITH_FASTDDS))
     continue()
@@ -209,3 +244,13 @@ add_dependencies(deploy_loop_test scenebot-launch scenebot-sim scenebot-robot sc
 scenebot_next_domain(domain)
 add_test(NAME e2e.DeployLoop COMMAND deploy_loop_test)
 set_tests_properties(e2e.DeployLoop PROPERTIES ENVIRONMENT "SCENEBOT_TEST_DOMAIN=${domain}" LABELS "e2e;dds" TIMEOUT 300 RUN_SERIAL TRUE)
+
+# --- fuzz targets (tests/fuzz): without SCENEBOT_FUZZ, each harness replays its corpus under ctest --
+add_subdirectory(fuzz)
+
+# --- every unit-test binary but the libtorch ones (scripts/test_sanitizers.sh builds this) ---------
+get_property(unit_targets GLOBAL PROPERTY SCENEBOT_UNIT_TARGETS)
+add_custom_target(scenebot-unit-tests)
+add_dependencies(scenebot-unit-tests ${unit_targets})
+add_subdirectory(security)
+add_subdirectory(faults)

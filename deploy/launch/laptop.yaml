@@ -2,6 +2,9 @@
 # deploy/launch/robot.yaml; both share the DDS domain over the robot's Ethernet (set
 # transport.interface / peers for your network, see deploy/config/transport.yaml).
 #   SCENEBOT_POLICY=trainer/policies/stand/policy.safetensors build/bin/scenebot-launch deploy/launch/laptop.yaml
+# DDS-Security for rt/scenebot/* (docs/SECURITY.md): SCENEBOT_SECURITY_DIR=DIR from
+# scripts/security/make_ca.sh, or transport: {domain_id: 0, security: {dir: DIR}}; each service uses
+# its own identity. Secured services that read Unitree's rt/lowstate must stay on Cyclone DDS.
 name: laptop
 transport: {domain_id: 0}
 services:

@@ -1,5 +1,7 @@
 # The robot side on hardware: only the bridge (DDS and Eigen; no MuJoCo, PCL or libtorch). It starts
 # in ZERO_TORQUE and waits for the operator's arm command on rt/scenebot/arm (docs/ROBOT_SERVICE.md).
+# DDS-Security (docs/SECURITY.md): SCENEBOT_SECURITY_DIR=DIR with the robot identity's files copied
+# from scripts/security/make_ca.sh's output (identity_ca.pem, permissions_ca.pem, governance.p7s, robot/).
 name: robot
 transport: {domain_id: 0}
 services:

@@ -3,6 +3,8 @@
 # scenebot-sim plays the robot (rt/lowstate, rt/lowcmd, the head LiDAR); everything else is what
 # runs on the robot and the laptop. The robot bridge arms itself and goes ACTIVE on the first
 # policy targets (--auto-active: simulation only; on hardware the operator arms).
+# DDS-Security (docs/SECURITY.md): SCENEBOT_SECURITY_DIR=DIR build/bin/scenebot-launch deploy/launch/sim.yaml
+# with DIR from scripts/security/make_ca.sh DIR; each service uses its own identity.
 name: sim
 transport: {domain_id: 0}
 services:

@@ -54,7 +54,7 @@ const char* kLabelNames[10] = {"l wrist terrain", "l wrist object", "r wrist ter
                                "l foot object",   "r foot terrain", "r foot object",   "pelvis terrain", "pelvis object"};
 
 int run_teleop(const TeleopArgs& a) {
-  const st::TransportConfig t = scenebot::config::service_transport("", a.dds, a.domain);
+  const st::TransportConfig t = scenebot::config::service_transport("", a.dds, a.domain, "teleop");
   auto participant = st::Participant::create(t);
   st::Publisher<msg::ContactCommand> contacts(*participant, scenebot::topics::kContactCommand, st::Qos::command(8));
   st::Publisher<msg::EStop> arm(*participant, scenebot::topics::kArm, st::Qos::command(8));

@@ -1,21 +1,8 @@
-// scenebot-launch FILE: starts the services a launch file names (deploy/launch/*.yaml), each as its
-// own process with its output in LOG_DIR/NAME.log, restarts one that crashes (exit code != 0 or a
-// signal; with a backoff, at most `max_restarts` times), prints a live status line from the
-// services' heartbeats (rt/scenebot/health), and on SIGINT/SIGTERM stops them all (SIGTERM, then
-// SIGKILL after 3 s).
-//
-//   name: sim
-//   log_dir: /tmp/scenebot-sim            # optional
-//   transport: {domain_id: 0}              # given to every service as SCENEBOT_DOMAIN / SCENEBOT_DDS
-//   services:
-//     - name: sim
-//       command: [scenebot-sim, --no-lidar]  # a bare name is looked up beside scenebot-launch, then on PATH
-//       restart: true                       # default true
-//       max_restarts: 5                     # default 5
-//       env: {OMP_NUM_THREADS: "1"}
-//
-// Words may use ${LAUNCH_DIR} (the launch file's folder) and ${VAR} for any environment variable;
-// an unset variable is an error naming the file and line.
+// scenebot-launch FILE: starts the services a launch file names (deploy/launch/*.yaml, format in
+// deploy/include/scenebot/deploy/launch_file.hpp), each as its own process with its output in
+// LOG_DIR/NAME.log, restarts one that crashes (exit code != 0 or a signal; with a backoff, at most
+// `max_restarts` times), prints a live status line from the services' heartbeats
+// (rt/scenebot/health), and on SIGINT/SIGTERM stops them all (SIGTERM, then SIGKILL after 3 s).
 #include <CLI/CLI.hpp>
 #include <fcntl.h>
 #include <signal.h>
@@ -35,6 +22,7 @@
 #include <vector>
 
 #include "scenebot/core/config.hpp"
+#include "scenebot/deploy/launch_file.hpp"
 #include "scenebot/transport/heartbeat.hpp"
 #include "scenebot/transport/topics.hpp"
 #include "scenebot/transport/transport.hpp"
@@ -49,99 +37,8 @@ using scenebot::config::ConfigError;
 std::atomic<bool> g_stop{false};
 extern "C" void on_stop(int) { g_stop.store(true); }
 
-struct ServiceSpec {
-  std::string name;
-  std::vector<std::string> command;
-  std::map<std::string, std::string> env;
-  bool restart = true;
-  int max_restarts = 5;
-};
-
-struct LaunchFile {
-  std::string name, log_dir;
-  st::TransportConfig transport;
-  std::vector<ServiceSpec> services;
-};
-
-std::string where(const std::string& path, const YAML::Node& n) {
-  return n.Mark().line >= 0 ? path + ":" + std::to_string(n.Mark().line + 1) : path;
-}
-
-std::string expand(const std::string& word, const fs::path& launch_dir, const std::string& where_text) {
-  std::string out;
-  for (std::size_t i = 0; i < word.size();) {
-    if (word.compare(i, 2, "${") != 0) {
-      out += word[i++];
-      continue;
-    }
-    const std::size_t end = word.find('}', i);
-    if (end == std::string::npos) throw ConfigError(where_text + ": unterminated ${ in '" + word + "'");
-    const std::string name = word.substr(i + 2, end - i - 2);
-    if (name == "LAUNCH_DIR") {
-      out += launch_dir.string();
-    } else if (const char* v = std::getenv(name.c_str())) {
-      out += v;
-    } else {
-      throw ConfigError(where_text + ": ${" + name + "} is not set in the environment");
-    }
-    i = end + 1;
-  }
-  return out;
-}
-
-LaunchFile load(const std::string& path) {
-  const fs::path launch_dir = fs::absolute(path).parent_path();
-  const YAML::Node root = scenebot::config::load_yaml_file(path);
-  if (!root.IsMap()) throw ConfigError(path + ": expected a mapping with 'services'");
-  LaunchFile f;
-  f.name = fs::path(path).stem().string();
-  for (const auto& kv : root) {
-    const std::string key = kv.first.as<std::string>();
-    if (key != "name" && key != "log_dir" && key != "transport" && key != "services") {
-      throw ConfigError(where(path, kv.first) + ": unknown field '" + key + "'");
-    }
-  }
-  try {
-    if (root["name"]) f.name = root["name"].as<std::string>();
-    if (root["log_dir"]) f.log_dir = root["log_dir"].as<std::string>();
-  } catch (const YAML::Exception&) {
-    throw ConfigError(path + ": fields 'name' and 'log_dir' are strings");
-  }
-  f.transport = scenebot::config::transport_from_yaml(root["transport"], path, st::TransportConfig::from_environment());
-  const YAML::Node services = root["services"];
-  if (!services || !services.IsSequence() || services.size() == 0) throw ConfigError(where(path, root) + ": field 'services': expected a list");
-  for (std::size_t i = 0; i < services.size(); ++i) {
-    const YAML::Node s = services[i];
-    const std::string field = "services[" + std::to_string(i) + "]";
-    if (!s.IsMap()) throw ConfigError(where(path, s) + ": field '" + field + "': expected a mapping");
-    ServiceSpec spec;
-    for (const auto& kv : s) {
-      const std::string key = kv.first.as<std::string>();
-      const std::string f2 = field + "." + key;
-      try {
-        if (key == "name") {
-          spec.name = kv.second.as<std::string>();
-        } else if (key == "command") {
-          if (!kv.second.IsSequence() || kv.second.size() == 0) throw ConfigError(where(path, kv.second) + ": field '" + f2 + "': expected a list of words");
-          for (const auto& w : kv.second) spec.command.push_back(expand(w.as<std::string>(), launch_dir, where(path, w)));
-        } else if (key == "restart") {
-          spec.restart = kv.second.as<bool>();
-        } else if (key == "max_restarts") {
-          spec.max_restarts = kv.second.as<int>();
-        } else if (key == "env") {
-          for (const auto& e : kv.second) spec.env[e.first.as<std::string>()] = expand(e.second.as<std::string>(), launch_dir, where(path, e.second));
-        } else {
-          throw ConfigError(where(path, kv.first) + ": unknown field '" + f2 + "'");
-        }
-      } catch (const YAML::Exception&) {
-        throw ConfigError(where(path, kv.second) + ": field '" + f2 + "': wrong type");
-      }
-    }
-    if (spec.name.empty() || spec.command.empty()) throw ConfigError(where(path, s) + ": field '" + field + "': needs 'name' and 'command'");
-    f.services.push_back(std::move(spec));
-  }
-  return f;
-}
+using scenebot::deploy::LaunchFile;
+using scenebot::deploy::ServiceSpec;
 
 std::string resolve_program(const std::string& word, const fs::path& self_dir) {
   if (word.find('/') != std::string::npos) return word;
@@ -173,6 +70,10 @@ pid_t spawn(const ServiceSpec& s, const fs::path& self_dir, const fs::path& log,
   }
   ::setenv("SCENEBOT_DOMAIN", std::to_string(t.domain_id).c_str(), 1);
   ::setenv("SCENEBOT_DDS", std::string(st::to_string(t.vendor)).c_str(), 1);
+  // DDS-Security (docs/SECURITY.md): one directory for all, each service its own identity in it (its
+  // default, or the service's env), never a launcher-wide SCENEBOT_SECURITY_IDENTITY.
+  ::unsetenv("SCENEBOT_SECURITY_IDENTITY");
+  if (!t.security.directory.empty()) ::setenv("SCENEBOT_SECURITY_DIR", t.security.directory.c_str(), 1);
   for (const auto& [k, v] : s.env) ::setenv(k.c_str(), v.c_str(), 1);
   std::vector<std::string> words = s.command;
   words[0] = resolve_program(words[0], self_dir);
@@ -191,10 +92,12 @@ std::string describe(int status) {
 }
 
 int run(const std::string& file, const std::string& log_dir_arg, double seconds, fs::path self_dir) {
-  const LaunchFile f = load(file);
+  const LaunchFile f = scenebot::deploy::load_launch_file(file);
   const fs::path log_dir = !log_dir_arg.empty() ? fs::path(log_dir_arg) : !f.log_dir.empty() ? fs::path(f.log_dir) : fs::temp_directory_path() / ("scenebot-" + f.name);
   fs::create_directories(log_dir);
-  auto participant = st::Participant::create(f.transport);
+  st::TransportConfig own = f.transport;  // the launcher's own participant: the "launch" identity
+  if (own.security.enabled() && own.security.identity.empty()) own.security.identity = "launch";
+  auto participant = st::Participant::create(own);
   std::mutex mutex;
   std::map<std::string, scenebot::msg::Health> health;
   st::Subscriber<scenebot::msg::Health> sub(*participant, scenebot::topics::kHealth, st::Qos::command(16),

@@ -97,9 +97,9 @@ class Inbox {
 };
 
 int run(const Options& o) {
-  const st::TransportConfig transport = scenebot::config::service_transport(o.config, o.dds, o.domain);
+  const st::TransportConfig transport = scenebot::config::service_transport(o.config, o.dds, o.domain, "robot");
   rs::SafetyConfig safety;
-  if (!o.config.empty()) safety = rs::safety_from_yaml(scenebot::config::load_yaml_file(o.config)["safety"], o.config);
+  if (!o.config.empty()) safety = rs::safety_from_yaml(scenebot::config::yaml_section(scenebot::config::load_yaml_file(o.config), "safety", o.config), o.config);
   if (o.auto_active) safety.auto_active = true;
   rs::SafetyController controller(safety);
 

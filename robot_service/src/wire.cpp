@@ -115,7 +115,7 @@ SafetyConfig safety_from_yaml(const YAML::Node& node, const std::string& path, S
       "soft_limit_factor", "damping_kd",       "max_tilt_rad",        "joint_velocity_factor",
       "gain_limit_factor", "auto_active"};
   for (const auto& kv : node) {
-    const auto key = kv.first.as<std::string>();
+    const auto key = config::yaml_key(kv.first, path, "safety");
     const std::string field = "safety." + key;
     if (!known.count(key)) throw config::ConfigError(where(path, kv.first) + ": unknown field '" + field + "'");
     const YAML::Node& v = kv.second;

@@ -8,26 +8,43 @@
 namespace scenebot::sim {
 
 ObjectTrajectory ObjectTrajectory::read_csv(const std::string& path) {
+  // quaternions within this of unit norm are normalised (the file holds 6 digits); beyond it, refused
+  constexpr double kUnitTolerance = 1e-3;
   std::ifstream in(path);
   if (!in) throw std::runtime_error(path + ": cannot read");
   ObjectTrajectory t;
   std::string line;
   int lineno = 0;
-  double last_time = -1;
+  double first_time = 0, last_time = 0;
+  auto fail = [&](const std::string& why) { throw std::runtime_error(path + ":" + std::to_string(lineno) + ": " + why); };
   while (std::getline(in, line)) {
     ++lineno;
     if (line.empty() || line[0] == '#') continue;
-    std::stringstream ss(line);
+    std::istringstream ss(line);
     std::array<double, 10> v{};
-    char comma = 0;
     for (std::size_t k = 0; k < v.size(); ++k) {
-      if (!(ss >> v[k]) || (k + 1 < v.size() && !(ss >> comma))) throw std::runtime_error(path + ":" + std::to_string(lineno) + ": expected 10 numbers");
-      if (!std::isfinite(v[k])) throw std::runtime_error(path + ":" + std::to_string(lineno) + ": not a finite number");
+      char comma = ',';
+      if (!(ss >> v[k]) || (k + 1 < v.size() && (!(ss >> comma) || comma != ','))) {
+        fail("expected 10 comma-separated numbers (frame,time_s,x,y,z,qw,qx,qy,qz,grasped)");
+      }
+      if (!std::isfinite(v[k])) fail("not a finite number");
     }
-    if (last_time >= 0 && t.pos_w.size() == 1) t.fps = 1.0 / (v[1] - last_time);
-    last_time = v[1];
+    if (!(ss >> std::ws).eof()) fail("more than 10 columns");
+    // ObjectAssist picks rows by time * fps: times must increase, and the first step gives the rate
+    const double time = v[1];
+    if (!t.pos_w.empty() && !(time > last_time)) {
+      fail("time_s " + std::to_string(time) + " does not follow the previous row's " + std::to_string(last_time));
+    }
+    if (t.pos_w.size() == 1) {
+      t.fps = 1.0 / (time - first_time);
+      if (!std::isfinite(t.fps)) fail("time_s step from the first row too small for a frame rate");
+    }
+    if (t.pos_w.empty()) first_time = time;
+    last_time = time;
+    const Eigen::Quaterniond q(v[5], v[6], v[7], v[8]);
+    if (!(std::abs(q.norm() - 1.0) <= kUnitTolerance)) fail("quaternion norm " + std::to_string(q.norm()) + " is not 1");
     t.pos_w.emplace_back(v[2], v[3], v[4]);
-    t.quat_w.emplace_back(Eigen::Quaterniond(v[5], v[6], v[7], v[8]).normalized());
+    t.quat_w.push_back(q.normalized());
   }
   if (t.pos_w.empty()) throw std::runtime_error(path + ": no trajectory rows");
   return t;

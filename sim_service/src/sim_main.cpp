@@ -18,8 +18,8 @@
 #include <mutex>
 #include <optional>
 #include <string>
-#include <thread>
 #include <vector>
+#include <thread>
 
 #include "scenebot/core/config.hpp"
 #include "scenebot/robot/g1.hpp"
@@ -109,13 +109,9 @@ std::uint64_t now_ns() {
 }
 
 int run(const Options& o) {
-  st::TransportConfig transport;
-  if (!o.config.empty()) {
-    transport =
-        scenebot::config::transport_from_yaml(scenebot::config::load_yaml_file(o.config)["transport"], o.config);
-  }
-  if (!o.dds.empty()) transport.vendor = st::parse_vendor(o.dds);
-  if (o.domain >= 0) transport.domain_id = o.domain;
+  // --dds and --domain already hold SCENEBOT_DDS / SCENEBOT_DOMAIN when set (CLI11 envname), so
+  // they still win over the config file.
+  const st::TransportConfig transport = scenebot::config::service_transport(o.config, o.dds, o.domain, "sim");
 
   scenebot::sim::SimRobotOptions sim_options;
   sim_options.band.enabled = o.band;

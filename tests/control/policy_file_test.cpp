@@ -184,3 +184,34 @@ TEST(RunningNormalizer, MatchesTheTwoPassStatistics) {
   EXPECT_EQ(copy.mean(), norm.mean());
   EXPECT_EQ(copy.stddev(), norm.stddev());
 }
+
+// Found through tests/fuzz/fuzz_policy.cpp's shape check: a shape whose element product wraps past
+// 2^64 (here 4 x 2^62 = 0) parsed as a tensor whose shape says 2^64 elements and whose data holds none;
+// a shape given as a number instead of a list parsed as a one-dimensional shape.
+TEST(SafeTensors, RefusesAShapeWhoseProductWrapsOrIsNotAList) {
+  auto file = [](const std::string& header, std::size_t data_bytes) {
+    std::vector<std::uint8_t> b(8 + header.size() + data_bytes, 0);
+    const std::uint64_t n = header.size();
+    std::memcpy(b.data(), &n, 8);
+    std::memcpy(b.data() + 8, header.data(), header.size());
+    return b;
+  };
+  auto error = [](const std::vector<std::uint8_t>& b) {
+    try {
+      sc::SafeTensors::parse(b, "fuzz.safetensors");
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const std::string wrap = error(file(R"({"t":{"dtype":"F32","shape":[4,4611686018427387904],"data_offsets":[0,0]}})", 4));
+  EXPECT_NE(wrap.find("fuzz.safetensors: tensor 't' is larger than the file"), std::string::npos) << wrap;
+  const std::string scalar = error(file(R"({"t":{"dtype":"F32","shape":7,"data_offsets":[0,28]}})", 28));
+  EXPECT_NE(scalar.find("fuzz.safetensors: tensor 't' has a bad shape 7 (not a list)"), std::string::npos) << scalar;
+  // a zero dimension anywhere is an empty tensor, whatever the others say
+  const sc::SafeTensors empty =
+      sc::SafeTensors::parse(file(R"({"t":{"dtype":"F32","shape":[0,4611686018427387904],"data_offsets":[0,0]}})", 0),
+                             "fuzz.safetensors");
+  ASSERT_EQ(empty.tensors.count("t"), 1u);
+  EXPECT_EQ(empty.tensors.at("t").numel(), 0u);
+}

@@ -1,15 +1,6 @@
 // libFuzzer target for the text motion parsers (BVH, Unitree G1 CSV): any input must either parse
 // or throw FormatError; anything else (a crash, a sanitizer report, another exception) is a bug.
-//
-// Build (from the repository root, after configuring build-formats so the IDL headers exist):
-//   clang++-14 -std=c++20 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
-//     -I common/include -I idl/include -I build-formats/idl/gen/include -I /usr/include/eigen3 \
-//     tests/fuzz/fuzz_text_parsers.cpp common/src/motion/bvh.cpp common/src/motion/g1_csv.cpp \
-//     common/src/motion/motion.cpp -o build-formats/fuzz_text_parsers
-// Run (new inputs go to the first folder, so keep it out of the source tree):
-//   mkdir -p build-formats/fuzz-corpus build-formats/fuzz-artifacts
-//   build-formats/fuzz_text_parsers -max_total_time=60 -artifact_prefix=build-formats/fuzz-artifacts/ \
-//     build-formats/fuzz-corpus tests/fuzz/corpus/bvh tests/fuzz/corpus/csv
+// Built and run by bench/fuzz_all (tests/fuzz/CMakeLists.txt), seeds in corpus/text_parsers/.
 #include <cstddef>
 #include <cstdint>
 #include <string_view>

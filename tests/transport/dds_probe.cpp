@@ -6,6 +6,8 @@
 #include <chrono>
 #include <cstdio>
 #include <iostream>
+#include <mutex>
+#include <string>
 #include <thread>
 
 #include "scenebot/msg/all_types.hpp"
@@ -240,21 +242,28 @@ int run_cloud_writer(const Options& o) {
 
 int run_cloud_reader(const Options& o) {
   auto p = make_participant(o);
+  // `received` counts a cloud once it has been checked: the main thread stops waiting on it, and a
+  // count bumped before the check (as it was) let it report "intact 49 of 50" while the 50th cloud
+  // was still being compared (TSan's slowdown made that every run).
   std::atomic<int> intact{0}, received{0};
-  std::string first_fault;  // what the first damaged cloud looked like (callback thread only until the end)
+  std::mutex fault_mutex;
+  std::string first_fault;  // what the first damaged cloud looked like
   const int n = int(o.rate_hz * o.seconds + 0.5);
   Subscriber<scenebot::msg::PointCloud> sub(*p, "test/cloud", Qos::sensor(), [&](const scenebot::msg::PointCloud& c) {
-    ++received;
     const scenebot::msg::PointCloud want = make_cloud(o.points, c.seq);
     if (c == want) {
       ++intact;
-    } else if (first_fault.empty()) {
-      std::size_t i = 0;
-      while (i < c.points.size() && i < want.points.size() && c.points[i] == want.points[i]) ++i;
-      first_fault = "seq " + std::to_string(c.seq) + ": " + std::to_string(c.points.size()) + " points, frame_id '" + c.frame_id +
-                    "', stamp " + std::to_string(c.stamp_ns) + ", first differing point " + std::to_string(i);
-      if (i < c.points.size()) first_fault += " (y " + std::to_string(c.points[i].y) + ")";
+    } else {
+      std::lock_guard lock(fault_mutex);
+      if (first_fault.empty()) {
+        std::size_t i = 0;
+        while (i < c.points.size() && i < want.points.size() && c.points[i] == want.points[i]) ++i;
+        first_fault = "seq " + std::to_string(c.seq) + ": " + std::to_string(c.points.size()) + " points, frame_id '" +
+                      c.frame_id + "', stamp " + std::to_string(c.stamp_ns) + ", first differing point " + std::to_string(i);
+        if (i < c.points.size()) first_fault += " (y " + std::to_string(c.points[i].y) + ")";
+      }
     }
+    ++received;
   });
   Handshake hs(*p, "cloud_reader", "cloud_writer");
   if (!sub.wait_for_publishers(1, std::chrono::milliseconds(int(o.timeout_s * 1000)))) {
@@ -264,6 +273,7 @@ int run_cloud_reader(const Options& o) {
   hs.announce();
   scenebot::transport::detail::wait_until([&] { return received.load() >= n; },
                                           std::chrono::milliseconds(int((o.seconds + o.timeout_s) * 1000)));
+  std::lock_guard lock(fault_mutex);
   std::cout << "cloud-reader: received " << received.load() << " of " << n << ", intact " << intact.load()
             << (first_fault.empty() ? "" : "; first damaged: " + first_fault) << std::endl;
   return (received.load() == n && intact.load() == n) ? 0 : 1;

@@ -8,7 +8,10 @@
 #   tracking terms for hundreds of iterations at this batch size);
 # - from iteration 3000 on, an episode ends when the root is 0.5 m from the reference horizontally:
 #   the first 3000 iterations learnt to balance and step but not to follow the path (root error
-#   2.8 m), which costs only the small root-position term.
+#   2.8 m), which costs only the small root-position term. A first 1050 iterations with it (not
+#   committed) cut the training clip's survival from 11.9 s to 1.8 s (root error 0.53 m while up):
+#   the policy has to relearn to walk along the path, which needs more samples than one session
+#   on 2 shared cores gave.
 seed: 1
 iterations: 6000
 output: ../policies/walk

@@ -46,7 +46,7 @@ class Fields {
   void finish() const {
     if (!node_ || node_.IsNull()) return;
     for (const auto& kv : node_) {
-      const std::string key = kv.first.as<std::string>();
+      const std::string key = config::yaml_key(kv.first, path_, prefix_);
       if (std::find(known_.begin(), known_.end(), key) == known_.end()) {
         throw ConfigError(where(kv.first) + ": unknown field '" + name(key) + "'");
       }

@@ -260,7 +260,7 @@ std::vector<std::string> export_scene(const Reconstruction& r, const motion::Rob
 SceneConfig load_scene_config(const std::string& path) {
   const YAML::Node root = config::load_yaml_file(path);
   SceneConfig c;
-  const YAML::Node node = root["scene"];
+  const YAML::Node node = config::yaml_section(root, "scene", path);
   if (!node) return c;
   if (!node.IsMap()) throw config::ConfigError(path + ": field 'scene': expected a mapping");
   const std::pair<const char*, double*> fields[] = {
@@ -277,7 +277,7 @@ SceneConfig load_scene_config(const std::string& path) {
       {"friction", &c.friction}, {"seat_min_pelvis_behind_feet_m", &c.seat_min_pelvis_behind_feet_m},
       {"object_mass_kg", &c.object_mass_kg}, {"object_depth_m", &c.object_depth_m}};
   for (const auto& kv : node) {
-    const std::string key = kv.first.as<std::string>();
+    const std::string key = config::yaml_key(kv.first, path, "scene");
     const std::string where = path + ":" + std::to_string(kv.first.Mark().line + 1);
     double* target = nullptr;
     for (const auto& [name, ptr] : fields) {

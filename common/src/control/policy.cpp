@@ -86,11 +86,15 @@ SafeTensors SafeTensors::parse(std::span<const std::uint8_t> bytes, const std::s
     if (entry["dtype"] != "F32") fail(source, where + " has dtype " + entry["dtype"].dump() + " (only F32 is read)");
     Tensor t;
     std::uint64_t numel = 1;
-    for (const auto& d : entry["shape"]) {
-      if (!d.is_number_integer() || d.get<std::int64_t>() < 0) fail(source, where + " has a bad shape " + entry["shape"].dump());
+    const auto& shape = entry["shape"];
+    if (!shape.is_array()) fail(source, where + " has a bad shape " + shape.dump() + " (not a list)");
+    for (const auto& d : shape) {
+      if (!d.is_number_integer() || d.get<std::int64_t>() < 0) fail(source, where + " has a bad shape " + shape.dump());
       t.shape.push_back(d.get<std::int64_t>());
-      numel *= static_cast<std::uint64_t>(t.shape.back());
-      if (numel > data.size()) fail(source, where + " is larger than the file");
+      // numel * dim > the data bytes, tested without forming a product that could wrap past 2^64
+      const auto dim = static_cast<std::uint64_t>(t.shape.back());
+      if (dim != 0 && numel > data.size() / dim) fail(source, where + " is larger than the file");
+      numel *= dim;
     }
     const auto& off = entry["data_offsets"];
     if (!off.is_array() || off.size() != 2 || !off[0].is_number_unsigned() || !off[1].is_number_unsigned()) {

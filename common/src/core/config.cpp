@@ -1,6 +1,7 @@
 #include "scenebot/core/config.hpp"
 
 #include <filesystem>
+#include <map>
 #include <set>
 
 namespace scenebot::config {
@@ -21,6 +22,44 @@ T scalar(const YAML::Node& node, const std::string& path, const std::string& fie
   }
 }
 
+// transport.security: a directory and identity, or the six files; relative paths are taken from
+// the YAML file's folder.
+transport::SecurityConfig security_from_yaml(const YAML::Node& node, const std::string& path,
+                                             transport::SecurityConfig s) {
+  if (!node.IsMap()) throw ConfigError(where(path, node) + ": field 'transport.security': expected a mapping");
+  const std::filesystem::path base = std::filesystem::path(path).parent_path();
+  auto file = [&](const YAML::Node& v, const std::string& field) {
+    const std::filesystem::path p = scalar<std::string>(v, path, field);
+    return p.empty() || p.is_absolute() ? p.string() : (base / p).lexically_normal().string();
+  };
+  static const std::map<std::string, std::string transport::SecurityConfig::*> kFiles{
+      {"dir", &transport::SecurityConfig::directory},
+      {"identity_ca", &transport::SecurityConfig::identity_ca},
+      {"identity_certificate", &transport::SecurityConfig::identity_certificate},
+      {"private_key", &transport::SecurityConfig::private_key},
+      {"permissions_ca", &transport::SecurityConfig::permissions_ca},
+      {"governance", &transport::SecurityConfig::governance},
+      {"permissions", &transport::SecurityConfig::permissions}};
+  for (const auto& kv : node) {
+    const auto key = yaml_key(kv.first, path, "transport.security");
+    const std::string field = "transport.security." + key;
+    if (key == "identity") {
+      s.identity = scalar<std::string>(kv.second, path, field);
+    } else if (auto it = kFiles.find(key); it != kFiles.end()) {
+      std::string& target = s.*(it->second);
+      target = file(kv.second, field);
+      if (!target.empty() && !std::filesystem::exists(target)) {
+        throw ConfigError(where(path, kv.second) + ": field '" + field + "': " + target + ": no such file");
+      }
+    } else {
+      throw ConfigError(where(path, kv.first) + ": unknown field '" + field +
+                        "' (dir, identity, identity_ca, identity_certificate, private_key, permissions_ca, "
+                        "governance, permissions)");
+    }
+  }
+  return s;
+}
+
 }  // namespace
 
 YAML::Node load_yaml_file(const std::string& path) {
@@ -34,14 +73,26 @@ YAML::Node load_yaml_file(const std::string& path) {
   }
 }
 
+YAML::Node yaml_section(const YAML::Node& root, const std::string& key, const std::string& path) {
+  if (!root || root.IsNull()) return YAML::Node(YAML::NodeType::Null);
+  if (!root.IsMap()) throw ConfigError(where(path, root) + ": expected a mapping with '" + key + "'");
+  return root[key];
+}
+
+std::string yaml_key(const YAML::Node& key, const std::string& path, const std::string& mapping) {
+  if (key.IsScalar()) return key.Scalar();
+  if (key.IsNull()) return "";  // `? : value` or `~: value`: no key at all, an unknown field below
+  throw ConfigError(where(path, key) + (mapping.empty() ? "" : ": field '" + mapping + "'") + ": a key that is not a string");
+}
+
 transport::TransportConfig transport_from_yaml(const YAML::Node& node, const std::string& path,
                                                transport::TransportConfig c) {
   if (!node || node.IsNull()) return c;
   if (!node.IsMap()) throw ConfigError(where(path, node) + ": field 'transport': expected a mapping");
   static const std::set<std::string> known{"vendor", "domain_id", "interface", "peers", "socket_buffer_bytes",
-                                           "max_participants", "announce_period_ms"};
+                                           "max_participants", "announce_period_ms", "security"};
   for (const auto& kv : node) {
-    const auto key = kv.first.as<std::string>();
+    const auto key = yaml_key(kv.first, path, "transport");
     const std::string field = "transport." + key;
     if (!known.count(key)) throw ConfigError(where(path, kv.first) + ": unknown field '" + field + "'");
     const YAML::Node& v = kv.second;
@@ -62,8 +113,13 @@ transport::TransportConfig transport_from_yaml(const YAML::Node& node, const std
         c.max_participants = scalar<int>(v, path, field);
       } else if (key == "announce_period_ms") {
         c.announce_period = std::chrono::milliseconds(scalar<int>(v, path, field));
+      } else if (key == "security") {
+        c.security = security_from_yaml(v, path, c.security);
       }
-      c.validate();
+      // The security files are checked once the identity is known (service_transport, Participant::create).
+      transport::TransportConfig rest = c;
+      rest.security = {};
+      rest.validate();
     } catch (const std::invalid_argument& e) {
       throw ConfigError(where(path, v) + ": field '" + field + "': " + e.what());
     }
@@ -71,11 +127,14 @@ transport::TransportConfig transport_from_yaml(const YAML::Node& node, const std
   return c;
 }
 
-transport::TransportConfig service_transport(const std::string& config_file, const std::string& dds, int domain) {
+transport::TransportConfig service_transport(const std::string& config_file, const std::string& dds, int domain,
+                                             const std::string& identity) {
   transport::TransportConfig t = transport::TransportConfig::from_environment();
-  if (!config_file.empty()) t = transport_from_yaml(load_yaml_file(config_file)["transport"], config_file, t);
+  if (!config_file.empty()) t = transport_from_yaml(yaml_section(load_yaml_file(config_file), "transport", config_file), config_file, t);
   if (!dds.empty()) t.vendor = transport::parse_vendor(dds);
   if (domain >= 0) t.domain_id = domain;
+  if (t.security.enabled() && t.security.identity.empty()) t.security.identity = identity;
+  t.security.validate();  // a missing or unreadable file: an error naming it, never a participant without security
   return t;
 }
 

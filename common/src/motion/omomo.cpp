@@ -4,6 +4,7 @@
 // the tensor's storage key, dtype, shape, stride and offset; nothing in it is ever executed.
 #include <zip.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -41,7 +42,12 @@ struct Value {
   long long integer = 0;
   std::string text;
   std::vector<ValuePtr> items;
+  int depth = 0;  ///< tuples nested inside this one
 };
+
+// torch.save's tensor pickle nests tuples 2 deep; a hostile pickle could nest them a million deep in
+// a few hundred compressed bytes, and releasing such a chain recurses once per level.
+constexpr int kMaxTupleDepth = 64;
 
 struct TensorRef {
   std::string storage_type;  ///< e.g. torch.FloatStorage
@@ -244,7 +250,11 @@ class Unpickler {
     auto v = std::make_shared<Value>();
     v->kind = Value::kTuple;
     v->items.resize(n);
-    for (std::size_t k = n; k-- > 0;) v->items[k] = pop();
+    for (std::size_t k = n; k-- > 0;) {
+      v->items[k] = pop();
+      v->depth = std::max(v->depth, v->items[k]->depth + 1);
+    }
+    if (v->depth > kMaxTupleDepth) fail("pickle nests tuples more than " + std::to_string(kMaxTupleDepth) + " deep");
     return v;
   }
   static bool ints(const Value& v, std::vector<long long>& out) {

@@ -3,6 +3,7 @@
 
 #include <zip.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -32,24 +33,27 @@ inline std::string zip_error_text(int code) {
 }
 
 /// All bytes of entry `index` (`size` from its stat); errors name `source` ("FILE:ENTRY") and the byte.
+/// The buffer grows with what the entry really holds: a header claiming 2 GiB in a 100-byte file
+/// (a fuzz finding) costs nothing until 2 GiB actually inflate.
 inline std::vector<std::uint8_t> read_zip_entry(zip_t* zip, zip_uint64_t index, zip_uint64_t size,
                                                 const std::string& source) {
   if (size > kMaxZipEntryBytes) {
     throw FormatError(source + ": byte 0: entry of " + std::to_string(size) + " bytes is too large");
   }
-  std::vector<std::uint8_t> bytes(static_cast<std::size_t>(size));
   std::unique_ptr<zip_file_t, ZipFileClose> file(zip_fopen_index(zip, index, 0));
   if (!file) throw FormatError(source + ": byte 0: cannot open entry: " + zip_strerror(zip));
-  std::size_t got = 0;
-  while (got < bytes.size()) {
-    const zip_int64_t n = zip_fread(file.get(), bytes.data() + got, bytes.size() - got);
-    if (n < 0) throw FormatError(source + ": byte " + std::to_string(got) + ": " + zip_file_strerror(file.get()));
+  std::vector<std::uint8_t> bytes;
+  std::vector<std::uint8_t> chunk(std::size_t{1} << 16);
+  while (bytes.size() < size) {
+    const zip_uint64_t want = std::min<zip_uint64_t>(chunk.size(), size - bytes.size());
+    const zip_int64_t n = zip_fread(file.get(), chunk.data(), want);
+    if (n < 0) throw FormatError(source + ": byte " + std::to_string(bytes.size()) + ": " + zip_file_strerror(file.get()));
     if (n == 0) break;
-    got += static_cast<std::size_t>(n);
+    bytes.insert(bytes.end(), chunk.begin(), chunk.begin() + n);
   }
-  if (got != bytes.size()) {
-    throw FormatError(source + ": byte " + std::to_string(got) + ": entry ends before its " +
-                      std::to_string(bytes.size()) + " bytes");
+  if (bytes.size() != size) {
+    throw FormatError(source + ": byte " + std::to_string(bytes.size()) + ": entry ends before its " +
+                      std::to_string(size) + " bytes");
   }
   return bytes;
 }

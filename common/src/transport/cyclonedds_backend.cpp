@@ -162,15 +162,52 @@ class CycloneReader final : public ReaderImpl {
   std::mutex mutex_;
 };
 
+// DDS-Security as participant QoS properties, so that participants of one process (one Cyclone
+// domain) may hold different identities. The plugin libraries are Cyclone's builtin ones, by name:
+// Debian's libddsc looks them up in its own folder (/usr/lib/<arch>/libddsc0debian/).
+void add_security(dds_qos_t* q, const SecurityConfig& s) {
+  const std::pair<const char*, std::string> props[] = {
+      {"dds.sec.auth.library.path", "dds_security_auth"},
+      {"dds.sec.auth.library.init", "init_authentication"},
+      {"dds.sec.auth.library.finalize", "finalize_authentication"},
+      {"dds.sec.auth.identity_ca", "file:" + s.identity_ca},
+      {"dds.sec.auth.identity_certificate", "file:" + s.identity_certificate},
+      {"dds.sec.auth.private_key", "file:" + s.private_key},
+      {"dds.sec.access.library.path", "dds_security_ac"},
+      {"dds.sec.access.library.init", "init_access_control"},
+      {"dds.sec.access.library.finalize", "finalize_access_control"},
+      {"dds.sec.access.permissions_ca", "file:" + s.permissions_ca},
+      {"dds.sec.access.governance", "file:" + s.governance},
+      {"dds.sec.access.permissions", "file:" + s.permissions},
+      {"dds.sec.crypto.library.path", "dds_security_crypto"},
+      {"dds.sec.crypto.library.init", "init_crypto"},
+      {"dds.sec.crypto.library.finalize", "finalize_crypto"},
+  };
+  for (const auto& [name, value] : props) dds_qset_prop(q, name, value.c_str());
+}
+
 class CycloneParticipant final : public ParticipantImpl {
  public:
   explicit CycloneParticipant(const TransportConfig& config) : domain_id_(config.domain_id) {
     DomainRegistry::instance().acquire(config);
-    participant_ = dds_create_participant(static_cast<dds_domainid_t>(config.domain_id), nullptr, nullptr);
+    std::unique_ptr<dds_qos_t, QosDeleter> qos;
+    if (config.security.enabled()) {
+      qos.reset(dds_create_qos());
+      add_security(qos.get(), config.security.resolved());
+    }
+    participant_ = dds_create_participant(static_cast<dds_domainid_t>(config.domain_id), qos.get(), nullptr);
     if (participant_ < 0) {
       DomainRegistry::instance().release(domain_id_);
-      throw std::runtime_error("Cyclone DDS refused a participant on domain " + std::to_string(domain_id_) +
-                               ": " + cyclone_error(participant_));
+      std::string why = cyclone_error(participant_);
+      if (config.security.enabled()) {
+        const SecurityConfig s = config.security.resolved();
+        why += " with DDS-Security (identity certificate " + s.identity_certificate + ", permissions " +
+               s.permissions + ", governance " + s.governance +
+               "): a certificate or document that does not verify against its CA, a key that does not match the "
+               "certificate, or a permissions document that does not grant this domain";
+      }
+      throw std::runtime_error("Cyclone DDS refused a participant on domain " + std::to_string(domain_id_) + ": " +
+                               why);
     }
   }
   ~CycloneParticipant() override {

@@ -86,8 +86,10 @@ class FastReader final : public ReaderImpl, private fdds::DataReaderListener {
   void attach(fdds::DataReader* reader) { reader_ = reader; }
   fdds::DataReaderListener* listener() { return on_data_ ? this : nullptr; }
   ~FastReader() override {
-    reader_->set_listener(nullptr);
-    subscriber_->delete_datareader(reader_);
+    if (reader_ != nullptr) {  // null when the vendor refused the reader (e.g. DDS-Security permissions)
+      reader_->set_listener(nullptr);
+      subscriber_->delete_datareader(reader_);
+    }
     ops_.delete_sample(sample_);
   }
   bool take(void* neutral) override {
@@ -116,6 +118,29 @@ class FastReader final : public ReaderImpl, private fdds::DataReaderListener {
   std::mutex mutex_;
   void* sample_;
 };
+
+// DDS-Security: the builtin plugins, their files as file:// URIs (Fast DDS 2.9 property names).
+void add_security(fdds::DomainParticipantQos& pqos, const SecurityConfig& s) {
+  auto& props = pqos.properties().properties();
+  auto add = [&](const std::string& name, const std::string& value) { props.emplace_back(name, value); };
+  add("dds.sec.auth.plugin", "builtin.PKI-DH");
+  add("dds.sec.auth.builtin.PKI-DH.identity_ca", "file://" + s.identity_ca);
+  add("dds.sec.auth.builtin.PKI-DH.identity_certificate", "file://" + s.identity_certificate);
+  add("dds.sec.auth.builtin.PKI-DH.private_key", "file://" + s.private_key);
+  add("dds.sec.access.plugin", "builtin.Access-Permissions");
+  add("dds.sec.access.builtin.Access-Permissions.permissions_ca", "file://" + s.permissions_ca);
+  add("dds.sec.access.builtin.Access-Permissions.governance", "file://" + s.governance);
+  add("dds.sec.access.builtin.Access-Permissions.permissions", "file://" + s.permissions);
+  add("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+}
+
+// Fast DDS says why on its log (stdout); name the files so the reader knows where to look.
+std::string security_hint(const SecurityConfig& s) {
+  return " with DDS-Security (identity certificate " + s.identity_certificate + ", permissions " + s.permissions +
+         ", governance " + s.governance +
+         "): a certificate or document that does not verify against its CA, a key that does not match the "
+         "certificate, or a permissions document that does not grant this domain (Fast DDS logs which)";
+}
 
 class FastParticipant final : public ParticipantImpl {
  public:
@@ -155,11 +180,14 @@ class FastParticipant final : public ParticipantImpl {
     builtin.discovery_config.initial_announcements.count = 10;
     builtin.discovery_config.initial_announcements.period = to_duration(std::chrono::milliseconds(50));
 
+    if (config.security.enabled()) add_security(pqos, config.security.resolved());
+
     auto* factory = fdds::DomainParticipantFactory::get_instance();
     participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(config.domain_id), pqos);
     if (participant_ == nullptr) {
       throw std::runtime_error("Fast DDS refused to create a participant on domain " +
-                               std::to_string(config.domain_id));
+                               std::to_string(config.domain_id) +
+                               (config.security.enabled() ? security_hint(config.security.resolved()) : ""));
     }
     publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
     subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);

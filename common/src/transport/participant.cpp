@@ -4,6 +4,7 @@
 #include <thread>
 
 #include "backends.hpp"
+#include "faults.hpp"
 #include "scenebot/transport/transport.hpp"
 
 namespace scenebot::transport {
@@ -42,6 +43,7 @@ TransportConfig TransportConfig::from_environment() {
     }
     config.domain_id = static_cast<int>(value);
   }
+  config.security = SecurityConfig::from_environment();
   return config;
 }
 
@@ -57,6 +59,7 @@ void TransportConfig::validate() const {
   if (socket_buffer_bytes < (64 << 10)) fail("socket_buffer_bytes " + std::to_string(socket_buffer_bytes) + " is below 64 KiB");
   if (max_participants < 1 || max_participants > 120) fail("max_participants " + std::to_string(max_participants) + " is outside 1..120");
   if (announce_period.count() < 10) fail("announce_period must be at least 10 ms");
+  security.validate();
 }
 
 std::string cyclone_config_xml(const TransportConfig& c) {
@@ -93,12 +96,24 @@ const std::string& checked_topic(const std::string& topic) {
 }
 }  // namespace detail
 
-Participant::Participant(TransportConfig config, std::unique_ptr<detail::ParticipantImpl> impl)
-    : config_(std::move(config)), impl_(std::move(impl)) {}
+Participant::Participant(TransportConfig config, FaultPlan faults, std::unique_ptr<detail::ParticipantImpl> impl)
+    : config_(std::move(config)), faults_(std::move(faults)), impl_(std::move(impl)) {}
 
 Participant::~Participant() = default;
 
+std::unique_ptr<detail::WriterImpl> Participant::create_writer(const msg::TypeOps& type, const std::string& topic,
+                                                               const Qos& qos, const detail::SampleOps& sample) {
+  std::unique_ptr<detail::WriterImpl> writer = impl_->create_writer(type, topic, qos);
+  if (faults_.empty()) return writer;  // the common case: the vendor's writer, untouched
+  const FaultRule* rule = faults_.find(topic);
+  return rule == nullptr ? std::move(writer) : detail::make_faulty_writer(std::move(writer), *rule, topic, sample);
+}
+
 std::unique_ptr<Participant> Participant::create(const TransportConfig& config) {
+  return create(config, FaultPlan::from_environment());
+}
+
+std::unique_ptr<Participant> Participant::create(const TransportConfig& config, FaultPlan faults) {
   config.validate();
   std::unique_ptr<detail::ParticipantImpl> impl;
   switch (config.vendor) {
@@ -117,7 +132,7 @@ std::unique_ptr<Participant> Participant::create(const TransportConfig& config) 
 #endif
       break;
   }
-  return std::unique_ptr<Participant>(new Participant(config, std::move(impl)));
+  return std::unique_ptr<Participant>(new Participant(config, std::move(faults), std::move(impl)));
 }
 
 }  // namespace scenebot::transport

@@ -33,7 +33,7 @@ struct Options {
 };
 
 int run(const Options& o) {
-  const st::TransportConfig transport = scenebot::config::service_transport(o.config, o.dds, o.domain);
+  const st::TransportConfig transport = scenebot::config::service_transport(o.config, o.dds, o.domain, "fusion");
   auto participant = st::Participant::create(transport);
   st::Heartbeat heartbeat(*participant, "fusion");
   st::Publisher<msg::RootState> out(*participant, scenebot::topics::kRootState, st::Qos::sensor());
@@ -64,7 +64,13 @@ int run(const Options& o) {
       sample.gyro_rad_s[k] = s.imu_state.gyroscope[k];
       sample.accel_m_s2[k] = s.imu_state.accelerometer[k];
     }
-    fusion.add_imu(static_cast<std::uint64_t>(tick_base + s.tick) * 1'000'000ull, sample);
+    const auto verdict = fusion.add_imu(static_cast<std::uint64_t>(tick_base + s.tick) * 1'000'000ull, sample);
+    if (verdict == scenebot::services::ImuVerdict::kClockJump) {
+      std::printf("scenebot-fusion: the LowState clock jumped to tick %u ms: started over, waiting for odometry\n", s.tick);
+      std::fflush(stdout);
+    }
+    // a duplicate or reordered sample moves nothing: no state is sent twice
+    if (verdict != scenebot::services::ImuVerdict::kAccepted) return;
     if (const auto state = fusion.state()) {
       out.publish(*state);
       ++published;
@@ -79,13 +85,17 @@ int run(const Options& o) {
       std::lock_guard lock(mutex);
       active = published > 0;
       detail = std::to_string(imu_samples) + " IMU (" + std::to_string(bad_crc) + " bad CRC), " + std::to_string(odometry_samples) + " odometry, " + std::to_string(published) +
-               " root states; yaw sigma " + std::to_string(fusion.yaw_sigma()) + " rad";
+               " root states, " + std::to_string(fusion.clock_jumps()) + " clock jumps; yaw sigma " +
+               std::to_string(fusion.yaw_sigma()) + " rad";
     }
     heartbeat.update(active ? st::Lifecycle::kActive : st::Lifecycle::kInactive, active ? detail : "waiting for odometry: " + detail);
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   heartbeat.finish();
-  std::printf("scenebot-fusion: %ld IMU samples, %ld odometry poses, %ld root states\n", imu_samples, odometry_samples, published);
+  std::printf("scenebot-fusion: %ld IMU samples, %ld odometry poses, %ld root states; clock jumps %llu, odometry from "
+              "another clock %llu\n",
+              imu_samples, odometry_samples, published, static_cast<unsigned long long>(fusion.clock_jumps()),
+              static_cast<unsigned long long>(fusion.foreign_odometry()));
   return 0;
 }
 

@@ -46,6 +46,17 @@ struct StateFusion::Impl {
   double pitch = 0, roll = 0;
   Eigen::Vector3d gyro_b = Eigen::Vector3d::Zero();
   mrpt::poses::CPose3DPDFGaussian last_odometry;
+  std::uint64_t clock_jumps = 0, foreign_odometry = 0;
+
+  /// Back to the state before the first sample (counters kept).
+  void start_over() {
+    history.clear();
+    initialised = false;
+    stamp_ns = 0;
+    yaw = bias = pitch = roll = 0;
+    P = Eigen::Matrix2d::Identity();
+    p = v = gyro_b = Eigen::Vector3d::Zero();
+  }
 
   /// One IMU step from the current stamp to `e`'s.
   void propagate(const ImuEntry& e) {
@@ -78,17 +89,37 @@ StateFusion::~StateFusion() = default;
 StateFusion::StateFusion(StateFusion&&) noexcept = default;
 StateFusion& StateFusion::operator=(StateFusion&&) noexcept = default;
 
-void StateFusion::add_imu(std::uint64_t stamp_ns, const msg::ImuSample& imu) {
+ImuVerdict StateFusion::add_imu(std::uint64_t stamp_ns, const msg::ImuSample& imu) {
   Impl& s = *impl_;
-  if (!s.history.empty() && stamp_ns <= s.history.back().stamp_ns) return;  // out of order: dropped
+  ImuVerdict verdict = ImuVerdict::kAccepted;
+  if (!s.history.empty()) {
+    const std::uint64_t last = s.history.back().stamp_ns;
+    const auto jump_ns = static_cast<std::uint64_t>(s.o.clock_jump_s * 1e9);
+    // a jump either way: neither freeze on the old clock nor integrate across the gap
+    if (stamp_ns + jump_ns < last || stamp_ns > last + jump_ns) {
+      ++s.clock_jumps;
+      s.start_over();
+      verdict = ImuVerdict::kClockJump;
+    } else if (stamp_ns <= last) {
+      return ImuVerdict::kStale;
+    }
+  }
   s.history.push_back({stamp_ns, imu});
   while (s.history.size() > 1 && 1e-9 * static_cast<double>(stamp_ns - s.history.front().stamp_ns) > s.o.history_s) s.history.pop_front();
   if (s.initialised) s.propagate(s.history.back());
+  return verdict;
 }
 
 void StateFusion::add_odometry(const msg::Odometry& odom) {
   Impl& s = *impl_;
   if (odom.imu_propagated) return;
+  if (!s.history.empty()) {
+    const double ahead_s = 1e-9 * (static_cast<double>(odom.stamp_ns) - static_cast<double>(s.history.back().stamp_ns));
+    if (ahead_s > s.o.clock_jump_s || ahead_s < -(s.o.history_s + s.o.clock_jump_s)) {
+      ++s.foreign_odometry;  // stamped on the clock before a jump
+      return;
+    }
+  }
   // the pose with its covariance (MRPT orders it x y z yaw pitch roll; ours is x y z rx ry rz)
   const Eigen::Quaterniond q_odo(odom.quat_wxyz[0], odom.quat_wxyz[1], odom.quat_wxyz[2], odom.quat_wxyz[3]);
   double yaw_odo = 0, pitch = 0, roll = 0;
@@ -171,5 +202,7 @@ std::optional<msg::RootState> StateFusion::state() const {
 
 double StateFusion::yaw_bias() const { return impl_->bias; }
 double StateFusion::yaw_sigma() const { return std::sqrt(impl_->P(0, 0)); }
+std::uint64_t StateFusion::clock_jumps() const { return impl_->clock_jumps; }
+std::uint64_t StateFusion::foreign_odometry() const { return impl_->foreign_odometry; }
 
 }  // namespace scenebot::services

@@ -45,3 +45,4 @@ odometry:
   still_max_gyro_rad_s: 0.05
   still_max_accel_dev_m_s2: 0.3
   max_imu_gap_s: 0.1
+  clock_jump_s: 1.0                 # the LowState clock jumped this far either way: start over

@@ -126,6 +126,7 @@ void LioConfig::validate() const {
   if (!positive(still_max_gyro_rad_s)) bad("still_max_gyro_rad_s", "must be > 0");
   if (!positive(still_max_accel_dev_m_s2)) bad("still_max_accel_dev_m_s2", "must be > 0");
   if (!positive(max_imu_gap_s)) bad("max_imu_gap_s", "must be > 0");
+  if (!(clock_jump_s > max_imu_gap_s && std::isfinite(clock_jump_s))) bad("clock_jump_s", "must be > max_imu_gap_s");
 }
 
 LioEstimator::LioEstimator(LioConfig config)
@@ -209,6 +210,14 @@ void LioEstimator::propagate_to(NavState& s, double t_s, std::vector<PoseAt>* tr
 }
 
 void LioEstimator::add_imu(const ImuSample& sample) {
+  if (!imu_.empty() && std::isfinite(sample.t_s) && std::fabs(sample.t_s - imu_.back().t_s) > config_.clock_jump_s) {
+    // a new clock: nothing measured on the old one applies to it
+    ++counters_.clock_jumps;
+    imu_.clear();
+    scans_.clear();
+    scan_ends_.clear();
+    reset();
+  }
   if (!imu_.empty() && !(sample.t_s > imu_.back().t_s)) {
     ++counters_.imu_out_of_order;
     return;
@@ -253,6 +262,10 @@ void LioEstimator::refresh_head() {
 
 void LioEstimator::add_scan(LidarScan scan) {
   ++counters_.scans_received;
+  if (!imu_.empty() && scan.stamp_s > imu_.back().t_s + config_.clock_jump_s) {
+    ++counters_.scans_skipped;  // stamped on the clock before a jump back: no IMU sample would ever cover it
+    return;
+  }
   float last = 0;
   for (const auto& p : scan.points) last = std::max(last, p.offset_time_s);
   scan_ends_.push_back(scan.stamp_s + last);

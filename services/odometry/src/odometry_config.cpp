@@ -80,12 +80,13 @@ OdometryServiceConfig odometry_config_from_yaml(const YAML::Node& node, const st
       {"point_sigma_m", num(l.point_sigma_m)},
       {"min_matches", integer(l.min_matches)},
       {"max_imu_gap_s", num(l.max_imu_gap_s)},
+      {"clock_jump_s", num(l.clock_jump_s)},
       {"zero_velocity_sigma_m_s", num(l.zero_velocity_sigma_m_s)},
       {"still_max_gyro_rad_s", num(l.still_max_gyro_rad_s)},
       {"still_max_accel_dev_m_s2", num(l.still_max_accel_dev_m_s2)},
   };
   for (const auto& kv : node) {
-    const auto key = kv.first.as<std::string>();
+    const auto key = config::yaml_key(kv.first, path, "odometry");
     const std::string field = "odometry." + key;
     const auto it = fields.find(key);
     if (it == fields.end()) throw ConfigError(where(path, kv.first) + ": unknown field '" + field + "'");

@@ -99,9 +99,10 @@ scenebot::msg::Odometry to_msg(const od::PelvisState& s) {
 }
 
 int run(const Options& o) {
-  const st::TransportConfig transport = scenebot::config::service_transport(o.config, o.dds, o.domain);
+  const st::TransportConfig transport = scenebot::config::service_transport(o.config, o.dds, o.domain, "odometry");
   od::OdometryServiceConfig cfg;
-  if (!o.config.empty()) cfg = od::odometry_config_from_yaml(scenebot::config::load_yaml_file(o.config)["odometry"], o.config);
+  if (!o.config.empty()) cfg = od::odometry_config_from_yaml(
+        scenebot::config::yaml_section(scenebot::config::load_yaml_file(o.config), "odometry", o.config), o.config);
   od::LioEstimator lio(cfg.lio);
 
   auto participant = st::Participant::create(transport);
@@ -128,7 +129,7 @@ int run(const Options& o) {
   std::fflush(stdout);
 
   std::uint64_t bad_crc = 0, published_scans = 0, published_propagated = 0, states_seen = 0;
-  std::uint64_t last_resets = 0;
+  std::uint64_t last_resets = 0, last_clock_jumps = 0;
   bool announced = false;
   // LowState.tick is a 32-bit millisecond counter: unwrapped here
   std::int64_t tick_base = 0;
@@ -199,6 +200,13 @@ int run(const Options& o) {
       }
     }
     const auto& n = lio.counters();
+    if (n.clock_jumps != last_clock_jumps) {
+      last_clock_jumps = n.clock_jumps;
+      announced = false;
+      std::printf("scenebot-odometry: the LowState clock jumped: started over (jump %llu)\n",
+                  static_cast<unsigned long long>(n.clock_jumps));
+      std::fflush(stdout);
+    }
     if (n.resets != last_resets) {
       last_resets = n.resets;
       announced = false;
@@ -220,13 +228,14 @@ int run(const Options& o) {
   const auto& n = lio.counters();
   std::printf(
       "scenebot-odometry: lowstate %llu (bad crc %llu, out of order %llu, gaps %llu, lost to a full inbox %llu), "
-      "scans %llu (registered %llu, unmatched %llu, skipped %llu, lost to a full inbox %llu), resets %llu\n",
+      "scans %llu (registered %llu, unmatched %llu, skipped %llu, lost to a full inbox %llu), resets %llu, clock jumps "
+      "%llu\n",
       static_cast<unsigned long long>(states_seen), static_cast<unsigned long long>(bad_crc),
       static_cast<unsigned long long>(n.imu_out_of_order), static_cast<unsigned long long>(n.imu_gaps),
       static_cast<unsigned long long>(states.overflowed()), static_cast<unsigned long long>(n.scans_received),
       static_cast<unsigned long long>(n.scans_registered), static_cast<unsigned long long>(n.scans_unmatched),
       static_cast<unsigned long long>(n.scans_skipped), static_cast<unsigned long long>(clouds.overflowed()),
-      static_cast<unsigned long long>(n.resets));
+      static_cast<unsigned long long>(n.resets), static_cast<unsigned long long>(n.clock_jumps));
   std::printf("scenebot-odometry: published %llu after scans, %llu IMU-propagated\n",
               static_cast<unsigned long long>(published_scans), static_cast<unsigned long long>(published_propagated));
   std::fflush(stdout);

@@ -57,7 +57,7 @@ int run(const Options& o) {
   // the policy first: a bad file commands no motion (nothing is published)
   scenebot::control::Policy policy = scenebot::control::Policy::load(o.policy);
   scenebot::services::PolicyRunner runner(std::move(policy));
-  const st::TransportConfig transport = scenebot::config::service_transport(o.config, o.dds, o.domain);
+  const st::TransportConfig transport = scenebot::config::service_transport(o.config, o.dds, o.domain, "policy");
   auto participant = st::Participant::create(transport);
   st::Heartbeat heartbeat(*participant, "policy");
   st::Publisher<msg::JointTargets> targets(*participant, scenebot::topics::kJointTargets, st::Qos::sensor());

@@ -60,7 +60,7 @@ int run(const Options& o) {
   if (!o.wait_start) g_start.store(true);
   scenebot::services::ReferenceStreamer streamer(std::move(frames), clip.name, o.blend_s);
 
-  const st::TransportConfig transport = scenebot::config::service_transport(o.config, o.dds, o.domain);
+  const st::TransportConfig transport = scenebot::config::service_transport(o.config, o.dds, o.domain, "reference");
   auto participant = st::Participant::create(transport);
   st::Heartbeat heartbeat(*participant, "reference");
   st::Publisher<msg::ReferenceFrame> out(*participant, scenebot::topics::kReference, st::Qos::sensor());

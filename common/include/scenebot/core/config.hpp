@@ -19,12 +19,28 @@ class ConfigError : public std::runtime_error {
 /// Parses a YAML file; throws ConfigError on a missing file or a syntax error.
 YAML::Node load_yaml_file(const std::string& path);
 
+/// The `key` section of a file's top-level mapping (a null node if the file or the key is empty);
+/// throws ConfigError "FILE:LINE: expected a mapping with 'key'" if the top level is not a mapping
+/// (yaml-cpp's operator[] would throw its own BadSubscript there).
+YAML::Node yaml_section(const YAML::Node& root, const std::string& key, const std::string& path);
+
+/// A mapping's key as a string; throws ConfigError "FILE:LINE: field 'mapping': a key that is not a
+/// string" for a sequence or mapping used as a key (yaml-cpp's as<std::string> would throw BadConversion).
+/// `mapping` names the mapping the key is in (empty: the top level).
+std::string yaml_key(const YAML::Node& key, const std::string& path, const std::string& mapping);
+
 /// Reads the `transport:` mapping (every key optional; unknown keys are errors) over `base`.
+/// `security:` takes `dir` and `identity`, or the six files (SecurityConfig's field names); relative
+/// paths are from the YAML file's folder.
 transport::TransportConfig transport_from_yaml(const YAML::Node& node, const std::string& path,
                                                transport::TransportConfig base = {});
 
-/// A service's transport: the environment (SCENEBOT_DDS, SCENEBOT_DOMAIN), then the `transport:`
-/// section of `config_file` (if given), then the --dds (if not empty) and --domain (if >= 0) flags.
-transport::TransportConfig service_transport(const std::string& config_file, const std::string& dds, int domain);
+/// A service's transport: the environment (SCENEBOT_DDS, SCENEBOT_DOMAIN, SCENEBOT_SECURITY_DIR,
+/// SCENEBOT_SECURITY_IDENTITY), then the `transport:` section of `config_file` (if given), then the
+/// --dds (if not empty) and --domain (if >= 0) flags. With DDS-Security on and no identity named,
+/// the service's own `identity` (its folder in the security directory, e.g. "policy") is used.
+/// Throws std::invalid_argument naming a missing or unreadable security file.
+transport::TransportConfig service_transport(const std::string& config_file, const std::string& dds, int domain,
+                                             const std::string& identity = "");
 
 }  // namespace scenebot::config

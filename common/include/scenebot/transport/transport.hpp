@@ -49,6 +49,32 @@ struct Qos {
   static Qos batch() { return {Intent::kBatch, 1}; }
 };
 
+/// DDS-Security with the specification's builtin plugins (PKI-DH authentication, Access-Permissions
+/// access control, AES-GCM-GMAC cryptography), on either vendor. Off when nothing is set. Either a
+/// `directory` written by scripts/security/make_ca.sh plus the `identity` (a service name) to use
+/// from it, or the six files given one by one (a file given wins over the directory's). Paths are
+/// absolute by the time a participant is created. docs/SECURITY.md.
+struct SecurityConfig {
+  std::string directory;             ///< make_ca.sh's output: identity_ca.pem, permissions_ca.pem, governance.p7s, IDENTITY/
+  std::string identity;              ///< the identity's folder in `directory` (cert.pem, key.pem, permissions.p7s)
+  std::string identity_ca;           ///< PEM certificate of the CA that signed every identity
+  std::string identity_certificate;  ///< PEM certificate of this participant's identity
+  std::string private_key;           ///< PEM private key of that identity (not password-protected)
+  std::string permissions_ca;        ///< PEM certificate of the CA that signed governance and permissions
+  std::string governance;            ///< S/MIME-signed governance document: the domain's protection rules
+  std::string permissions;           ///< S/MIME-signed permissions document of this identity
+
+  bool enabled() const;
+  /// The six files, each absolute: the one given, else the directory's file for `identity`.
+  /// Throws std::invalid_argument naming the first one that neither names.
+  SecurityConfig resolved() const;
+  /// SCENEBOT_SECURITY_DIR and SCENEBOT_SECURITY_IDENTITY (either may be unset; off when both are).
+  static SecurityConfig from_environment();
+  /// Off, or all six files resolved, each a readable, non-empty regular file. Throws
+  /// std::invalid_argument naming the field and the file: never a silent fallback to no security.
+  void validate() const;
+};
+
 /// How a participant reaches its peers. The defaults are the loopback-only configuration that
 /// avoids every pitfall DESIGN.md measured (unicast peers on lo, 4 MiB socket buffers, raised
 /// participant limits, no shared memory).
@@ -60,8 +86,10 @@ struct TransportConfig {
   int socket_buffer_bytes = 4 << 20;                ///< send and receive, both vendors
   int max_participants = 32;                        ///< per domain and host: ports probed per peer
   std::chrono::milliseconds announce_period{500};   ///< participant announcements (SPDP)
+  SecurityConfig security;                          ///< DDS-Security; off by default
 
-  /// Defaults overridden by SCENEBOT_DDS (fastdds|cyclonedds) and SCENEBOT_DOMAIN (integer).
+  /// Defaults overridden by SCENEBOT_DDS (fastdds|cyclonedds), SCENEBOT_DOMAIN (integer) and
+  /// SCENEBOT_SECURITY_DIR / SCENEBOT_SECURITY_IDENTITY (SecurityConfig::from_environment()).
   /// Throws std::invalid_argument naming the variable and its bad value.
   static TransportConfig from_environment();
   /// Throws std::invalid_argument naming the first field out of range.
@@ -72,6 +100,63 @@ struct TransportConfig {
 /// for running Cyclone's own tools (ddsperf) with the same settings.
 std::string cyclone_config_xml(const TransportConfig& config);
 
+/// Fault injection, for tests: a Publisher whose topic a rule names drops, duplicates, delays or
+/// reorders its samples before the vendor sees them. Applied in the vendor-neutral layer (the
+/// Publisher's write path), so it works on both vendors and in every service process, unchanged:
+///
+///   SCENEBOT_FAULTS="topic=rt/lowcmd,drop=0.2,duplicate=0.1,delay_ms=30,delay=0.5,reorder=0.1,seed=3"
+///
+/// Rules are separated by ';', their fields by ','. Fields (probabilities in [0, 1], default 0):
+///   topic=NAME    required: the topic name, or a prefix ending in '*' ("rt/scenebot/*", "*")
+///   drop=P        the sample is not written (publish() still returns true: the wire lost it)
+///   reorder=P     the sample is held back and written right after the next one (adjacent swap;
+///                 held when the publisher is destroyed, it is never written)
+///   delay_ms=D    the sample is written D ms late (0..10000), from a thread of this publisher
+///   delay=P       the fraction of samples delayed by delay_ms (default 1 when delay_ms is given)
+///   duplicate=P   the sample is written twice
+///   seed=N        the random stream (default 1): the same seed faults the same samples
+/// Per sample, in that order: a dropped sample is neither held, delayed nor duplicated. The first
+/// rule that names a topic applies. Every faulty publisher says so on stderr when it is created and
+/// prints its counts when it is destroyed. Off (no variable, or empty): the vendor's writer is used
+/// as it is, with no wrapper and no cost. Subscribers are never faulted.
+struct FaultRule {
+  std::string topic;          ///< exact name, or a prefix ending in '*'
+  double drop = 0;            ///< probability, [0, 1]
+  double reorder = 0;         ///< probability, [0, 1]
+  double delay = 0;           ///< probability, [0, 1]
+  int delay_ms = 0;           ///< 0..10000
+  double duplicate = 0;       ///< probability, [0, 1]
+  std::uint64_t seed = 1;
+
+  bool matches(const std::string& topic_name) const;
+  /// "topic=rt/lowcmd,drop=0.2,...": the fields that are set.
+  std::string to_string() const;
+};
+
+/// What each faulty publisher did (counts since it was created).
+struct FaultCounts {
+  std::uint64_t samples = 0;     ///< publish() calls
+  std::uint64_t dropped = 0;
+  std::uint64_t reordered = 0;   ///< samples held back and written after their successor
+  std::uint64_t delayed = 0;
+  std::uint64_t duplicated = 0;
+  std::uint64_t written = 0;     ///< samples handed to the vendor (duplicates included)
+  std::uint64_t held = 0;        ///< 1 while a sample waits for its successor (reorder)
+  std::uint64_t in_delay = 0;    ///< delayed samples not written yet
+};
+
+struct FaultPlan {
+  std::vector<FaultRule> rules;
+
+  /// Parses the SCENEBOT_FAULTS syntax above; throws std::invalid_argument naming the rule and field.
+  static FaultPlan parse(std::string_view text);
+  /// SCENEBOT_FAULTS, or no rules when it is unset or empty. Throws as parse(), naming the variable.
+  static FaultPlan from_environment();
+  /// The first rule naming `topic`, or nullptr.
+  const FaultRule* find(const std::string& topic) const;
+  bool empty() const { return rules.empty(); }
+};
+
 namespace detail {
 
 class WriterImpl {
@@ -79,6 +164,8 @@ class WriterImpl {
   virtual ~WriterImpl() = default;
   virtual bool write(const void* neutral_sample) = 0;
   virtual int matched() const = 0;
+  /// The fault layer's counts; all zero for a vendor's own writer.
+  virtual FaultCounts fault_counts() const { return {}; }
 };
 
 class ReaderImpl {
@@ -88,6 +175,18 @@ class ReaderImpl {
   virtual bool take(void* neutral_sample) = 0;
   virtual int matched() const = 0;
 };
+
+/// Copies and frees a neutral sample of a Publisher's type (the fault layer holds samples back).
+struct SampleOps {
+  void* (*clone)(const void* sample);
+  void (*destroy)(void* sample);
+};
+template <class T>
+const SampleOps& sample_ops() {
+  static const SampleOps ops{[](const void* s) -> void* { return new T(*static_cast<const T*>(s)); },
+                             [](void* s) { delete static_cast<T*>(s); }};
+  return ops;
+}
 
 class ParticipantImpl {
  public:
@@ -115,15 +214,23 @@ class Participant {
   ~Participant();
 
   /// Throws std::invalid_argument for a bad config, std::runtime_error when the vendor refuses.
+  /// Fault injection from SCENEBOT_FAULTS (FaultPlan::from_environment(); off when unset).
   static std::unique_ptr<Participant> create(const TransportConfig& config);
+  /// As above, with the fault rules given here instead of the environment's (tests).
+  static std::unique_ptr<Participant> create(const TransportConfig& config, FaultPlan faults);
 
   const TransportConfig& config() const { return config_; }
   Vendor vendor() const { return config_.vendor; }
+  const FaultPlan& faults() const { return faults_; }
   detail::ParticipantImpl& impl() { return *impl_; }
+  /// The vendor's writer, inside the fault layer when a fault rule names `topic` (Publisher uses this).
+  std::unique_ptr<detail::WriterImpl> create_writer(const msg::TypeOps& type, const std::string& topic, const Qos& qos,
+                                                    const detail::SampleOps& sample);
 
  private:
-  Participant(TransportConfig config, std::unique_ptr<detail::ParticipantImpl> impl);
+  Participant(TransportConfig config, FaultPlan faults, std::unique_ptr<detail::ParticipantImpl> impl);
   TransportConfig config_;
+  FaultPlan faults_;
   std::unique_ptr<detail::ParticipantImpl> impl_;
 };
 
@@ -135,8 +242,8 @@ class Publisher {
   Publisher& operator=(const Publisher&) = delete;
   Publisher(Participant& participant, const std::string& topic, const Qos& qos)
       : topic_(topic),
-        impl_(participant.impl().create_writer(dds_type_ops(static_cast<const T*>(nullptr)),
-                                               detail::checked_topic(topic), qos)) {}
+        impl_(participant.create_writer(dds_type_ops(static_cast<const T*>(nullptr)), detail::checked_topic(topic),
+                                        qos, detail::sample_ops<T>())) {}
 
   /// False if the vendor refused the sample (never blocks longer than the reliable queue allows).
   bool publish(const T& sample) {
@@ -152,6 +259,8 @@ class Publisher {
   }
   std::uint64_t published() const { return published_.load(std::memory_order_relaxed); }
   const std::string& topic() const { return topic_; }
+  /// What the fault layer did to this publisher's samples (all zero when no fault rule names its topic).
+  FaultCounts fault_counts() const { return impl_->fault_counts(); }
 
  private:
   std::string topic_;
@@ -212,19 +321,31 @@ class Subscriber {
   const std::string& topic() const { return topic_; }
 
  private:
+  // Callbacks run one at a time, on whichever thread drains. Fast DDS calls on_data_available with its
+  // reader's mutex held, so its thread must never block on callback_mutex_ while another thread holds
+  // that and waits in take() for the reader's mutex (the lock-order inversion TSan reported between
+  // this constructor's drain and the listener): a drain that finds the lock taken leaves `pending_`
+  // to the holder, which drains again before it returns.
   void drain() {
-    std::lock_guard lock(callback_mutex_);
-    detail::ReaderImpl* reader = ready_.load(std::memory_order_acquire);
-    if (reader == nullptr) return;
-    while (reader->take(&callback_scratch_)) {
-      received_.fetch_add(1, std::memory_order_relaxed);
-      callback_(callback_scratch_);
+    pending_.store(true);
+    std::unique_lock lock(callback_mutex_, std::try_to_lock);
+    while (lock.owns_lock()) {
+      pending_.store(false);
+      detail::ReaderImpl* reader = ready_.load(std::memory_order_acquire);
+      if (reader == nullptr) return;
+      while (reader->take(&callback_scratch_)) {
+        received_.fetch_add(1, std::memory_order_relaxed);
+        callback_(callback_scratch_);
+      }
+      lock.unlock();
+      if (!pending_.load() || !lock.try_lock()) return;
     }
   }
 
   std::string topic_;
   Callback callback_;
   std::mutex callback_mutex_;
+  std::atomic<bool> pending_{false};  // a drain found callback_mutex_ taken
   T scratch_{};
   T callback_scratch_{};
   std::atomic<std::uint64_t> received_{0};

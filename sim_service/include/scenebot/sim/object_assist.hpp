@@ -19,8 +19,9 @@ struct ObjectTrajectory {
   double fps = 50.0;
   std::vector<Eigen::Vector3d> pos_w;
   std::vector<Eigen::Quaterniond> quat_w;
-  /// Reads a scene folder's object_trajectory.csv (frame,time_s,x,y,z,qw,qx,qy,qz,grasped);
-  /// throws std::runtime_error naming the file and line.
+  /// Reads a scene folder's object_trajectory.csv (frame,time_s,x,y,z,qw,qx,qy,qz,grasped): time_s
+  /// strictly increasing (fps from the first two rows), quaternions within 1e-3 of unit norm
+  /// (normalised). Throws std::runtime_error naming the file and line.
   static ObjectTrajectory read_csv(const std::string& path);
 };
 

@@ -24,6 +24,16 @@ struct FusionOptions {
   double bias_walk_rad_s2 = 1e-4;        ///< yaw-rate bias random walk
   double default_yaw_sigma_rad = 0.01;   ///< odometry yaw sigma when its covariance is empty
   double history_s = 1.0;                ///< IMU samples kept for replay
+  /// An IMU stamp this far before or after the newest one is a jump of the robot's clock (a restart,
+  /// a re-sync, a glitch): the filter starts over on the new clock rather than freeze or extrapolate.
+  double clock_jump_s = 0.5;
+};
+
+/// What add_imu() did with a sample.
+enum class ImuVerdict {
+  kAccepted,   ///< newer than the last: the state moved to its stamp
+  kStale,      ///< not newer than the last (a duplicate or a reordered sample): dropped
+  kClockJump,  ///< more than clock_jump_s from the last: the filter started over (no state until the next odometry pose)
 };
 
 class StateFusion final {
@@ -34,13 +44,18 @@ class StateFusion final {
   StateFusion& operator=(StateFusion&&) noexcept;
 
   /// A pelvis IMU sample (quaternion, body gyro, body specific force) at `stamp_ns`.
-  void add_imu(std::uint64_t stamp_ns, const msg::ImuSample& imu);
-  /// A scan-registered odometry pose (Odometry_ with imu_propagated false; others are ignored).
+  ImuVerdict add_imu(std::uint64_t stamp_ns, const msg::ImuSample& imu);
+  /// A scan-registered odometry pose (Odometry_ with imu_propagated false; others are ignored). A pose
+  /// stamped more than clock_jump_s after the newest IMU sample, or more than history_s + clock_jump_s
+  /// before it, is on another clock (from before a jump): ignored and counted.
   void add_odometry(const msg::Odometry& odometry);
   /// The root state after the newest IMU sample; empty before the first odometry pose.
   std::optional<msg::RootState> state() const;
   double yaw_bias() const;
   double yaw_sigma() const;
+  /// Clock jumps seen (each one a restart), and odometry poses ignored as from another clock.
+  std::uint64_t clock_jumps() const;
+  std::uint64_t foreign_odometry() const;
 
  private:
   struct Impl;

@@ -98,6 +98,10 @@ struct LioConfig {
   double still_max_gyro_rad_s = 0.05;     ///< still: every sample's |gyro - bias| below this
   double still_max_accel_dev_m_s2 = 0.3;  ///< and ||accel - bias| - g| below this
   double max_imu_gap_s = 0.1;             ///< a longer gap between IMU samples is counted
+  /// An IMU sample this far before or after the previous one is a jump of the robot's clock (the robot
+  /// or the sim restarted, a re-sync, a glitch): the estimator starts over on the new clock instead of
+  /// dropping every sample until the new clock passes the old one, or integrating across the gap.
+  double clock_jump_s = 1.0;
 
   /// Throws std::invalid_argument naming the first field out of range.
   void validate() const;
@@ -131,6 +135,7 @@ struct LioCounters {
   std::uint64_t zero_velocity_updates = 0;  ///< scans through which the IMU was still
   std::uint64_t floor_fit_failed = 0;   ///< the start used the accelerometer only
   std::uint64_t resets = 0;             ///< a non-finite state: started over
+  std::uint64_t clock_jumps = 0;        ///< the IMU clock jumped by more than clock_jump_s: started over
   // the last registered scan
   int last_points = 0;       ///< after the range filter
   int last_downsampled = 0;  ///< used in the update
@@ -145,7 +150,9 @@ class LioEstimator final {
   /// Throws std::invalid_argument for a bad config.
   explicit LioEstimator(LioConfig config);
 
-  /// Adds an IMU sample; a sample not newer than the previous one is dropped and counted.
+  /// Adds an IMU sample; a sample not newer than the previous one is dropped and counted. One more
+  /// than clock_jump_s before or after the previous one starts the estimator over (queued scans and
+  /// IMU samples dropped, counted in clock_jumps): a stationary start is needed again.
   void add_imu(const ImuSample& sample);
   /// Queues a scan; process() registers it once an IMU sample at or after its last point arrived.
   void add_scan(LidarScan scan);
