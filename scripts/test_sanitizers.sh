@@ -14,8 +14,11 @@ jobs=${BUILD_JOBS:-2}
 stages=("$@")
 [ ${#stages[@]} -gt 0 ] || stages=(asan tsan)
 
+# -O1 -g1 (line tables only): what the sanitizers' documentation advises, and half the compile time of
+# RelWithDebInfo's -O2 -g (measured on services/odometry's lio_estimator.cpp under ASan: 65 s vs 132 s).
 configure() {  # configure DIR SANITIZE
-  cmake -S . -B "$1" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSCENEBOT_SANITIZE="$2" -DSCENEBOT_BUILD_BENCH=OFF >/dev/null
+  cmake -S . -B "$1" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSCENEBOT_SANITIZE="$2" -DSCENEBOT_BUILD_BENCH=OFF \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" >/dev/null
 }
 
 for stage in "${stages[@]}"; do
@@ -42,5 +45,6 @@ for stage in "${stages[@]}"; do
       ;;
   esac
   t2=$(date +%s)
-  echo "test_sanitizers: $stage: build $((t1 - t0)) s, tests $((t2 - t1)) s"
+  # the CPU time too: on a shared machine the wall time says as much about the neighbours
+  echo "test_sanitizers: $stage: build $((t1 - t0)) s, tests $((t2 - t1)) s (wall); CPU of all stages so far (user, sys): $(times | tail -1)"
 done

@@ -42,7 +42,7 @@ std::string expand(const std::string& word, const fs::path& launch_dir, const st
 LaunchFile load_launch_file(const std::string& path) {
   const fs::path launch_dir = fs::absolute(path).parent_path();
   const YAML::Node root = config::load_yaml_file(path);
-  if (!root.IsMap()) throw ConfigError(path + ": expected a mapping with 'services'");
+  if (!root.IsMap()) throw ConfigError(where(path, root) + ": expected a mapping with 'services'");
   LaunchFile f;
   f.name = fs::path(path).stem().string();
   for (const auto& kv : root) {

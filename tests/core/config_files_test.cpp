@@ -82,8 +82,7 @@ class ConfigFiles : public testing::Test {
 // fuzz_yaml_config's first finding: a file whose top level is a plain scalar made
 // `load_yaml_file(path)["transport"]` throw YAML::BadSubscript (service_transport, scenebot-robot's
 // `safety:`, scenebot-odometry's `odometry:`, load_scene_config).
-// DISABLED: not every reader is fixed yet (issue #9 note).
-TEST_F(ConfigFiles, DISABLED_AScalarTopLevelIsAConfigErrorForEveryReader) {
+TEST_F(ConfigFiles, AScalarTopLevelIsAConfigErrorForEveryReader) {
   const fs::path finding = fs::path(SCENEBOT_SOURCE_DIR) / "tests/fuzz/corpus/yaml_config/finding_scalar_document.yaml";
   std::ifstream in(finding);
   ASSERT_TRUE(in) << finding;

@@ -828,22 +828,20 @@ TEST(OmomoPt, JointsAndObjectTrack) {
 
 // Found with a hand-made input through tests/fuzz/fuzz_omomo_pt.cpp: a 432-byte .pt whose deflated
 // data.pkl nests 300,000 one-element tuples overflowed the stack when the chain was released.
-// DISABLED: the fix was still in progress when this landed (issue #9 note).
-TEST(OmomoBadInput, DISABLED_DeeplyNestedTuplesFailWithoutRecursion) {
+TEST(OmomoBadInput, DeeplyNestedTuplesFailWithoutRecursion) {
   const std::string path = std::string(SCENEBOT_SOURCE_DIR) + "/tests/fuzz/corpus/omomo_pt/finding_deep_tuples.pt";
   expect_format_error([&] { sm::read_omomo_pt(path); },
-                      esc(path) + R"(:x/data\.pkl: byte \d+: pickle nests tuples more than 64 deep)");
+                      esc(path) + R"(:x/data\.pkl: byte [0-9]+: pickle nests tuples more than 64 deep)");
 }
 
 // Found with a hand-made input through tests/fuzz/fuzz_npz.cpp: a 123-byte npz whose headers claim a
 // 2 GiB entry made read_npz allocate (and zero) the 2 GiB before reading a byte; the OMOMO reader shares
 // the code. The buffer now grows with what inflates, so the peak memory stays where it was.
-// DISABLED: the fix was still in progress when this landed (issue #9 note).
-TEST(NpzBadInput, DISABLED_AnEntryClaimingGigabytesCostsNoMemory) {
+TEST(NpzBadInput, AnEntryClaimingGigabytesCostsNoMemory) {
   const std::string path = std::string(SCENEBOT_SOURCE_DIR) + "/tests/fuzz/corpus/npz/finding_claims_2gib.npz";
   rusage before{};
   getrusage(RUSAGE_SELF, &before);
-  expect_format_error([&] { sm::read_npz(path); }, esc(path) + R"(:fps\.npy: byte \d+: )");
+  expect_format_error([&] { sm::read_npz(path); }, esc(path) + R"(:fps\.npy: byte [0-9]+: entry ends before its 2146435072 bytes)");
   rusage after{};
   getrusage(RUSAGE_SELF, &after);
   EXPECT_LT(after.ru_maxrss - before.ru_maxrss, 256 * 1024) << "peak RSS grew by " << (after.ru_maxrss - before.ru_maxrss) << " KiB";
