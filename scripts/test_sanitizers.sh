@@ -45,6 +45,8 @@ for stage in "${stages[@]}"; do
       ;;
   esac
   t2=$(date +%s)
-  # the CPU time too: on a shared machine the wall time says as much about the neighbours
-  echo "test_sanitizers: $stage: build $((t1 - t0)) s, tests $((t2 - t1)) s (wall); CPU of all stages so far (user, sys): $(times | tail -1)"
+  # the CPU time too (children's user and sys, all stages so far): on a shared machine the wall time
+  # says as much about the neighbours
+  echo -n "test_sanitizers: $stage: build $((t1 - t0)) s, tests $((t2 - t1)) s (wall); CPU so far: "
+  times | tail -1
 done

@@ -144,10 +144,16 @@ bool demo_reconstruct(const std::string& out_dir) {
   return ok;
 }
 
+// The walking recipe's policy: the best of its checkpoint evaluations where it has one, else its last.
+fs::path walk_policy_path(const fs::path& root) {
+  const fs::path best = root / "trainer/policies/walk/policy_best.safetensors";
+  return fs::exists(best) ? best : root / "trainer/policies/walk/policy.safetensors";
+}
+
 // 6. the committed policy of the training recipe, played without noise from the clip's start
 bool demo_policy(const std::string& out) {
   const fs::path root(SCENEBOT_SOURCE_DIR);
-  const fs::path policy_path = root / "trainer/policies/walk/policy.safetensors";
+  const fs::path policy_path = walk_policy_path(root);
   const fs::path config_path = root / "trainer/configs/walk.yaml";
   if (!scenebot::data::shared_data_dir()) {
     std::printf("[6/8] policy: the shared data folder was not found, skipped (set SCENEBOT_DATA)\n");
@@ -190,7 +196,7 @@ bool demo_evaluate(const std::string& out, const DemoOptions& o) {
   const std::string suite_path = (root / "trainer/configs/eval_suite.yaml").string();
   const rl::EvalSuite suite = rl::load_eval_suite(suite_path);
   const auto clips = rl::prepare_suite(suite, (fs::path(out) / "eval").string());
-  const auto policy = scenebot::control::Policy::load((root / "trainer/policies/walk/policy.safetensors").string());
+  const auto policy = scenebot::control::Policy::load(walk_policy_path(root).string());
   const rl::MethodResult m = rl::evaluate("SceneBot walk policy (iteration " +
                                               (policy.metadata().count("iteration") ? policy.metadata().at("iteration") : std::string("?")) + ")",
                                           policy, clips, suite.env);

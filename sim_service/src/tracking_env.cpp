@@ -76,6 +76,8 @@ TrackingEnv::TrackingEnv(const std::string& scene, motion::RobotMotion reference
   privileged_.assign(kPrivilegedDim, 0.0f);
   action_.assign(g1::kNumJoints, 0.0f);
   previous_action_.assign(g1::kNumJoints, 0.0f);
+  pelvis_ = m->body_rootid[tracked_bodies_[0]];
+  set_root_assist(options_.root_assist);
   const int object = mj_name2id(m, mjOBJ_BODY, "object");
   const std::filesystem::path trajectory = std::filesystem::path(robot_.scene_path()).parent_path() / "object_trajectory.csv";
   if (object > 0 && std::filesystem::exists(trajectory)) {
@@ -113,6 +115,32 @@ void TrackingEnv::set_rng_state(const std::string& state) {
   std::istringstream in(state);
   in >> rng_;
   if (!in) throw std::invalid_argument("tracking env: a malformed random state");
+}
+
+void TrackingEnv::set_root_assist(double scale) {
+  if (!std::isfinite(scale) || scale < 0) throw std::invalid_argument("root assist: scale " + std::to_string(scale) + " (must be >= 0)");
+  options_.root_assist = scale;
+  if (scale == 0) std::fill_n(robot_.mutable_data()->xfrc_applied + 6 * pelvis_, 6, 0.0);
+}
+
+void TrackingEnv::apply_root_assist(int target_frame) {
+  const mjData* d = robot_.data();
+  const auto f = static_cast<std::size_t>(target_frame);
+  const RootAssistGains& g = options_.root_assist_gains;
+  const double s = options_.root_assist;
+  const Vector3d p(d->qpos[0], d->qpos[1], d->qpos[2]), v(d->qvel[0], d->qvel[1], d->qvel[2]);
+  const Quaterniond q = Quaterniond(d->qpos[3], d->qpos[4], d->qpos[5], d->qpos[6]).normalized();
+  const Vector3d w = q * Vector3d(d->qvel[3], d->qvel[4], d->qvel[5]);  // world frame
+  const Eigen::AngleAxisd e(reference_.root_quat_w[f] * q.conjugate());
+  const double angle = e.angle() > M_PI ? e.angle() - 2 * M_PI : e.angle();
+  const Vector3d force = s * (g.kp_n_per_m * (reference_.root_pos_w[f] - p) + g.kd_n_s_per_m * (ref_bodies_.lin_vel_w[f][0] - v));
+  const Vector3d torque = s * (g.kp_nm_per_rad * angle * e.axis() + g.kd_nm_s_per_rad * (ref_bodies_.ang_vel_w[f][0] - w));
+  // at the pelvis's centre of mass (xfrc_applied's point), world frame
+  mjtNum* out = robot_.mutable_data()->xfrc_applied + 6 * pelvis_;
+  for (int k = 0; k < 3; ++k) {
+    out[k] = force[k];
+    out[3 + k] = torque[k];
+  }
 }
 
 double TrackingEnv::floor_friction() const {
@@ -183,7 +211,9 @@ StepResult TrackingEnv::step(std::span<const float> action) {
   }
   robot::seal(cmd);
   robot_.apply(cmd);
+  const int target = std::min(frame_ + 1, num_frames() - 1);
   for (int k = 0; k < control::kDecimation; ++k) {
+    if (options_.root_assist > 0) apply_root_assist(target);
     if (assist_) {
       const auto gt = robot_.ground_truth();
       // the trajectory runs on the reference's clock (episodes restart anywhere in the clip)

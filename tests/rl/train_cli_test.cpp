@@ -112,11 +112,14 @@ TEST(TrainCli, ResumesExactlyAfterSigkill) {
   const auto clip = walk_clip();
   if (!clip) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
   const fs::path a = temp_dir(), b = temp_dir();
-  Process whole({scenebot_exe(), "train", write_config(a, *clip), "--iterations", "8"});
+  // with a root assist annealed over iterations 2-6 and an evaluation at every checkpoint: the
+  // resumed run continues the schedule and knows the best evaluation on record
+  const Tiny tiny{.extra = "eval_every: 4\nenv: {root_assist: {scale: 0.8, from_iteration: 2, until_iteration: 6}}\n"};
+  Process whole({scenebot_exe(), "train", write_config(a, *clip, tiny), "--iterations", "8"});
   ASSERT_EQ(whole.wait(300s), 0) << whole.output();
 
   // the same run, killed without warning once its first checkpoint (iteration 4) is on disk
-  const std::string cfg = write_config(b, *clip);
+  const std::string cfg = write_config(b, *clip, tiny);
   {
     Process killed({scenebot_exe(), "train", cfg, "--iterations", "8"});
     const fs::path ckpt = b / "out" / "checkpoint.pt";
@@ -138,13 +141,25 @@ TEST(TrainCli, ResumesExactlyAfterSigkill) {
   int compared = 0;
   for (std::size_t row = 1; row < ta.size(); ++row) {
     for (const char* name : {"iteration", "mean_reward", "body_position", "episodes", "value_loss", "surrogate", "kl",
-                             "learning_rate", "noise_std", "episode_length_s"}) {
+                             "learning_rate", "noise_std", "episode_length_s", "root_assist", "eval_survived_s",
+                             "eval_root_error_m"}) {
       const auto c = static_cast<std::size_t>(column(ta, name));
       EXPECT_EQ(ta[row][c], tb[row][c]) << name << " at iteration " << row - 1;
       ++compared;
     }
   }
-  EXPECT_EQ(compared, 80);
+  EXPECT_EQ(compared, 104);
+  // evaluated after iterations 3 and 7: a survival within the 3 s clip, carried to the next rows
+  const auto survived = static_cast<std::size_t>(column(ta, "eval_survived_s"));
+  EXPECT_EQ(std::stod(ta[1][survived]), 0.0);
+  EXPECT_GT(std::stod(ta[4][survived]), 0.0);
+  EXPECT_LE(std::stod(ta[4][survived]), 3.0);
+  EXPECT_EQ(ta[5][survived], ta[4][survived]);
+  EXPECT_TRUE(fs::exists(a / "out" / "policy_best.safetensors"));
+  EXPECT_TRUE(fs::exists(b / "out" / "policy_best.safetensors"));
+  const auto assist = static_cast<std::size_t>(column(ta, "root_assist"));
+  const double expected[] = {0.8, 0.8, 0.8, 0.6, 0.4, 0.2, 0, 0};
+  for (std::size_t it = 0; it < 8; ++it) EXPECT_NEAR(std::stod(ta[it + 1][assist]), expected[it], 1e-6) << "iteration " << it;
   fs::remove_all(a);
   fs::remove_all(b);
 }
@@ -192,6 +207,22 @@ TEST(TrainCli, BadConfigAndCheckpointAreNamed) {
   Process typo({scenebot_exe(), "train", (dir / "typo.yaml").string()});
   EXPECT_EQ(typo.wait(60s), 2);
   EXPECT_NE(typo.output().find("typo.yaml:2: unknown field 'envz'"), std::string::npos) << typo.output();
+  {
+    std::ofstream out(dir / "assist.yaml");
+    out << "seed: 1\nenv:\n  root_assist:\n    scale: 1\n    from_iteration: 50\n    until_iteration: 50\nmotions:\n  - {motion: " << *clip << "}\n";
+  }
+  {
+    std::ofstream out(dir / "eval.yaml");
+    out << "seed: 1\ncheckpoint_every: 10\neval_every: 15\nmotions:\n  - {motion: " << *clip << "}\n";
+  }
+  Process eval({scenebot_exe(), "train", (dir / "eval.yaml").string()});
+  EXPECT_EQ(eval.wait(60s), 2);
+  EXPECT_NE(eval.output().find("eval.yaml:3: field 'eval_every': must be a multiple of checkpoint_every (10)"), std::string::npos)
+      << eval.output();
+  Process assist({scenebot_exe(), "train", (dir / "assist.yaml").string()});
+  EXPECT_EQ(assist.wait(60s), 2);
+  EXPECT_NE(assist.output().find("assist.yaml:4: field 'env.root_assist.until_iteration': must exceed from_iteration"),
+            std::string::npos) << assist.output();
 
   // a checkpoint that is not one: refused by name, and left as it was
   const std::string cfg = write_config(dir, *clip);

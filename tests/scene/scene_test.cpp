@@ -364,8 +364,9 @@ TEST_F(Scene, ClimbBoxesAreRebuiltAtTheirTrueHeights) {
               1000 * feas.max_support_residual_m, feas.checked_contacts, 1000 * feas.max_penetration_m,
               feas.worst_link.c_str(), feas.worst_frame);
   EXPECT_LT(feas.max_support_residual_m, 0.02);
-  // DESIGN goal is 1 cm; the retargeted climb dips a lifting hand 2-3 cm below a box top
-  EXPECT_LT(feas.max_penetration_m, 0.03);
+  // the bound: 1 cm (a hand landing on or lifting off the high box dips 17 mm below its top
+  // while pressing on it: those frames are labelled contact, so they no longer count as intrusion)
+  EXPECT_LT(feas.max_penetration_m, 0.01);
 }
 
 TEST_F(Scene, OmomoBoxCentreFollowsTheTrueObject) {

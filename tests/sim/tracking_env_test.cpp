@@ -85,6 +85,34 @@ TEST(TrackingEnv, TrainingGainsAloneFallAndTheEpisodeEnds) {
   EXPECT_GT(first_reward, 4.0); // near the 5.0 tracking maximum at the start
 }
 
+TEST(TrackingEnv, TheRootAssistHoldsUpWhatTheTrainingGainsAloneDropAndLetsGoAtZero) {
+  ss::EnvOptions o;
+  o.root_assist = 1.0;
+  ss::TrackingEnv env(g1::asset_path("g1_flat.xml"), standing(500, 0.1), {}, o);
+  env.reset(0);
+  const std::vector<float> zero(29, 0.0f);
+  double worst_m = 0;
+  int steps = 0;
+  for (; steps < 300; ++steps) {
+    const ss::StepResult r = env.step(zero);
+    if (r.termination != ss::Termination::kNone) break;
+    const double* q = env.robot().data()->qpos;
+    const double x_ref = 0.1 * std::sin(0.05 * env.frame());
+    worst_m = std::max(worst_m, std::hypot(q[0] - x_ref, q[1], q[2] - 0.7842));
+  }
+  std::printf("root assist 1.0, zero actions: %d of 300 steps up, root within %.1f cm of a swaying reference\n", steps,
+              100 * worst_m);
+  EXPECT_EQ(steps, 300);
+  EXPECT_LT(worst_m, 0.10);
+  env.set_root_assist(0);
+  for (int j = 0; j < 6; ++j) EXPECT_EQ(env.robot().data()->xfrc_applied[6 * 1 + j], 0.0);  // the pelvis is body 1
+  int fall = 0;
+  while (fall < 190 && env.step(zero).termination == ss::Termination::kNone) ++fall;
+  std::printf("then without it: fell after %d steps\n", fall);
+  EXPECT_LT(fall, 190);
+  EXPECT_THROW(env.set_root_assist(-1), std::invalid_argument);
+}
+
 TEST(TrackingEnv, SameActionsGiveTheSameRewards) {
   ss::TrackingEnv a(g1::asset_path("g1_flat.xml"), standing(100), {});
   ss::TrackingEnv b(g1::asset_path("g1_flat.xml"), standing(100), {});

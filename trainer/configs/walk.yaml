@@ -6,16 +6,23 @@
 #   iterations 0-140 of the committed run used 5 epochs;
 # - an initial noise std of 0.5 (at 1.0 the action-rate penalty of pure noise outweighs all
 #   tracking terms for hundreds of iterations at this batch size);
-# - from iteration 3000 on, an episode ends when the root is 0.5 m from the reference horizontally:
+# - from iteration 3000 on, an episode ends when the root drifts from the reference horizontally:
 #   the first 3000 iterations learnt to balance and step but not to follow the path (root error
 #   2.8 m), which costs only the small root-position term. A first 1050 iterations with it (not
 #   committed) cut the training clip's survival from 11.9 s to 1.8 s (root error 0.53 m while up):
 #   the policy has to relearn to walk along the path, which needs more samples than one session
-#   on 2 shared cores gave.
+#   on 2 shared cores gave;
+# - so from iteration 3000 on, the root assist (DESIGN.md "Training on CPU") pulls the pelvis toward
+#   the reference, with the drift limit at 0.6 m: the policy learns to walk along the path while the
+#   assist keeps it there, then on its own. Iterations 3000-4500 annealed it from 0.5 to 0
+#   (iteration 6000: 6.4 s of the clip, root error 0.43 m); 6000-9000 from 0.3 to 0 (iteration 9250:
+#   7.0 s; 12000: 1.2 s: the deterministic policy's survival swings between checkpoints); from 12000
+#   a third pass below.
 seed: 1
-iterations: 6000
+iterations: 20000
 output: ../policies/walk
 checkpoint_every: 25
+eval_every: 25
 envs: 48
 threads: 2
 steps_per_env: 24
@@ -33,7 +40,8 @@ ppo:
   torch_threads: 2
 env:
   randomization: false
-  max_root_drift_m: 0.5
+  max_root_drift_m: 0.6
+  root_assist: {scale: 0.2, from_iteration: 12000, until_iteration: 16000}
 motions:
   - name: walk1_subject1
     motion: data:g1_lafan1_csv/walk1_subject1.csv

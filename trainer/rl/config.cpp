@@ -15,7 +15,18 @@ EnvConfig read_env(const YAML::Node& node, const std::string& path) {
       .get<double>("fall_height_error_m", e.fall_height_error_m, positive, "must be > 0")
       .get<double>("fall_tilt", e.fall_tilt, positive, "must be > 0")
       .get<double>("max_root_drift_m", e.max_root_drift_m, non_negative, "must be >= 0 (0: off)");
+  f.nested({"root_assist"});
   f.finish();
+  const YAML::Node assist = node ? node["root_assist"] : YAML::Node();
+  Fields a(assist, path, "env.root_assist");
+  RootAssistSchedule& r = e.root_assist;
+  a.get<double>("scale", r.scale, non_negative, "must be >= 0 (1: holds the robot up)")
+      .get<int>("from_iteration", r.from_iteration, [](const int& v) { return v >= 0; }, "must be >= 0")
+      .get<int>("until_iteration", r.until_iteration, [](const int& v) { return v >= 0; }, "must be >= 0");
+  a.finish();
+  if (r.scale > 0 && r.until_iteration <= r.from_iteration) {
+    throw ConfigError(a.where(assist) + ": field 'env.root_assist.until_iteration': must exceed from_iteration");
+  }
   return e;
 }
 
@@ -60,6 +71,12 @@ ClipConfig read_clip(Fields& f, const YAML::Node& node, const fs::path& base, co
 
 using namespace yaml;
 
+double RootAssistSchedule::at(int iteration) const {
+  if (scale <= 0 || iteration >= until_iteration) return 0;
+  if (iteration <= from_iteration) return scale;
+  return scale * (until_iteration - iteration) / static_cast<double>(until_iteration - from_iteration);
+}
+
 sim::EnvOptions EnvConfig::options() const {
   sim::EnvOptions o;
   o.ablation = ablation;
@@ -81,12 +98,17 @@ TrainConfig load_train_config(const std::string& path) {
       .get<int>("iterations", c.iterations, positive_int, "must be >= 1")
       .get<std::string>("output", c.output)
       .get<int>("checkpoint_every", c.checkpoint_every, positive_int, "must be >= 1")
+      .get<int>("eval_every", c.eval_every, [](const int& v) { return v >= 0; }, "must be >= 0 (0: never)")
       .get<int>("envs", c.envs, positive_int, "must be >= 1")
       .get<int>("threads", c.threads, [](const int& v) { return v >= 1 && v <= 256; }, "must be 1..256")
       .get<int>("steps_per_env", c.steps_per_env, [](const int& v) { return v >= 2; }, "must be >= 2")
       .get<int>("workers", c.workers, [](const int& v) { return v >= 0; }, "must be >= 0")
       .get<double>("worker_timeout_s", c.worker_timeout_s, positive, "must be > 0");
   c.seed = static_cast<std::uint64_t>(seed);
+  if (c.eval_every % c.checkpoint_every != 0) {
+    throw ConfigError(top.where(root["eval_every"]) + ": field 'eval_every': must be a multiple of checkpoint_every (" +
+                      std::to_string(c.checkpoint_every) + ")");
+  }
   c.output = resolve(c.output, base, path, "output");
   top.nested({"transport", "ppo", "env", "motions"});  // read below
   {

@@ -198,6 +198,7 @@ sim::TrackingEnv& RolloutEngine::env_for(Slot& slot, int clip) {
     const Clip& c = library_.clip(clip);
     sim::EnvOptions o = config_.env.options();
     o.randomization.seed = mix(seed_, 7919 * static_cast<std::uint64_t>(clip) + 104729 * static_cast<std::uint64_t>(slot.index) + 1);
+    o.root_assist = root_assist_;
     env = std::make_unique<sim::TrackingEnv>(c.scene, c.motion, c.labels, o);
   }
   return *env;
@@ -236,6 +237,11 @@ Batch RolloutEngine::collect(const control::Policy& policy, std::uint32_t policy
   b.rewards.resize(total);
   b.dones.resize(total);
   const std::vector<float>& log_std = policy.log_std();
+  for (auto& slot : slots_) {
+    for (auto& env : slot->envs) {
+      if (env) env->set_root_assist(root_assist_);
+    }
+  }
   for (int s = 0; s < steps; ++s) {
     pool_.parallel_for(n, [&](int i) {
       Slot& slot = *slots_[static_cast<std::size_t>(i)];

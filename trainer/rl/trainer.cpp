@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -15,6 +16,7 @@
 #include "ppo.hpp"
 #include "scenebot/core/image.hpp"
 #include "scenebot/core/progress.hpp"
+#include "scenebot/rl/play.hpp"
 #include "scenebot/rl/rollout.hpp"
 #include "scenebot/rl/wire.hpp"
 #include "scenebot/transport/topics.hpp"
@@ -100,10 +102,12 @@ class RemoteRollouts final {
         batches_(*participant_, topics::kRolloutBatch, transport::Qos::batch()),
         expected_(c.workers) {}
 
-  std::vector<Batch> collect(const control::Policy& policy, std::uint32_t version, std::uint64_t iteration, int& stale) {
+  std::vector<Batch> collect(const control::Policy& policy, std::uint32_t version, std::uint64_t iteration, double root_assist,
+                             int& stale) {
     weights_.publish(weights_message(policy, version));
     msg::RolloutRequest request;
     request.iteration = iteration;
+    request.root_assist = static_cast<float>(root_assist);
     request.policy_version = version;
     request.steps_per_env = static_cast<std::uint32_t>(config_.steps_per_env);
     requests_.publish(request);
@@ -227,7 +231,8 @@ struct Learner {
 
 const char* const kColumns[] = {"iteration", "samples", "steps_per_s", "mean_reward"};
 const char* const kTail[] = {"episode_length_s", "success", "episodes", "value_loss", "surrogate", "entropy", "kl",
-                             "learning_rate", "noise_std", "batches", "stale_dropped", "rollout_s", "update_s"};
+                             "learning_rate", "noise_std", "batches", "stale_dropped", "rollout_s", "update_s",
+                             "root_assist", "eval_survived_s", "eval_root_error_m"};
 
 std::string csv_header() {
   std::string h;
@@ -242,9 +247,14 @@ std::vector<std::string> metrics_rows(const std::string& path, int iteration) {
   std::vector<std::string> rows;
   std::ifstream in(path);
   std::string line;
-  if (!std::getline(in, line) || line != csv_header()) return rows;
+  if (!std::getline(in, line)) return rows;
+  // a file from before the last columns were added: its rows get 0 for them
+  const std::string header = csv_header();
+  if (header.rfind(line, 0) != 0) return rows;
+  std::string padding;
+  for (std::size_t i = line.size(); i < header.size(); ++i) padding += header[i] == ',' ? ",0" : "";
   while (std::getline(in, line)) {
-    if (std::atoi(line.c_str()) < iteration) rows.push_back(line);
+    if (std::atoi(line.c_str()) < iteration) rows.push_back(line + padding);
   }
   return rows;
 }
@@ -273,8 +283,9 @@ std::vector<double> smooth(const std::vector<double>& v, std::size_t window) {
 
 void plot(const std::string& dir, const std::vector<std::string>& rows) {
   if (rows.size() < 2) return;
-  std::vector<double> x, reward, length, success;
-  const int n_cols = 4 + sim::kNumRewardTerms + 2;
+  std::vector<double> x, reward, length, success, evaluated;
+  const int eval_col = 4 + sim::kNumRewardTerms + 14;  // eval_survived_s
+  const int n_cols = eval_col + 1;
   for (const std::string& row : rows) {
     std::vector<double> v;
     std::stringstream in(row);
@@ -284,14 +295,57 @@ void plot(const std::string& dir, const std::vector<std::string>& rows) {
     reward.push_back(v[3]);
     length.push_back(v[4 + sim::kNumRewardTerms]);
     success.push_back(10 * v[5 + sim::kNumRewardTerms]);
+    evaluated.push_back(v[eval_col]);
   }
   const std::size_t w = 25;
   core::write_png(core::plot_curves(x, {{"mean reward per step", smooth(reward, w)}}, "Training reward (mean of 25 iterations)",
                                     "iteration", "reward"),
                   (fs::path(dir) / "curves.png").string());
-  core::write_png(core::plot_curves(x, {{"episode length (s)", smooth(length, w)}, {"success (x10)", smooth(success, w)}},
+  core::write_png(core::plot_curves(x, {{"episode length (s)", smooth(length, w)}, {"success (x10)", smooth(success, w)},
+                                        {"deterministic play: survived (s)", evaluated}},
                                     "Episodes (mean of 25 iterations)", "iteration", ""),
                   (fs::path(dir) / "episodes.png").string());
+}
+
+/// The policy on every clip of the library, deterministically from the first frame.
+struct Evaluation {
+  double survived_share = -1;  ///< mean over clips of survived / duration; -1: none yet
+  double survived_s = 0;      ///< mean over clips
+  double root_error_m = 0;    ///< mean over clips
+  bool better_than(const Evaluation& o) const {
+    return survived_share > o.survived_share + 1e-9 || (std::abs(survived_share - o.survived_share) <= 1e-9 && root_error_m < o.root_error_m);
+  }
+};
+
+Evaluation evaluate(const MotionLibrary& library, const control::Policy& policy, const EnvConfig& env) {
+  Evaluation e;
+  for (int i = 0; i < library.size(); ++i) {
+    const PlayResult r = play(library.clip(i), policy, env);
+    e.survived_share += r.survived_s / std::max(r.duration_s, 1e-9);
+    e.survived_s += r.survived_s;
+    e.root_error_m += r.root_error_m;
+  }
+  const double n = library.size();
+  e.survived_share /= n;
+  e.survived_s /= n;
+  e.root_error_m /= n;
+  return e;
+}
+
+/// The best evaluation on record in `path` (a policy_best.safetensors), or none (share -1).
+Evaluation best_on_record(const std::string& path) {
+  if (!fs::exists(path)) return {};
+  try {
+    const control::Policy p = control::Policy::load(path);
+    Evaluation e;
+    e.survived_share = std::stod(p.metadata().at("eval_survived_share"));
+    e.survived_s = std::stod(p.metadata().at("eval_survived_s"));
+    e.root_error_m = std::stod(p.metadata().at("eval_root_error_m"));
+    return e;
+  } catch (const std::exception& ex) {
+    spdlog::warn("{}: no evaluation on record ({}); the next evaluation replaces it", path, ex.what());
+    return {};
+  }
 }
 
 }  // namespace
@@ -302,6 +356,7 @@ TrainSummary train(const TrainConfig& c, const TrainOptions& options) {
   const std::string checkpoint = (fs::path(c.output) / "checkpoint.pt").string();
   const std::string policy_path = (fs::path(c.output) / "policy.safetensors").string();
   const std::string metrics_path = (fs::path(c.output) / "metrics.csv").string();
+  const std::string best_path = (fs::path(c.output) / "policy_best.safetensors").string();
   Learner learner(c);
   TrainSummary summary;
   summary.checkpoint_path = checkpoint;
@@ -320,6 +375,15 @@ TrainSummary train(const TrainConfig& c, const TrainOptions& options) {
   core::ProgressBar bar("train", end - iteration);
   const bool terminal = ::isatty(STDERR_FILENO) == 1;
   double last_length = 0, last_success = 0;
+  Evaluation best = iteration > 0 ? best_on_record(best_path) : Evaluation{};
+  Evaluation last_eval{.survived_share = 0};  // carried on from the last row on record
+  if (!rows.empty()) {
+    std::vector<std::string> cells;
+    std::stringstream last(rows.back());
+    for (std::string cell; std::getline(last, cell, ',');) cells.push_back(cell);
+    last_eval.survived_s = std::atof(cells[cells.size() - 2].c_str());
+    last_eval.root_error_m = std::atof(cells.back().c_str());
+  }
   const auto flush = [&](int done) {
     if (!learner.ppo.finite()) {
       throw std::runtime_error("iteration " + std::to_string(done) + ": the update diverged (non-finite weights); " +
@@ -346,10 +410,12 @@ TrainSummary train(const TrainConfig& c, const TrainOptions& options) {
     const auto t0 = Clock::now();
     int stale = 0;
     std::vector<Batch> parts;
+    const double root_assist = c.env.root_assist.at(it);
     if (learner.engine) {
+      learner.engine->set_root_assist(root_assist);
       parts.push_back(learner.engine->collect(policy, version, c.steps_per_env));
     } else {
-      parts = remote->collect(policy, version, static_cast<std::uint64_t>(it), stale);
+      parts = remote->collect(policy, version, static_cast<std::uint64_t>(it), root_assist, stale);
     }
     const std::size_t batches = parts.size();
     Batch batch = merge(parts);
@@ -368,13 +434,28 @@ TrainSummary train(const TrainConfig& c, const TrainOptions& options) {
       last_length = batch.episode_length_sum / batch.episodes / control::kPolicyHz;
       last_success = static_cast<double>(batch.clip_ends) / batch.episodes;
     }
+    if (c.eval_every > 0 && (it + 1) % c.eval_every == 0) {
+      control::Policy p = learner.policy(it);
+      last_eval = evaluate(learner.library, p, c.env);
+      spdlog::info("iteration {}: evaluation: {:.2f} s survived (mean over {} clip(s)), root error {:.3f} m{}", it,
+                   last_eval.survived_s, learner.library.size(), last_eval.root_error_m,
+                   last_eval.better_than(best) ? ", the best so far" : "");
+      if (last_eval.better_than(best)) {
+        best = last_eval;
+        p.metadata()["eval_survived_share"] = fmt::format("{:.17g}", last_eval.survived_share);
+        p.metadata()["eval_survived_s"] = fmt::format("{:.17g}", last_eval.survived_s);
+        p.metadata()["eval_root_error_m"] = fmt::format("{:.17g}", last_eval.root_error_m);
+        p.to_safetensors().write(best_path);
+      }
+    }
     std::ostringstream row;
     row.precision(6);
     row << it << ',' << batch.samples() << ',' << samples / (rollout_s + update_s) << ',' << reward;
     for (double t : batch.term_sums) row << ',' << t / samples;
     row << ',' << last_length << ',' << last_success << ',' << batch.episodes << ',' << st.value_loss << ',' << st.surrogate
         << ',' << st.entropy << ',' << st.kl << ',' << st.learning_rate << ',' << st.noise_std << ',' << batches << ','
-        << stale << ',' << rollout_s << ',' << update_s;
+        << stale << ',' << rollout_s << ',' << update_s << ',' << root_assist << ','
+        << last_eval.survived_s << ',' << last_eval.root_error_m;
     rows.push_back(row.str());
     if (it == iteration) summary.first_mean_reward = reward;
     summary.last_mean_reward = reward;

@@ -80,6 +80,7 @@ int run(const Options& o) {
     }
     served_iteration = request.iteration;
     served_attempt = request.attempt;
+    engine.set_root_assist(request.root_assist);
     const scenebot::rl::Batch b = engine.collect(*policy, version, static_cast<int>(request.steps_per_env));
     library.update();
     if (!batches.wait_for_subscribers(1, std::chrono::seconds(10))) {

@@ -500,6 +500,19 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
     }
   }
 
+  // a link landing on or leaving its plateau below the top (the approach dip the carving allowed)
+  // is on it: those frames join its contact, so its label holds while it presses into the surface
+  for (Edge& e : r.edges) {
+    if (e.scene != kTerrain || e.pruned || e.support < 0) continue;
+    const TerrainBox& box = r.terrain[static_cast<std::size_t>(e.support)];
+    const auto below_top = [&](int f) {
+      const Vector3d& q = t.point[static_cast<std::size_t>(f)][static_cast<std::size_t>(e.link)];
+      return inside_xy(box, q.head<2>()) && q.z() < box.top_m;
+    };
+    while (e.begin > 0 && below_top(e.begin - 1)) --e.begin;
+    while (e.end < static_cast<int>(nn) && below_top(e.end)) ++e.end;
+  }
+
   // --- labels ----------------------------------------------------------------------------------
   r.labels.assign(nn, {});
   for (const Edge& e : r.edges) {

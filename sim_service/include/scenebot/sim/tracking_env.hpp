@@ -57,8 +57,21 @@ struct DomainRandomization {
   int max_action_delay_steps = 1;                    ///< policy steps an action waits, 0..max
 };
 
+/// The root assist (DESIGN.md "Training on CPU"): a spring-damper wrench on the pelvis toward the
+/// reference root pose, the robot-side twin of the object's magic force. At scale 1 it holds the
+/// robot up (a 35 kg robot sags 0.35 m); training anneals the scale to 0 so the policy learns to
+/// walk where the assist keeps it, then to balance on its own.
+struct RootAssistGains {
+  double kp_n_per_m = 1000.0;
+  double kd_n_s_per_m = 150.0;
+  double kp_nm_per_rad = 200.0;
+  double kd_nm_s_per_rad = 20.0;
+};
+
 struct EnvOptions {
   DomainRandomization randomization{};
+  double root_assist = 0;             ///< scale of RootAssistGains, 0 = off (set_root_assist changes it)
+  RootAssistGains root_assist_gains{};
   control::Ablation ablation{};
   double fall_height_error_m = 0.25;   ///< BeyondMimic's root / key-link height error
   double fall_tilt = 0.8;              ///< |projected gravity - reference's|
@@ -111,9 +124,12 @@ class TrackingEnv final {
   /// The magic force, when the scene has an object.
   const ObjectAssist* object_assist() const { return assist_ ? &*assist_ : nullptr; }
   int action_delay() const { return action_delay_; }
+  /// Scales the root assist from the next step on (training anneals it; 0 = off).
+  void set_root_assist(double scale);
 
  private:
   void set_state_from_reference(int frame);
+  void apply_root_assist(int target_frame);
   StepResult evaluate(std::span<const float> action);
 
   SimRobot robot_;
@@ -135,6 +151,7 @@ class TrackingEnv final {
   int action_delay_ = 0;
   int pushes_ = 0;
   std::optional<ObjectAssist> assist_;
+  int pelvis_ = 0;  ///< the robot's root body
   std::vector<std::vector<float>> pending_actions_;
 };
 

@@ -50,8 +50,18 @@ struct PpoConfig {
   int torch_threads = 2;
 };
 
+/// The root assist's annealing: `scale` up to `from_iteration`, then linearly to 0 at
+/// `until_iteration` (absolute iterations, so a resumed run continues the schedule).
+struct RootAssistSchedule {
+  double scale = 0;
+  int from_iteration = 0;
+  int until_iteration = 0;
+  double at(int iteration) const;
+};
+
 struct EnvConfig {
   bool randomization = false;
+  RootAssistSchedule root_assist{};
   control::Ablation ablation{};
   double fall_height_error_m = 0.25;
   double fall_tilt = 0.8;
@@ -77,6 +87,10 @@ struct TrainConfig {
   int iterations = 100;
   std::string output = "runs/train";
   int checkpoint_every = 25;
+  /// Every this many iterations (a multiple of checkpoint_every; 0 = never) the policy plays each
+  /// clip deterministically from its first frame (rl::play); the best so far is kept as
+  /// OUTPUT/policy_best.safetensors (most of the clips survived, then the lowest root error).
+  int eval_every = 0;
   int envs = 16;
   int threads = 2;
   int steps_per_env = 24;

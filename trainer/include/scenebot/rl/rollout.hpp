@@ -88,6 +88,8 @@ class RolloutEngine final {
 
   /// Steps every environment `steps` times with `policy` (mean + exp(log_std) noise).
   Batch collect(const control::Policy& policy, std::uint32_t policy_version, int steps);
+  /// The root assist's scale for the next collect() (the trainer anneals it per iteration).
+  void set_root_assist(double scale) { root_assist_ = scale; }
   /// Starts a fresh episode in every environment (checkpoint boundaries).
   void restart_all();
   /// The random generators, for checkpoints (the library's state is separate). Checkpoints are
@@ -104,6 +106,7 @@ class RolloutEngine final {
   MotionLibrary& library_;
   std::uint64_t seed_;
   std::vector<std::unique_ptr<Slot>> slots_;
+  double root_assist_ = 0;
   core::ThreadPool pool_;
 };
 
