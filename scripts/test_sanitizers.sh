@@ -47,6 +47,6 @@ for stage in "${stages[@]}"; do
   t2=$(date +%s)
   # the CPU time too (children's user and sys, all stages so far): on a shared machine the wall time
   # says as much about the neighbours
-  echo -n "test_sanitizers: $stage: build $((t1 - t0)) s, tests $((t2 - t1)) s (wall); CPU so far: "
-  times | tail -1
+  echo "test_sanitizers: $stage: build $((t1 - t0)) s, tests $((t2 - t1)) s (wall); CPU so far (user sys of this shell, then of its children):"
+  times
 done

@@ -10,6 +10,7 @@
 #include <sstream>
 #include <thread>
 
+#include "scenebot/control/policy.hpp"
 #include "scenebot/core/data.hpp"
 #include "support/process.hpp"
 
@@ -155,7 +156,10 @@ TEST(TrainCli, ResumesExactlyAfterSigkill) {
   EXPECT_GT(std::stod(ta[4][survived]), 0.0);
   EXPECT_LE(std::stod(ta[4][survived]), 3.0);
   EXPECT_EQ(ta[5][survived], ta[4][survived]);
-  EXPECT_TRUE(fs::exists(a / "out" / "policy_best.safetensors"));
+  const auto best = scenebot::control::Policy::load((a / "out" / "policy_best.safetensors").string());
+  const double share = std::stod(best.metadata().at("eval_survived_share"));
+  EXPECT_GT(share, 0.0);
+  EXPECT_LE(share, 1.0);
   EXPECT_TRUE(fs::exists(b / "out" / "policy_best.safetensors"));
   const auto assist = static_cast<std::size_t>(column(ta, "root_assist"));
   const double expected[] = {0.8, 0.8, 0.8, 0.6, 0.4, 0.2, 0, 0};

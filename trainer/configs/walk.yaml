@@ -2,7 +2,7 @@
 # on flat ground. `scenebot train trainer/configs/walk.yaml` resumes from trainer/policies/walk/checkpoint.pt,
 # so the budget can be spent over several runs. BeyondMimic's PPO settings except:
 # - 2 epochs x 2 minibatches (not 5 x 4): on 2 CPU cores one epoch over a sample costs about what
-#   collecting a fresh sample costs (0.14 vs 0.15 ms), so fresh samples beat reuse; iterations
+#   collecting a fresh sample costs (0.14 vs 0.15 ms), so fresh samples beat reuse;
 #   iterations 0-140 of the committed run used 5 epochs;
 # - an initial noise std of 0.5 (at 1.0 the action-rate penalty of pure noise outweighs all
 #   tracking terms for hundreds of iterations at this batch size);
@@ -17,7 +17,9 @@
 #   assist keeps it there, then on its own. Iterations 3000-4500 annealed it from 0.5 to 0
 #   (iteration 6000: 6.4 s of the clip, root error 0.43 m); 6000-9000 from 0.3 to 0 (iteration 9250:
 #   7.0 s; 12000: 1.2 s: the deterministic policy's survival swings between checkpoints); from 12000
-#   a third pass below.
+#   a third pass below, with an evaluation at every checkpoint (eval_every) keeping the best policy:
+#   iteration 13849 walks 10.98 of the 11.98 s (policy_best.safetensors; body error 5.2 cm, root
+#   error 0.51 m).
 seed: 1
 iterations: 20000
 output: ../policies/walk

@@ -318,7 +318,7 @@ struct Evaluation {
 };
 
 Evaluation evaluate(const MotionLibrary& library, const control::Policy& policy, const EnvConfig& env) {
-  Evaluation e;
+  Evaluation e{.survived_share = 0};
   for (int i = 0; i < library.size(); ++i) {
     const PlayResult r = play(library.clip(i), policy, env);
     e.survived_share += r.survived_s / std::max(r.duration_s, 1e-9);
