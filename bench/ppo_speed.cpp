@@ -102,7 +102,12 @@ int main(int argc, char** argv) {
   }
   rl::TrainConfig tc;
   tc.source = "bench";
-  tc.motions.push_back({"walk1", *clip, "flat", "", 30, 0, 12, 1});
+  rl::ClipConfig walk;
+  walk.name = "walk1";
+  walk.motion = *clip;
+  walk.fps = 30;
+  walk.end_s = 12;
+  tc.motions.push_back(walk);
   rl::MotionLibrary library(rl::load_clips(tc), 1);
   const sc::Policy policy = ppo.export_policy(on, sc::Ablation{});
   double one = 0;

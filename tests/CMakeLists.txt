@@ -172,7 +172,8 @@ add_executable(train_cli_test rl/train_cli_test.cpp)
 target_link_libraries(train_cli_test PRIVATE scenebot::common GTest::gtest_main scenebot_test_support)
 set_target_properties(train_cli_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin/tests)
 add_dependencies(train_cli_test scenebot scenebot-worker)
-foreach(case RewardRisesOnATinyTask ResumesExactlyAfterSigkill AKilledWorkerCostsThroughputOnly BadConfigAndCheckpointAreNamed)
+foreach(case RewardRisesOnATinyTask ResumesExactlyAfterSigkill AKilledWorkerCostsThroughputOnly StartsFromAnotherRunsNetworks
+             BadConfigAndCheckpointAreNamed)
   scenebot_next_domain(domain)
   add_test(NAME train.${case} COMMAND train_cli_test --gtest_filter=TrainCli.${case})
   set_tests_properties(train.${case} PROPERTIES ENVIRONMENT "SCENEBOT_TEST_DOMAIN=${domain}" LABELS "integration" TIMEOUT 900)
@@ -187,7 +188,8 @@ add_dependencies(eval_test scenebot)
 add_dependencies(eval_test scenebot-launch scenebot-sim scenebot-robot scenebot-odometry scenebot-fusion scenebot-reference
                  scenebot-policy)
 foreach(case GeneratedSitKeepsTheFeetPlantedAndReachesTheSeat SuiteErrorsNameTheFileLineAndField SuccessRulesPerCategory
-        StandingPolicyStandsButDoesNotSit CommandsWriteTheTableAndTheVideo ViaDdsTheStandingPolicyStands)
+        StandingPolicyStandsButDoesNotSit CommandsWriteTheTableAndTheVideo ViaDdsTheStandingPolicyStands
+        TrainingClipsBuildTheirScenes)
   scenebot_next_domain(domain)
   add_test(NAME eval.${case} COMMAND eval_test --gtest_filter=Eval.${case})
   set_tests_properties(eval.${case} PROPERTIES ENVIRONMENT "SCENEBOT_TEST_DOMAIN=${domain}" LABELS "integration" TIMEOUT 600)

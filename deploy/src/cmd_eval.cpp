@@ -68,7 +68,7 @@ int run_eval(const EvalArgs& a) {
   const auto clips = rl::prepare_suite(suite, a.out, [](const std::string& line) { std::printf("  %s\n", line.c_str()); });
   for (const auto& c : clips) {
     std::printf("  %-8s %-28s %5.2f s  %s\n", rl::category_name(c.category), c.clip.name.c_str(),
-                c.clip.motion.duration_s(), c.origin.c_str());
+                c.clip.motion.duration_s(), c.clip.origin.c_str());
   }
   std::vector<rl::MethodResult> results;
   for (const Method& m : methods) {

@@ -20,6 +20,8 @@ struct TrainArgs {
   int max_iterations = 0;
   int workers = -1;
   int envs = 0;
+  std::string ablation;
+  std::string init_from;
   bool fresh = false;
 };
 
@@ -29,6 +31,8 @@ int run_train(const TrainArgs& a) {
   if (a.iterations > 0) c.iterations = a.iterations;
   if (a.workers >= 0) c.workers = a.workers;
   if (a.envs > 0) c.envs = a.envs;
+  if (!a.init_from.empty()) c.init_from = a.init_from;
+  if (!a.ablation.empty()) scenebot::rl::switch_on(c.env.ablation, a.ablation);
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   scenebot::rl::TrainOptions o;
@@ -57,6 +61,10 @@ void add_train_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--max-iterations", args->max_iterations, "stop after this many iterations in this run");
   cmd->add_option("--workers", args->workers, "0: roll out in-process; N: wait for N scenebot-worker processes");
   cmd->add_option("--envs", args->envs, "in-process environments (overrides the config's)");
+  cmd->add_option("--ablation", args->ablation, "train with a switch of the paper's ablations on (the config's env field)")
+      ->check(CLI::IsMember(scenebot::rl::kAblationNames));
+  cmd->add_option("--init-from", args->init_from, "start from another run's checkpoint.pt (overrides the config's init_from)")
+      ->check(CLI::ExistingFile);
   cmd->add_flag("--fresh", args->fresh, "ignore an existing checkpoint (it is overwritten at the first save)");
   cmd->callback([args, &exit_code] { exit_code = run_train(*args); });
 }

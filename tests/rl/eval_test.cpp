@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <mujoco/mujoco.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -241,5 +242,44 @@ TEST(Eval, ViaDdsTheStandingPolicyStands) {
   EXPECT_LT(std::stod(cells[8]), 0.10) << row;   // joint error (rad)
   EXPECT_NEAR(std::stod(cells[9]), std::stod(cells[10]), 0.05) << row;  // survived the whole clip
   EXPECT_EQ(cells[11], "clip end") << row;
+  fs::remove_all(dir);
+}
+
+// The four-category training config (trainer/configs/scenes.yaml) builds the scenes of its clips
+// the way the suite does: the climb gets terrain and contact labels, the carry an object with
+// hand labels, each generated sit a seat with the pelvis labelled; the walk stays on flat ground.
+TEST(Eval, TrainingClipsBuildTheirScenes) {
+  if (!scenebot::data::shared_data_dir()) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
+  rl::TrainConfig config = rl::load_train_config(std::string(SCENEBOT_SOURCE_DIR) + "/trainer/configs/scenes.yaml");
+  ASSERT_EQ(config.motions.size(), 5u);
+  const fs::path dir = temp_dir();
+  const std::vector<rl::Clip> clips = rl::load_clips(config, (dir / "scenes").string());
+  ASSERT_EQ(clips.size(), 5u);
+  // labels per clip: frames with any label, frames with a hand label, frames with the pelvis label
+  for (const rl::Clip& c : clips) {
+    int any = 0, hands = 0, pelvis = 0;
+    for (const auto& l : c.labels) {
+      any += std::any_of(l.begin(), l.end(), [](std::uint8_t v) { return v != 0; });
+      hands += l[0] || l[1] || l[2] || l[3];
+      pelvis += l[8] || l[9];
+    }
+    std::printf("%-15s %5d frames, labelled %4d, hands %4d, pelvis %4d, scene %s\n", c.name.c_str(), c.motion.num_frames(), any,
+                hands, pelvis, c.origin.c_str());
+    if (c.name == "walk1_subject1") {
+      EXPECT_EQ(any, 0);
+      EXPECT_NE(c.scene.find("g1_flat.xml"), std::string::npos);
+    } else {
+      EXPECT_TRUE(fs::exists(dir / "scenes" / c.name / "scene.xml")) << c.name;
+      EXPECT_EQ(c.scene, (dir / "scenes" / c.name / "scene.xml").string());
+      EXPECT_EQ(static_cast<int>(c.labels.size()), c.motion.num_frames()) << c.name;
+    }
+    if (c.name == "climb_seq_1") {
+      EXPECT_GT(any, c.motion.num_frames() / 2);
+    } else if (c.name == "largebox_003") {
+      EXPECT_GT(hands, 50);
+    } else if (c.name.rfind("sit_", 0) == 0) {
+      EXPECT_GT(pelvis, 50);  // 2 s seated
+    }
+  }
   fs::remove_all(dir);
 }

@@ -2,6 +2,7 @@
 // within 1e-5; GAE on a hand-checked case; an update moves the policy and stays finite.
 #include <gtest/gtest.h>
 
+#include <numeric>
 #include <random>
 
 #include "ppo.hpp"
@@ -104,4 +105,56 @@ TEST(Ppo, UpdateLearnsTheSyntheticPreferenceAndStaysFinite) {
   EXPECT_TRUE(std::isfinite(s.value_loss) && std::isfinite(s.surrogate) && std::isfinite(s.kl));
   const double after = mean_first(ppo.export_policy(obs_norm, sc::Ablation{}));
   EXPECT_GT(after, before + 0.05) << "joint 0's mean action should move toward the rewarded sign";
+}
+
+// A warm start copies the source's networks column by column: into the same layout the actor
+// and critic are the source's; into the Local layout (no root state) they are the source's on
+// inputs whose root state is zero, for actor and critic alike.
+TEST(Ppo, WarmStartMapsTheObservationColumnsBySegment) {
+  torch::set_num_threads(1);
+  const sc::Ablation full{}, local{.local = true};
+  const sc::Layout from(full), to(local);
+  const int obs = static_cast<int>(from.dim()), obs_local = static_cast<int>(to.dim()), priv = 54;
+  rl::PpoConfig config;
+  config.hidden = {64, 32};
+  rl::Ppo source(config, obs, priv, 29, 11);
+  const rl::Batch b = synthetic_batch(8, 6, obs, priv, 1);
+  sc::RunningNormalizer obs_norm(static_cast<std::size_t>(obs)), priv_norm(static_cast<std::size_t>(priv));
+  obs_norm.update(b.obs, b.samples());
+  priv_norm.update(b.priv, b.samples());
+  source.update(b, obs_norm, priv_norm);  // weights unlike any fresh network's
+
+  std::vector<std::int64_t> same(static_cast<std::size_t>(obs)), columns(static_cast<std::size_t>(obs_local), -1);
+  std::iota(same.begin(), same.end(), 0);
+  for (const auto& seg : sc::kSegments) {
+    if (!to.has(seg.segment)) continue;
+    for (std::size_t k = 0; k < seg.size; ++k) columns[to.offset(seg.segment) + k] = static_cast<std::int64_t>(from.offset(seg.segment) + k);
+  }
+  rl::Ppo copy(config, obs, priv, 29, 5), small(config, obs_local, priv, 29, 5);
+  copy.warm_start(source, same);
+  small.warm_start(source, columns);
+  EXPECT_THROW(small.warm_start(source, same), std::invalid_argument);
+
+  torch::NoGradGuard guard;
+  const torch::Tensor x = torch::randn({16, obs});
+  torch::Tensor x0 = x.clone();
+  x0.narrow(1, static_cast<std::int64_t>(from.offset(sc::Segment::kRootState)), 12).zero_();
+  std::vector<torch::Tensor> kept;
+  for (const auto& seg : sc::kSegments) {
+    if (to.has(seg.segment)) kept.push_back(x0.narrow(1, static_cast<std::int64_t>(from.offset(seg.segment)), static_cast<std::int64_t>(seg.size)));
+  }
+  const torch::Tensor xl = torch::cat(kept, 1);
+  const torch::Tensor p = torch::randn({16, priv});
+  const double same_actor = (copy.model()->actor->forward(x) - source.model()->actor->forward(x)).abs().max().item<double>();
+  const double local_actor = (small.model()->actor->forward(xl) - source.model()->actor->forward(x0)).abs().max().item<double>();
+  const double local_critic = (small.model()->critic->forward(torch::cat({xl, p}, 1)) -
+                               source.model()->critic->forward(torch::cat({x0, p}, 1))).abs().max().item<double>();
+  const double moved = (small.model()->actor->forward(xl) - source.model()->actor->forward(x)).abs().max().item<double>();
+  std::printf("largest action difference: same layout %.2e, local %.2e (critic %.2e); with the root state %.3f\n", same_actor,
+              local_actor, local_critic, moved);
+  EXPECT_LT(same_actor, 1e-6);
+  EXPECT_LT(local_actor, 1e-5);
+  EXPECT_LT(local_critic, 1e-5);
+  EXPECT_GT(moved, 1e-3);  // the root state mattered to the source: the comparison can fail
+  EXPECT_TRUE(torch::equal(copy.model()->log_std, source.model()->log_std));
 }

@@ -193,6 +193,39 @@ TEST(TrainCli, AKilledWorkerCostsThroughputOnly) {
   fs::remove_all(dir);
 }
 
+// `init_from` / --init-from: a run starts from another's networks, here into the Local layout
+// (no root state); a file that is not a checkpoint is named with the field.
+TEST(TrainCli, StartsFromAnotherRunsNetworks) {
+  const auto clip = walk_clip();
+  if (!clip) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
+  const fs::path dir = temp_dir();
+  const std::string cfg = write_config(dir, *clip);
+  Process source({scenebot_exe(), "train", cfg, "--iterations", "4"});
+  ASSERT_EQ(source.wait(300s), 0) << source.output();
+  const std::string from = (dir / "out" / "checkpoint.pt").string();
+  Process local({scenebot_exe(), "train", cfg, "--iterations", "4", "--ablation", "local", "--init-from", from, "-o",
+                 (dir / "local").string()});
+  ASSERT_EQ(local.wait(300s), 0) << local.output();
+  EXPECT_NE(local.output().find("starting from the networks of " + from), std::string::npos) << local.output();
+  const auto policy = scenebot::control::Policy::from_safetensors(
+      scenebot::control::SafeTensors::read((dir / "local" / "policy.safetensors").string()), "local");
+  EXPECT_TRUE(policy.ablation().local);
+  EXPECT_EQ(policy.obs_dim(), static_cast<int>(scenebot::control::Layout({.local = true}).dim()));
+  // resuming the local run takes its own checkpoint, not the source again
+  Process resumed({scenebot_exe(), "train", cfg, "--iterations", "8", "--ablation", "local", "--init-from", from, "-o",
+                   (dir / "local").string()});
+  ASSERT_EQ(resumed.wait(300s), 0) << resumed.output();
+  EXPECT_NE(resumed.output().find("at iteration 4"), std::string::npos) << resumed.output();
+  EXPECT_EQ(resumed.output().find("starting from the networks"), std::string::npos) << resumed.output();
+
+  { std::ofstream(dir / "junk.pt") << "not a checkpoint"; }
+  Process junk({scenebot_exe(), "train", cfg, "--init-from", (dir / "junk.pt").string(), "-o", (dir / "junk").string()});
+  EXPECT_NE(junk.wait(60s), 0);
+  EXPECT_NE(junk.output().find("field 'init_from': " + (dir / "junk.pt").string() + ": not a usable SceneBot checkpoint"),
+            std::string::npos) << junk.output();
+  fs::remove_all(dir);
+}
+
 TEST(TrainCli, BadConfigAndCheckpointAreNamed) {
   const auto clip = walk_clip();
   if (!clip) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
@@ -227,6 +260,14 @@ TEST(TrainCli, BadConfigAndCheckpointAreNamed) {
   EXPECT_EQ(assist.wait(60s), 2);
   EXPECT_NE(assist.output().find("assist.yaml:4: field 'env.root_assist.until_iteration': must exceed from_iteration"),
             std::string::npos) << assist.output();
+
+  {
+    std::ofstream out(dir / "init.yaml");
+    out << "seed: 1\ninit_from: nowhere/checkpoint.pt\nmotions:\n  - {motion: " << *clip << "}\n";
+  }
+  Process init({scenebot_exe(), "train", (dir / "init.yaml").string()});
+  EXPECT_EQ(init.wait(60s), 2);
+  EXPECT_NE(init.output().find("init.yaml:2: field 'init_from': no such file"), std::string::npos) << init.output();
 
   // a checkpoint that is not one: refused by name, and left as it was
   const std::string cfg = write_config(dir, *clip);

@@ -41,9 +41,21 @@ ClipConfig read_clip(Fields& f, const YAML::Node& node, const fs::path& base, co
       .get<double>("fps", clip.fps, non_negative, "must be >= 0")
       .get<double>("start_s", clip.start_s, non_negative, "must be >= 0")
       .get<double>("end_s", clip.end_s, non_negative, "must be >= 0")
-      .get<double>("weight", clip.weight, positive, "must be > 0");
+      .get<double>("weight", clip.weight, positive, "must be > 0")
+      .get<bool>("reconstruct", clip.reconstruct)
+      .get<std::string>("generate", clip.generate, [](const std::string& g) { return g == "sit"; }, "expected 'sit'")
+      .get<double>("seat_height_m", clip.seat_height_m, [](const double& h) { return h >= 0.3 && h <= 0.6; },
+                   "must be in 0.3..0.6 m");
   f.finish();
   const std::string where = f.where(node);
+  if (!clip.generate.empty()) {  // no motion file: load_clips generates it and builds its scene
+    if (!clip.motion.empty() || !dir.empty()) {
+      throw ConfigError(where + ": field '" + prefix + ".generate': a generated clip takes no motion or dir");
+    }
+    if (clip.name.empty()) clip.name = "generated_" + clip.generate;
+    clip.scene = "flat";
+    return clip;
+  }
   if (!dir.empty()) {  // a reconstruction folder: scene.xml, motion.csv, labels.csv
     const std::string d = resolve(dir, base, where, prefix + ".dir");
     if (clip.motion.empty()) clip.motion = (fs::path(d) / "motion.csv").string();
@@ -87,6 +99,13 @@ sim::EnvOptions EnvConfig::options() const {
   return o;
 }
 
+void switch_on(control::Ablation& ablation, const std::string& name) {
+  if (name == "local") ablation.local = true;
+  else if (name == "no-label") ablation.no_labels = true;
+  else if (name == "no-foot-label") ablation.no_foot_labels = true;
+  else throw std::invalid_argument("no ablation named '" + name + "' (local, no-label, no-foot-label)");
+}
+
 TrainConfig load_train_config(const std::string& path) {
   const YAML::Node root = config::load_yaml_file(path);
   TrainConfig c;
@@ -97,6 +116,7 @@ TrainConfig load_train_config(const std::string& path) {
   top.get<int>("seed", seed, [](const int& v) { return v >= 0; }, "must be >= 0")
       .get<int>("iterations", c.iterations, positive_int, "must be >= 1")
       .get<std::string>("output", c.output)
+      .get<std::string>("init_from", c.init_from)
       .get<int>("checkpoint_every", c.checkpoint_every, positive_int, "must be >= 1")
       .get<int>("eval_every", c.eval_every, [](const int& v) { return v >= 0; }, "must be >= 0 (0: never)")
       .get<int>("envs", c.envs, positive_int, "must be >= 1")
@@ -110,6 +130,10 @@ TrainConfig load_train_config(const std::string& path) {
                       std::to_string(c.checkpoint_every) + ")");
   }
   c.output = resolve(c.output, base, path, "output");
+  c.init_from = resolve(c.init_from, base, path, "init_from");
+  if (!c.init_from.empty() && !fs::is_regular_file(c.init_from)) {
+    throw ConfigError(top.where(root["init_from"]) + ": field 'init_from': no such file " + c.init_from);
+  }
   top.nested({"transport", "ppo", "env", "motions"});  // read below
   {
     Fields f(root["ppo"], path, "ppo");

@@ -24,18 +24,6 @@ std::string fixed(double v, int decimals) {
   return buf;
 }
 
-Eigen::Index joint_named(const std::string& name) {
-  for (std::size_t j = 0; j < g1::kNumJoints; ++j) {
-    if (g1::kJoints[j].name == name) return static_cast<Eigen::Index>(j);
-  }
-  throw std::logic_error("no G1 joint named " + name);
-}
-
-double smoothstep(double t) {
-  t = std::clamp(t, 0.0, 1.0);
-  return t * t * (3 - 2 * t);
-}
-
 }  // namespace
 
 const char* category_name(Category c) {
@@ -68,134 +56,28 @@ EvalSuite load_eval_suite(const std::string& path) {
     EvalSequence s;
     std::string category;
     f.get<std::string>("category", category, [](const std::string& c) {
-       return c == "free" || c == "terrain" || c == "object" || c == "sit";
-     }, "expected free, terrain, object or sit")
-        .get<bool>("reconstruct", s.reconstruct)
-        .get<std::string>("generate", s.generate, [](const std::string& g) { return g == "sit"; }, "expected 'sit'")
-        .get<double>("seat_height_m", s.seat_height_m, [](const double& h) { return h >= 0.3 && h <= 0.6; },
-                     "must be in 0.3..0.6 m");
+      return c == "free" || c == "terrain" || c == "object" || c == "sit";
+    }, "expected free, terrain, object or sit");
     if (category.empty()) throw ConfigError(f.where(seqs[i]) + ": field '" + prefix + ".category': missing");
     s.category = category == "free" ? Category::kFree : category == "terrain" ? Category::kTerrain
                : category == "object" ? Category::kObject : Category::kSit;
-    if (!s.generate.empty()) {
-      f.get<std::string>("name", s.clip.name);
-      f.finish();
-      if (s.clip.name.empty()) s.clip.name = "generated_" + s.generate;
-      s.clip.scene = "flat";
-    } else {
-      s.clip = read_clip(f, seqs[i], base, prefix);
-    }
+    s.clip = read_clip(f, seqs[i], base, prefix);
     suite.sequences.push_back(std::move(s));
   }
   return suite;
 }
 
-motion::RobotMotion generate_sit_motion(double seat_height_m) {
-  if (!(seat_height_m >= 0.3 && seat_height_m <= 0.6)) {
-    throw std::invalid_argument("generate_sit_motion: seat height " + std::to_string(seat_height_m) + " m is outside 0.3..0.6 m");
-  }
-  const auto model = sim::load_model(g1::asset_path("g1.xml"));
-  mjData* data = mj_makeData(model.get());
-  const int left = mj_name2id(model.get(), mjOBJ_SITE, "left_foot_site");
-  const int right = mj_name2id(model.get(), mjOBJ_SITE, "right_foot_site");
-  if (left < 0 || right < 0) throw std::runtime_error("generate_sit_motion: the G1 model has no foot sites");
-  motion::JointVector standing;
-  for (std::size_t j = 0; j < g1::kNumJoints; ++j) standing[static_cast<Eigen::Index>(j)] = g1::kJoints[j].default_rad;
-  auto pose = [&](double flexion) {  // hips flex, knees bend as much, the shins stay vertical
-    motion::JointVector q = standing;
-    for (const char* side : {"left", "right"}) {
-      const std::string s(side);
-      const Eigen::Index hip = joint_named(s + "_hip_pitch"), knee = joint_named(s + "_knee"),
-                         ankle = joint_named(s + "_ankle_pitch");
-      q[hip] = standing[hip] - flexion;
-      q[knee] = standing[knee] + flexion;
-      q[ankle] = -(q[hip] + q[knee]);
-    }
-    return q;
-  };
-  // the pelvis origin relative to the mean sole point, the root upright at the origin
-  auto root_over_feet = [&](const motion::JointVector& q) {
-    mju_zero(data->qpos, model->nq);
-    data->qpos[3] = 1;
-    for (std::size_t j = 0; j < g1::kNumJoints; ++j) data->qpos[model->jnt_qposadr[j + 1]] = q[static_cast<Eigen::Index>(j)];
-    mj_kinematics(model.get(), data);
-    const Eigen::Vector3d feet = 0.5 * (Eigen::Vector3d(data->site_xpos + 3 * left) + Eigen::Vector3d(data->site_xpos + 3 * right));
-    return Eigen::Vector3d(-feet);
-  };
-  // the flexion whose seat point (10 cm under the pelvis origin, the reconstruction's) is at the height
-  double lo = 0.2, hi = 1.7;
-  for (int k = 0; k < 50; ++k) {
-    const double mid = 0.5 * (lo + hi);
-    (root_over_feet(pose(mid)).z() - 0.10 > seat_height_m ? lo : hi) = mid;
-  }
-  const double seated = 0.5 * (lo + hi);
-  const double seat_z = root_over_feet(pose(seated)).z() - 0.10;
-  if (std::abs(seat_z - seat_height_m) > 0.01) {
-    mj_deleteData(data);
-    throw std::invalid_argument("generate_sit_motion: a " + fixed(seat_height_m, 2) + " m seat is out of the G1's reach (" +
-                                fixed(seat_z, 2) + " m at the deepest)");
-  }
-  const Eigen::Vector3d feet_w(0, 0, 0);  // soles at the origin, on the floor
-  motion::RobotMotion m;
-  m.fps = 50;
-  const double phases[] = {1.0, 1.5, 2.0, 1.5, 1.0};  // stand, down, seated, up, stand
-  const int frames = static_cast<int>(std::lround((phases[0] + phases[1] + phases[2] + phases[3] + phases[4]) * m.fps)) + 1;
-  for (int f = 0; f < frames; ++f) {
-    const double t = f / m.fps;
-    double s = 0;
-    if (t < phases[0]) s = 0;
-    else if (t < phases[0] + phases[1]) s = smoothstep((t - phases[0]) / phases[1]);
-    else if (t < phases[0] + phases[1] + phases[2]) s = 1;
-    else if (t < phases[0] + phases[1] + phases[2] + phases[3]) s = 1 - smoothstep((t - phases[0] - phases[1] - phases[2]) / phases[3]);
-    const motion::JointVector q = pose(s * seated);
-    m.joint_pos.push_back(q);
-    m.root_pos_w.push_back(feet_w + root_over_feet(q));
-    m.root_quat_w.push_back(Eigen::Quaterniond::Identity());
-  }
-  mj_deleteData(data);
-  m.validate("generated sit motion");
-  return m;
-}
-
 std::vector<EvalClip> prepare_suite(const EvalSuite& suite, const std::string& work_dir,
                                     const std::function<void(const std::string&)>& log) {
-  namespace fs = std::filesystem;
-  const auto model = sim::load_model(g1::asset_path("g1.xml"));
   TrainConfig loader;
   loader.source = suite.source;
-  std::vector<std::string> origins;
-  for (const EvalSequence& s : suite.sequences) {
-    ClipConfig clip = s.clip;
-    std::string origin = clip.motion;
-    if (!s.generate.empty() || s.reconstruct) {
-      motion::RobotMotion robot;
-      if (!s.generate.empty()) {
-        robot = generate_sit_motion(s.seat_height_m);
-        origin = "generated (sit, " + fixed(s.seat_height_m, 2) + " m seat)";
-      } else {
-        robot = retarget::to_robot_motion(retarget::load_motion(clip.motion, "", clip.fps), model.get(), control::kPolicyHz);
-        origin = "reconstructed from " + clip.motion;
-      }
-      const scene::SceneConfig sc{};
-      const scene::Reconstruction r = scene::reconstruct(model.get(), robot, sc);
-      const std::string dir = (fs::path(work_dir) / "scenes" / clip.name).string();
-      scene::export_scene(r, robot, dir, sc);
-      clip.motion = (fs::path(dir) / "motion.csv").string();
-      clip.scene = (fs::path(dir) / "scene.xml").string();
-      clip.labels = (fs::path(dir) / "labels.csv").string();
-      clip.fps = control::kPolicyHz;
-      if (log) {
-        log(clip.name + ": " + origin + " -> " + dir + " (" + std::to_string(r.terrain.size()) + " terrain box(es)" +
-            (r.object ? ", an object" : "") + ")");
-      }
-    }
-    loader.motions.push_back(clip);
-    origins.push_back(origin);
-  }
-  std::vector<Clip> clips = load_clips(loader);
+  for (const EvalSequence& s : suite.sequences) loader.motions.push_back(s.clip);
+  std::vector<Clip> clips = load_clips(loader, (std::filesystem::path(work_dir) / "scenes").string());
   std::vector<EvalClip> out;
   for (std::size_t i = 0; i < clips.size(); ++i) {
-    out.push_back({suite.sequences[i].category, std::move(clips[i]), origins[i]});
+    const ClipConfig& c = suite.sequences[i].clip;
+    if (log && (c.reconstruct || !c.generate.empty())) log(clips[i].name + ": " + clips[i].origin);
+    out.push_back({suite.sequences[i].category, std::move(clips[i])});
   }
   return out;
 }

@@ -54,6 +54,29 @@ Ppo::Ppo(const PpoConfig& config, int obs_dim, int priv_dim, int act_dim, std::u
   optimizer_ = std::make_unique<torch::optim::Adam>(model_->parameters(), torch::optim::AdamOptions(learning_rate_));
 }
 
+void Ppo::warm_start(const Ppo& source, const std::vector<std::int64_t>& obs_columns) {
+  if (static_cast<int>(obs_columns.size()) != obs_dim_ || source.priv_dim_ != priv_dim_ || source.act_dim_ != act_dim_ ||
+      source.config_.hidden != config_.hidden) {
+    throw std::invalid_argument("warm start: the source network's shape does not fit");
+  }
+  torch::NoGradGuard guard;
+  const auto from = source.model_->named_parameters();
+  for (auto& item : model_->named_parameters()) {
+    const std::string& name = item.key();
+    torch::Tensor& to = item.value();
+    const torch::Tensor& src = from[name];
+    if (name == "actor.0.weight" || name == "critic.0.weight") {  // [hidden, inputs]: map the observation columns
+      for (int j = 0; j < obs_dim_; ++j) {
+        if (obs_columns[static_cast<std::size_t>(j)] >= 0) to.select(1, j).copy_(src.select(1, obs_columns[static_cast<std::size_t>(j)]));
+      }
+      for (int k = 0; k < (name == "critic.0.weight" ? priv_dim_ : 0); ++k) to.select(1, obs_dim_ + k).copy_(src.select(1, source.obs_dim_ + k));
+    } else {
+      to.copy_(src);
+    }
+  }
+  optimizer_ = std::make_unique<torch::optim::Adam>(model_->parameters(), torch::optim::AdamOptions(learning_rate_));
+}
+
 torch::Tensor Ppo::critic_input(const torch::Tensor& obs_n, const torch::Tensor& priv_n) const {
   return torch::cat({obs_n, priv_n}, 1);
 }

@@ -38,6 +38,10 @@ class Ppo final {
   /// Network, optimizer, learning rate and minibatch generator into / from an archive.
   void save(torch::serialize::OutputArchive& archive) const;
   void load(torch::serialize::InputArchive& archive);
+  /// Takes `source`'s weights (a network of the same hidden layers): input column j of this
+  /// actor (and critic) takes source column `obs_columns[j]`, or keeps its initial weights where
+  /// that is -1; the privileged inputs map one to one. The optimizer starts afresh.
+  void warm_start(const Ppo& source, const std::vector<std::int64_t>& obs_columns);
   ActorCritic& model() { return model_; }
   double learning_rate() const { return learning_rate_; }
   /// False when any parameter is not finite (a diverged update: never checkpoint it).

@@ -33,79 +33,7 @@ std::string text_of(const T& rng) {
   return out.str();
 }
 
-motion::RobotMotion cut(const motion::RobotMotion& m, double start_s, double end_s, const std::string& name) {
-  const int n = m.num_frames();
-  const int first = std::clamp(static_cast<int>(std::lround(start_s * m.fps)), 0, n - 1);
-  const int last = end_s > 0 ? std::clamp(static_cast<int>(std::lround(end_s * m.fps)), first + 1, n) : n;
-  if (last - first < 2) throw std::invalid_argument(name + ": start_s/end_s leave fewer than 2 frames");
-  motion::RobotMotion out;
-  out.fps = m.fps;
-  out.root_pos_w.assign(m.root_pos_w.begin() + first, m.root_pos_w.begin() + last);
-  out.root_quat_w.assign(m.root_quat_w.begin() + first, m.root_quat_w.begin() + last);
-  out.joint_pos.assign(m.joint_pos.begin() + first, m.joint_pos.begin() + last);
-  return out;
-}
-
 }  // namespace
-
-LabelTrack read_labels_csv(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open the label track");
-  LabelTrack out;
-  std::string line;
-  for (int number = 1; std::getline(in, line); ++number) {
-    if (line.empty() || line[0] == '#') continue;
-    std::stringstream row(line);
-    std::vector<std::string> cells;
-    for (std::string cell; std::getline(row, cell, ',');) cells.push_back(cell);
-    if (cells.size() != 2 + control::kNumLabels) {
-      throw std::runtime_error(path + ":" + std::to_string(number) + ": " + std::to_string(cells.size()) +
-                               " columns, expected frame, time_s and 10 labels");
-    }
-    std::array<std::uint8_t, control::kNumLabels> labels{};
-    for (std::size_t i = 0; i < control::kNumLabels; ++i) {
-      const std::string& c = cells[2 + i];
-      if (c != "0" && c != "1") throw std::runtime_error(path + ":" + std::to_string(number) + ": label " + std::to_string(i) + " is '" + c + "', not 0 or 1");
-      labels[i] = c == "1";
-    }
-    out.push_back(labels);
-  }
-  if (out.empty()) throw std::runtime_error(path + ": no label rows");
-  return out;
-}
-
-std::vector<Clip> load_clips(const TrainConfig& config) {
-  const auto model = sim::load_model(robot::g1::asset_path("g1.xml"));
-  std::vector<Clip> clips;
-  for (const ClipConfig& c : config.motions) {
-    const std::string where = config.source + ": clip '" + c.name + "'";
-    const retarget::LoadedMotion loaded = retarget::load_motion(c.motion, "", c.fps);
-    const motion::RobotMotion full = retarget::to_robot_motion(loaded, model.get(), control::kPolicyHz);
-    Clip clip;
-    clip.name = c.name;
-    clip.scene = c.scene == "flat" ? robot::g1::asset_path("g1_flat.xml") : sim::SimRobot::resolve_scene(c.scene);
-    clip.weight = c.weight;
-    clip.motion = cut(full, c.start_s, c.end_s, where);
-    const int first = static_cast<int>(std::lround(c.start_s * control::kPolicyHz));
-    if (!c.labels.empty()) {
-      const LabelTrack raw = read_labels_csv(c.labels);
-      const double raw_fps = loaded.robot ? loaded.robot->fps : loaded.human ? loaded.human->fps : control::kPolicyHz;
-      const int raw_frames = loaded.robot ? loaded.robot->num_frames() : static_cast<int>(raw.size());
-      if (static_cast<int>(raw.size()) != raw_frames) {
-        throw std::runtime_error(c.labels + ": " + std::to_string(raw.size()) + " label rows for a motion of " +
-                                 std::to_string(raw_frames) + " frames (" + c.motion + ")");
-      }
-      for (int f = 0; f < clip.motion.num_frames(); ++f) {  // nearest source frame at 50 Hz
-        const double t = (first + f) / control::kPolicyHz;
-        const auto k = static_cast<std::size_t>(std::clamp(static_cast<int>(std::lround(t * raw_fps)), 0, raw_frames - 1));
-        clip.labels.push_back(raw[k]);
-      }
-    }
-    clips.push_back(std::move(clip));
-  }
-  if (clips.empty()) throw std::invalid_argument(config.source + ": field 'motions': no clips");
-  return clips;
-}
 
 // --- motion library ------------------------------------------------------------------------------
 
@@ -221,6 +149,12 @@ Batch RolloutEngine::collect(const control::Policy& policy, std::uint32_t policy
   const int n = num_envs(), od = obs_dim(), pd = priv_dim(), ad = static_cast<int>(robot::g1::kNumJoints);
   if (policy.obs_dim() != od || policy.act_dim() != ad) {
     throw std::invalid_argument("rollout: the policy takes " + std::to_string(policy.obs_dim()) + " inputs, the environments give " + std::to_string(od));
+  }
+  const control::Ablation& pa = policy.ablation();
+  const control::Ablation& ea = config_.env.ablation;
+  if (pa.local != ea.local || pa.no_labels != ea.no_labels || pa.no_foot_labels != ea.no_foot_labels) {
+    throw std::invalid_argument("rollout: the policy's ablation switches (local, no_labels, no_foot_labels) differ from the "
+                                "environments' (give the worker the learner's --ablation)");
   }
   Batch b;
   b.num_envs = n;

@@ -2,11 +2,12 @@
 
 #include <spdlog/spdlog.h>
 
-#include <chrono>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <numeric>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -161,7 +162,7 @@ struct Learner {
   std::unique_ptr<RolloutEngine> engine;
 
   explicit Learner(const TrainConfig& c)
-      : config(c), library(load_clips(c), c.seed), obs_dim(static_cast<int>(control::Layout(c.env.ablation).dim())),
+      : config(c), library(load_clips(c, (fs::path(c.output) / "scenes").string()), c.seed), obs_dim(static_cast<int>(control::Layout(c.env.ablation).dim())),
         priv_dim(RolloutEngine::priv_dim()), act_dim(static_cast<int>(robot::g1::kNumJoints)),
         ppo(c.ppo, obs_dim, priv_dim, act_dim, c.seed), obs_norm(static_cast<std::size_t>(obs_dim)),
         priv_norm(static_cast<std::size_t>(priv_dim)) {
@@ -193,6 +194,67 @@ struct Learner {
     const std::string tmp = path + ".tmp";
     a.save_to(tmp);
     fs::rename(tmp, path);  // atomic: a reader sees the old checkpoint or the new one
+  }
+
+  /// Starts from another run's checkpoint (`init_from`): its networks and normalizers, the
+  /// observation columns matched by segment (a Local run drops the root state; a segment the
+  /// source lacks keeps its initial weights). The normalizers keep their means and spreads but
+  /// count as one iteration's samples, so inputs the source never saw vary (contact labels on a
+  /// walking policy) are re-estimated within a few iterations. Optimizer and iteration start afresh.
+  void init_from(const std::string& path) {
+    torch::serialize::InputArchive a;
+    try {
+      a.load_from(path);
+      c10::IValue format, dim, hidden;
+      a.read("format", format);
+      if (format.toInt() != kCheckpointFormat) throw std::runtime_error("checkpoint format " + std::to_string(format.toInt()));
+      a.read("obs_dim", dim);
+      a.read("hidden", hidden);
+      control::Ablation from_ablation;
+      from_ablation.local = dim.toInt() == static_cast<std::int64_t>(control::Layout({.local = true}).dim());
+      if (!from_ablation.local && dim.toInt() != static_cast<std::int64_t>(control::Layout({}).dim())) {
+        throw std::runtime_error("its network takes " + std::to_string(dim.toInt()) + " inputs, which is no observation layout");
+      }
+      if (hidden.toStringRef() != hidden_text(config.ppo.hidden)) {
+        throw std::runtime_error("its hidden layers are [" + hidden.toStringRef() + "], the config asks for [" +
+                                 hidden_text(config.ppo.hidden) + "]");
+      }
+      const control::Layout from(from_ablation), to(config.env.ablation);
+      Ppo source(config.ppo, static_cast<int>(from.dim()), priv_dim, act_dim, config.seed);
+      source.load(a);
+      std::vector<std::int64_t> columns(to.dim(), -1);
+      for (const control::SegmentSpec& seg : control::kSegments) {
+        if (!from.has(seg.segment) || !to.has(seg.segment)) continue;
+        for (std::size_t k = 0; k < seg.size; ++k) columns[to.offset(seg.segment) + k] = static_cast<std::int64_t>(from.offset(seg.segment) + k);
+      }
+      ppo.warm_start(source, columns);
+      torch::Tensor on, pn;
+      a.read("obs_norm", on);
+      a.read("priv_norm", pn);
+      const double count = static_cast<double>(config.envs) * config.steps_per_env;
+      const auto rescaled = [count](const std::vector<double>& state, const std::vector<std::int64_t>& map) {
+        const std::size_t n = map.size(), m = (state.size() - 1) / 2;
+        std::vector<double> out(1 + 2 * n);
+        out[0] = count;
+        for (std::size_t j = 0; j < n; ++j) {
+          const bool known = map[j] >= 0 && state[0] >= 2;
+          const auto i = static_cast<std::size_t>(std::max<std::int64_t>(map[j], 0));
+          out[1 + j] = known ? state[1 + i] : 0.0;
+          out[1 + n + j] = known ? state[1 + m + i] / state[0] * count : count;  // the same variance, or 1
+        }
+        return out;
+      };
+      std::vector<std::int64_t> priv_map(static_cast<std::size_t>(priv_dim));
+      std::iota(priv_map.begin(), priv_map.end(), 0);
+      obs_norm.set_state(rescaled(doubles(on), columns));
+      priv_norm.set_state(rescaled(doubles(pn), priv_map));
+    } catch (const c10::Error& e) {
+      throw std::runtime_error(config.source + ": field 'init_from': " + path + ": not a usable SceneBot checkpoint (" +
+                               std::string(e.what_without_backtrace()) + ")");
+    } catch (const std::exception& e) {
+      throw std::runtime_error(config.source + ": field 'init_from': " + path + ": not a usable SceneBot checkpoint (" +
+                               std::string(e.what()) + ")");
+    }
   }
 
   int load(const std::string& path) {
@@ -366,6 +428,9 @@ TrainSummary train(const TrainConfig& c, const TrainOptions& options) {
   if (options.resume && fs::exists(checkpoint)) {
     iteration = learner.load(checkpoint);
     spdlog::info("resumed from {} at iteration {}", checkpoint, iteration);
+  } else if (!c.init_from.empty()) {
+    learner.init_from(c.init_from);
+    spdlog::info("starting from the networks of {}", c.init_from);
   }
   std::vector<std::string> rows = iteration > 0 ? metrics_rows(metrics_path, iteration) : std::vector<std::string>{};
   std::unique_ptr<RemoteRollouts> remote;

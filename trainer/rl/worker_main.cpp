@@ -10,6 +10,7 @@
 #include <atomic>
 #include <chrono>
 #include <csignal>
+#include <filesystem>
 #include <functional>
 #include <optional>
 #include <thread>
@@ -28,7 +29,7 @@ std::atomic<bool> g_stop{false};
 extern "C" void on_stop(int) { g_stop.store(true); }
 
 struct Options {
-  std::string config, name, dds;
+  std::string config, name, dds, ablation;
   int domain = -1, envs = 0, threads = 1;
   long long seed = -1;
 };
@@ -37,9 +38,10 @@ int run(const Options& o) {
   scenebot::rl::TrainConfig c = scenebot::rl::load_train_config(o.config);
   if (!o.dds.empty()) c.transport.vendor = st::parse_vendor(o.dds);
   if (o.domain >= 0) c.transport.domain_id = o.domain;
+  if (!o.ablation.empty()) scenebot::rl::switch_on(c.env.ablation, o.ablation);
   const std::string name = o.name.empty() ? "worker-" + std::to_string(::getpid()) : o.name;
   const std::uint64_t seed = o.seed >= 0 ? static_cast<std::uint64_t>(o.seed) : std::hash<std::string>{}(name);
-  scenebot::rl::MotionLibrary library(scenebot::rl::load_clips(c), seed);
+  scenebot::rl::MotionLibrary library(scenebot::rl::load_clips(c, (std::filesystem::temp_directory_path() / name).string()), seed);
   scenebot::rl::RolloutEngine engine(c, library, o.envs > 0 ? o.envs : c.envs, o.threads, seed);
 
   auto participant = st::Participant::create(c.transport);
@@ -104,6 +106,8 @@ int main(int argc, char** argv) {
   app.add_option("--threads", o.threads, "threads stepping them")->check(CLI::Range(1, 256));
   app.add_option("--name", o.name, "worker name in batches and logs (default worker-PID)");
   app.add_option("--seed", o.seed, "random seed (default: from the name)");
+  app.add_option("--ablation", o.ablation, "the learner's --ablation (the policy's inputs must match)")
+      ->check(CLI::IsMember(scenebot::rl::kAblationNames));
   app.add_option("--dds", o.dds, "DDS vendor (env SCENEBOT_DDS)")->check(CLI::IsMember({"fastdds", "cyclonedds"}));
   app.add_option("--domain", o.domain, "DDS domain id (env SCENEBOT_DOMAIN)");
   CLI11_PARSE(app, argc, argv);

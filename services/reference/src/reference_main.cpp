@@ -49,7 +49,14 @@ int run(const Options& o) {
   // the clip, at 50 Hz, as the training environment builds its reference
   scenebot::rl::TrainConfig c;
   c.source = o.motion;
-  c.motions.push_back({std::filesystem::path(o.motion).stem().string(), o.motion, "flat", o.labels, o.fps, o.start_s, o.end_s, 1});
+  scenebot::rl::ClipConfig clip_config;
+  clip_config.name = std::filesystem::path(o.motion).stem().string();
+  clip_config.motion = o.motion;
+  clip_config.labels = o.labels;
+  clip_config.fps = o.fps;
+  clip_config.start_s = o.start_s;
+  clip_config.end_s = o.end_s;
+  c.motions.push_back(clip_config);
   const scenebot::rl::Clip clip = scenebot::rl::load_clips(c).front();
   const auto model = scenebot::sim::load_model(scenebot::robot::g1::asset_path("g1.xml"));
   std::vector<msg::ReferenceFrame> frames =

@@ -7,6 +7,7 @@
 //   iterations: 1000
 //   output: runs/walk            # checkpoint.pt, policy.safetensors, metrics.csv, curves.png
 //   checkpoint_every: 25         # iterations; every env restarts at these boundaries
+//   init_from: ../policies/walk/checkpoint.pt   # optional: start from another run's networks
 //   envs: 32                     # in-process environments (also each worker's count)
 //   threads: 2                   # rollout threads in the learner's process
 //   steps_per_env: 24
@@ -22,6 +23,8 @@
 //     - {motion: data:g1_lafan1_csv/walk1_subject1.csv, fps: 30, start_s: 0, end_s: 12,
 //        scene: flat, labels: "", weight: 1}
 //     - {dir: scenes/climb}      # a `scenebot reconstruct` folder: scene.xml, motion.csv, labels.csv
+//     - {motion: data:holosoma/..., reconstruct: true}   # its scene rebuilt into OUTPUT/scenes/NAME
+//     - {name: sit_0.40, generate: sit, seat_height_m: 0.40}   # a generated sitting clip and seat
 
 #include <cstdint>
 #include <string>
@@ -73,12 +76,15 @@ struct EnvConfig {
 struct ClipConfig {
   std::string name;     ///< for logs and the policy's metadata
   std::string motion;   ///< a robot motion file (G1 CSV, npz) or a human one (retargeted at load)
-  std::string scene;    ///< a scene.xml; "flat" = our G1 on a plane
+  std::string scene;    ///< a scene.xml; "flat" or empty = our G1 on a plane
   std::string labels;   ///< a labels.csv (scenebot reconstruct's); empty = free space (all zeros)
   double fps = 0;       ///< for CSV motions (0: the format's default)
   double start_s = 0;
   double end_s = 0;     ///< 0: to the end
   double weight = 1;
+  bool reconstruct = false;   ///< build scene and labels from the motion first (hindsight reconstruction)
+  std::string generate;       ///< "sit": a generated sitting clip (no motion file), its seat reconstructed
+  double seat_height_m = 0.45;
 };
 
 struct TrainConfig {
@@ -91,6 +97,10 @@ struct TrainConfig {
   /// clip deterministically from its first frame (rl::play); the best so far is kept as
   /// OUTPUT/policy_best.safetensors (most of the clips survived, then the lowest root error).
   int eval_every = 0;
+  /// A checkpoint.pt of another run to start from (its networks and normalizers, not its
+  /// iteration or optimizer) when OUTPUT has no checkpoint yet: fine-tuning, and ablations that
+  /// share a starting point. Empty: random initial weights.
+  std::string init_from;
   int envs = 16;
   int threads = 2;
   int steps_per_env = 24;
@@ -104,5 +114,11 @@ struct TrainConfig {
 
 /// Throws config::ConfigError naming the file, line and field.
 TrainConfig load_train_config(const std::string& path);
+
+/// The command-line names of the paper's ablations, as `scenebot train --ablation` and
+/// `scenebot-worker --ablation` take them: "local", "no-label", "no-foot-label".
+inline const std::vector<std::string> kAblationNames{"local", "no-label", "no-foot-label"};
+/// Turns on the switch `name` names (one of kAblationNames; throws std::invalid_argument otherwise).
+void switch_on(control::Ablation& ablation, const std::string& name);
 
 }  // namespace scenebot::rl

@@ -42,10 +42,7 @@ const char* category_name(Category c);
 
 struct EvalSequence {
   Category category = Category::kFree;
-  ClipConfig clip;            ///< after preparation: a motion with its scene and labels
-  bool reconstruct = false;   ///< build the scene from the motion first
-  std::string generate;       ///< "sit": a generated clip (clip.motion unused)
-  double seat_height_m = 0.45;
+  ClipConfig clip;
 };
 
 struct EvalSuite {
@@ -57,16 +54,10 @@ struct EvalSuite {
 /// Throws config::ConfigError naming the file, line and field.
 EvalSuite load_eval_suite(const std::string& path);
 
-/// A G1 sitting clip at 50 Hz: 1 s standing, 1.5 s down, 2 s seated, 1.5 s up, 1 s standing; the
-/// thighs end level at `seat_height_m` (pelvis over a seat behind the feet), feet planted (the
-/// root follows from forward kinematics). Throws std::invalid_argument for a seat out of
-/// 0.3..0.6 m.
-motion::RobotMotion generate_sit_motion(double seat_height_m);
 
 struct EvalClip {
   Category category = Category::kFree;
   Clip clip;
-  std::string origin;  ///< where it came from (file, "reconstructed from ...", "generated")
 };
 
 /// Runs the reconstructions and generations of the suite into `work_dir` (scenes/<name>/) and

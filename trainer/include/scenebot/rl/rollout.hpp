@@ -29,11 +29,19 @@ struct Clip {
   motion::RobotMotion motion;  ///< at 50 Hz
   LabelTrack labels;         ///< one row per frame (all zeros for free-space clips)
   double weight = 1;
+  std::string origin;        ///< where it came from (the motion file, "reconstructed from ...", "generated ...")
 };
 
 /// Loads every clip of the config (retargeting human motions, resampling to 50 Hz, cutting
-/// [start_s, end_s)); throws naming the file and field.
-std::vector<Clip> load_clips(const TrainConfig& config);
+/// [start_s, end_s)); throws naming the file and field. Clips with `reconstruct` or `generate`
+/// get their scene built first, into `scene_dir`/NAME/ (scenebot reconstruct's folder).
+std::vector<Clip> load_clips(const TrainConfig& config, const std::string& scene_dir = "");
+
+/// A G1 sitting clip at 50 Hz: 1 s standing, 1.5 s down, 2 s seated, 1.5 s up, 1 s standing; the
+/// thighs end level at `seat_height_m` (pelvis over a seat behind the feet), feet planted (the
+/// root follows from forward kinematics). Throws std::invalid_argument for a seat out of
+/// 0.3..0.6 m.
+motion::RobotMotion generate_sit_motion(double seat_height_m);
 
 /// Reads scenebot reconstruct's labels.csv; throws naming the file and line.
 LabelTrack read_labels_csv(const std::string& path);
