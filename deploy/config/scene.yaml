@@ -29,3 +29,5 @@ scene:
   friction: 0.8                  # friction cone for the force-closure check
   object_mass_kg: 2.0
   object_depth_m: 0.35           # the object's extent the hands cannot see
+  object_min_aspect: 1.0         # its height >= this x its width (the hands' separation): how far it
+                                 # extends above the hands is not seen (0: grasped at mid-height)

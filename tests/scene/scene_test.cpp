@@ -12,8 +12,8 @@
 #include "scenebot/retarget/retargeter.hpp"
 #include "scenebot/robot/g1.hpp"
 #include "scenebot/scene/scene.hpp"
-#include "scenebot/sim/motion_kinematics.hpp"
 #include "scenebot/sim/mujoco.hpp"
+#include "scenebot/sim/motion_kinematics.hpp"
 #include "scenebot/sim/object_assist.hpp"
 #include "scenebot/sim/sim_robot.hpp"
 #include "scenebot/sim/tracking_env.hpp"
@@ -389,9 +389,12 @@ TEST_F(Scene, OmomoBoxCentreFollowsTheTrueObject) {
               r.object->grasp_begin / r.fps, r.object->grasp_end / r.fps, 1000 * xy / n, 1000 * full / n);
   EXPECT_GT(n, 150);                 // the carry lasts most of the 6.5 s clip
   EXPECT_LT(xy / n, 0.05);
-  // Not met: the hands hold this box near its bottom, 15 cm below its centre; the hands alone
-  // do not tell how far the box extends above them (see the issue note).
-  EXPECT_LT(full / n, 0.20);
+  // The hands hold this box low on its sides (9 cm up a 37 cm box at the pick-up): how far it
+  // extends above them is not seen. Rested on the floor and no shorter than wide, its centre is
+  // 12 cm above the hands (error 150 mm 3D when taken as grasped at mid-height, 55 mm now). The
+  // issue's 5 cm is not met: the true centre is also 4 cm ahead of the hands in the box's frame.
+  EXPECT_LT(full / n, 0.06);
+  EXPECT_NEAR(r.object->size_m.z(), 2 * truth.pos_w[0].z(), 0.06);  // it rests on the floor at first: height 2 x 0.184 m
 }
 
 TEST(SceneConfig, ShippedFileHoldsTheDefaultsAndBadKeysNameFileAndLine) {
@@ -401,6 +404,7 @@ TEST(SceneConfig, ShippedFileHoldsTheDefaultsAndBadKeysNameFileAndLine) {
   EXPECT_EQ(c.contact_speed_m_s, d.contact_speed_m_s);
   EXPECT_EQ(c.merge_gap_m, d.merge_gap_m);
   EXPECT_EQ(c.object_depth_m, d.object_depth_m);
+  EXPECT_EQ(c.object_min_aspect, d.object_min_aspect);
   char tmpl[] = "/tmp/scenebot_scene_cfg_XXXXXX";
   const int fd = mkstemp(tmpl);
   close(fd);

@@ -198,11 +198,6 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
   }
   if (grasp) {
     const auto [gb, ge] = *grasp;
-    // Force closure: the hands closed in on the object along the line between them, so their
-    // contact normals oppose within the friction cone. The retarget does not track hand
-    // orientation, so the normal is read from the approach: how the left hand moved relative to
-    // the right one over the 0.3 s before the grasp. Hands that came down on it from above
-    // (a vertical approach) press nothing together and cannot lift it.
     // Force closure: the hands closed in on the object along the line between them (by at least
     // 2 cm over the 0.8 s before the grasp), so their contact normals oppose within the friction
     // cone. The retarget does not track hand orientation, so the normal is read from that
@@ -236,10 +231,15 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
       std::vector<double> seps(separation.begin() + gb, separation.begin() + ge);
       std::nth_element(seps.begin(), seps.begin() + static_cast<long>(seps.size() / 2), seps.end());
       const double width = seps[seps.size() / 2];
-      // grasped at mid height from where it rested: twice the grasp height above the support
+      // How far it extends above the hands is not seen. It rested on the support of the feet
+      // when the grasp began (its bottom there), held no higher than its middle, and no shorter
+      // than object_min_aspect x its width (a carton held low on its sides is taller than twice
+      // the grasp height). Its centre stays that far above the hands' midpoint all along, and
+      // never below it (a grasp too high for its support: the box came from no support we see).
       const Vector3d start_mid = 0.5 * (p[kLeftWrist][static_cast<std::size_t>(gb)] + p[kRightWrist][static_cast<std::size_t>(gb)]);
       const double support_z = std::max(0.0, sole_z[static_cast<std::size_t>(gb)]);
-      const double height = std::clamp(2.0 * (start_mid.z() - support_z), 0.1, 1.0);
+      const double height = std::clamp(std::max(2.0 * (start_mid.z() - support_z), c.object_min_aspect * width), 0.1, 1.0);
+      const double above_hands = std::max(0.0, support_z + 0.5 * height - start_mid.z());
       obj.size_m = Vector3d(c.object_depth_m, width, height);
       obj.pos_w.resize(nn);
       obj.quat_w.resize(nn);
@@ -253,7 +253,7 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
         rot.col(0) = y.cross(z);
         rot.col(1) = y;
         rot.col(2) = z;
-        obj.pos_w[f] = 0.5 * (a + b);
+        obj.pos_w[f] = 0.5 * (a + b) + above_hands * z;
         obj.quat_w[f] = Eigen::Quaterniond(rot).normalized();
       }
       obj.plate_normal_obj = {Vector3d(0, -1, 0), Vector3d(0, 1, 0)};  // plates on the +y and -y faces

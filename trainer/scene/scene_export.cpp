@@ -275,7 +275,8 @@ SceneConfig load_scene_config(const std::string& path) {
       {"grasp_separation_max_m", &c.grasp_separation_max_m},
       {"grasp_separation_tolerance_m", &c.grasp_separation_tolerance_m}, {"grasp_min_travel_m", &c.grasp_min_travel_m},
       {"friction", &c.friction}, {"seat_min_pelvis_behind_feet_m", &c.seat_min_pelvis_behind_feet_m},
-      {"object_mass_kg", &c.object_mass_kg}, {"object_depth_m", &c.object_depth_m}};
+      {"object_mass_kg", &c.object_mass_kg}, {"object_depth_m", &c.object_depth_m},
+      {"object_min_aspect", &c.object_min_aspect}};
   for (const auto& kv : node) {
     const std::string key = config::yaml_key(kv.first, path, "scene");
     const std::string where = path + ":" + std::to_string(kv.first.Mark().line + 1);

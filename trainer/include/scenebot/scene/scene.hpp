@@ -61,6 +61,7 @@ struct SceneConfig {
   double friction = 0.8;                ///< for the force-closure check
   double object_mass_kg = 2.0;
   double object_depth_m = 0.35;         ///< the extent the hands cannot see
+  double object_min_aspect = 1.0;       ///< height >= this x width (hand separation); 0: grasped at mid-height
 };
 
 /// Reads the `scene:` mapping of a YAML file; unknown keys and bad values name file, line, field.
