@@ -124,8 +124,9 @@ TEST_F(Scene, CarriedBoxIsRebuiltBetweenTheHands) {
   const RobotMotion motion = carry();
   const sc::Reconstruction r = sc::reconstruct(model_.get(), motion);
   ASSERT_TRUE(r.object.has_value());
-  // the hands' own separation and midpoint are the truth for size and trajectory
-  const double separation = (r.link_points[100][sc::kLeftWrist] - r.link_points[100][sc::kRightWrist]).norm();
+  // the palms' separation (the hand points less the hands' 35 mm radius each side) and the
+  // hands' midpoint are the truth for size and trajectory
+  const double separation = (r.link_points[100][sc::kLeftWrist] - r.link_points[100][sc::kRightWrist]).norm() - 0.07;
   EXPECT_NEAR(r.object->size_m.y(), separation, 0.02);
   double worst = 0;
   for (int f = r.object->grasp_begin; f < r.object->grasp_end; ++f) {
@@ -379,6 +380,38 @@ TEST_F(Scene, OmomoBoxCentreFollowsTheTrueObject) {
   ASSERT_TRUE(r.object.has_value());
   double xy = 0, full = 0;
   int n = 0;
+  // Held clear of the body: in the exported scene, at every 4th frame, the box may touch the
+  // hands and wrists (they hold it) but no other link by more than 1 cm, on 90 % of the frames
+  // (80 of 82 here; the elbows dip 11 mm into it on two).
+  int clear = 0, checked = 0;
+  double deepest = 0;
+  {
+    char tmpl[] = "/tmp/scenebot_omomo_XXXXXX";
+    const std::string dir = mkdtemp(tmpl);
+    sc::export_scene(r, motion, dir, {});
+    scenebot::sim::SimRobot sim(dir);
+    const int object = mj_name2id(sim.model(), mjOBJ_BODY, "object");
+    for (int f = 0; f < motion.num_frames(); f += 4, ++checked) {
+      scenebot::sim::set_qpos(sim.model(), sim.mutable_data(), motion, f);
+      place_object(sim, *r.object, f);
+      sim.refresh();
+      const mjData* d = sim.data();
+      double worst = 0;
+      for (int c = 0; c < d->ncon; ++c) {
+        const int b1 = sim.model()->geom_bodyid[d->contact[c].geom1], b2 = sim.model()->geom_bodyid[d->contact[c].geom2];
+        if (b1 != object && b2 != object) continue;
+        const char* other = mj_id2name(sim.model(), mjOBJ_BODY, b1 == object ? b2 : b1);
+        const std::string name = other ? other : "";
+        if (name == "world" || name.find("wrist") != std::string::npos || name.find("hand") != std::string::npos) continue;
+        worst = std::min(worst, d->contact[c].dist);
+      }
+      clear += worst > -0.01;
+      deepest = std::min(deepest, worst);
+    }
+    std::filesystem::remove_all(dir);
+  }
+  std::printf("OMOMO sub3: the box clear of the body (1 cm) on %d of %d frames, deepest %.1f mm\n", clear, checked, -1000 * deepest);
+  EXPECT_GE(clear, checked * 9 / 10);
   for (int f = r.object->grasp_begin; f < r.object->grasp_end; ++f) {
     const auto ff = static_cast<std::size_t>(f);
     xy += (r.object->pos_w[ff] - truth.pos_w[ff]).head<2>().norm();
@@ -389,12 +422,14 @@ TEST_F(Scene, OmomoBoxCentreFollowsTheTrueObject) {
               r.object->grasp_begin / r.fps, r.object->grasp_end / r.fps, 1000 * xy / n, 1000 * full / n);
   EXPECT_GT(n, 150);                 // the carry lasts most of the 6.5 s clip
   EXPECT_LT(xy / n, 0.05);
-  // The hands hold this box low on its sides (9 cm up a 37 cm box at the pick-up): how far it
-  // extends above them is not seen. Rested on the floor and no shorter than wide, its centre is
-  // 12 cm above the hands (error 150 mm 3D when taken as grasped at mid-height, 55 mm now). The
-  // issue's 5 cm is not met: the true centre is also 4 cm ahead of the hands in the box's frame.
-  EXPECT_LT(full / n, 0.06);
-  EXPECT_NEAR(r.object->size_m.z(), 2 * truth.pos_w[0].z(), 0.06);  // it rests on the floor at first: height 2 x 0.184 m
+  // Not met: the 5 cm in 3D. The hands hold this box low on its sides (9 cm up a 37 cm
+  // box at the pick-up): how far it extends above them is not seen. Rested on the floor and no
+  // shorter than wide, it is 35 cm tall and its centre 8 cm above the hands (150 mm 3D error when
+  // taken as grasped at mid-height). The true box rides 10 cm above the hands at the pick-up and
+  // 16 cm during the carry (the hands slide down it in holosoma's retarget, which also puts it
+  // 7 cm inside our G1's torso); ours is rigid with the hands and clear of the body.
+  EXPECT_LT(full / n, 0.09);
+  EXPECT_NEAR(r.object->size_m.z(), 2 * truth.pos_w[0].z(), 0.03);  // it rests on the floor at first: 2 x 0.184 m tall
 }
 
 TEST(SceneConfig, ShippedFileHoldsTheDefaultsAndBadKeysNameFileAndLine) {

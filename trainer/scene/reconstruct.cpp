@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numeric>
 #include <stdexcept>
+#include <string_view>
 
 #include "scenebot/scene/scene.hpp"
 #include "scenebot/sim/motion_kinematics.hpp"
@@ -29,6 +30,28 @@ struct Tracks {
   std::vector<std::array<Vector3d, kNumExtra>> extra;                 // knees, elbows
   std::vector<std::array<std::array<Vector3d, 4>, 2>> sole_corners;   // per foot
 };
+
+// The robot's body as spheres (world frame) at frame `f`: its capsule and sphere collision geoms
+// but the hands, wrists and feet (which touch things by design), each capsule as 5 spheres.
+std::vector<std::pair<Vector3d, double>> body_spheres(const mjModel* m, mjData* d, const motion::RobotMotion& motion, int f) {
+  sim::set_qpos(m, d, motion, f);
+  mj_kinematics(m, d);
+  std::vector<std::pair<Vector3d, double>> out;
+  for (int g = 0; g < m->ngeom; ++g) {
+    const char* name = mj_id2name(m, mjOBJ_GEOM, g);
+    const std::string_view n = name ? name : "";
+    if (!n.ends_with("_collision") || n.find("wrist") != n.npos || n.find("hand") != n.npos || n.find("foot") != n.npos) continue;
+    const Vector3d c(d->geom_xpos + 3 * g);
+    const double r = m->geom_size[3 * g];
+    if (m->geom_type[g] == mjGEOM_SPHERE) {
+      out.emplace_back(c, r);
+    } else if (m->geom_type[g] == mjGEOM_CAPSULE) {
+      const Vector3d axis(d->geom_xmat[9 * g + 2], d->geom_xmat[9 * g + 5], d->geom_xmat[9 * g + 8]);  // local z
+      for (int k = -2; k <= 2; ++k) out.emplace_back(c + (0.5 * k) * m->geom_size[3 * g + 1] * axis, r);
+    }
+  }
+  return out;
+}
 
 Tracks track(const mjModel* m, const motion::RobotMotion& motion) {
   const int site[kNumLinks - 1] = {sim::require_id(m, mjOBJ_SITE, "left_hand_site"),
@@ -230,7 +253,9 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
       obj.mass_kg = c.object_mass_kg;
       std::vector<double> seps(separation.begin() + gb, separation.begin() + ge);
       std::nth_element(seps.begin(), seps.begin() + static_cast<long>(seps.size() / 2), seps.end());
-      const double width = seps[seps.size() / 2];
+      // its side faces at the palms: the hand points are on the hands' capsule axes
+      const double palm = m->geom_size[3 * sim::require_id(m, mjOBJ_GEOM, "left_hand_collision")];
+      const double width = std::max(0.05, seps[seps.size() / 2] - 2 * palm);
       // How far it extends above the hands is not seen. It rested on the support of the feet
       // when the grasp began (its bottom there), held no higher than its middle, and no shorter
       // than object_min_aspect x its width (a carton held low on its sides is taller than twice
@@ -255,6 +280,29 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
         rot.col(2) = z;
         obj.pos_w[f] = 0.5 * (a + b) + above_hands * z;
         obj.quat_w[f] = Eigen::Quaterniond(rot).normalized();
+      }
+      // Held against the body: a box carried in both hands rests on the forearms and chest, its
+      // rear face where the body is (the median over the grasp: leaning in to lift it brings the
+      // chest closer for a moment). The hands stay on its side faces, 3 cm from the front edge.
+      {
+        const Vector3d half = 0.5 * obj.size_m;
+        sim::DataPtr d = sim::make_data(m);
+        std::vector<double> needs;
+        for (int f = gb; f < ge; ++f) {
+          const auto ff = static_cast<std::size_t>(f);
+          const Eigen::Matrix3d rt = obj.quat_w[ff].toRotationMatrix().transpose();
+          double need = 0;
+          for (const auto& [centre, radius] : body_spheres(m, d.get(), motion, f)) {
+            const Vector3d q = rt * (centre - obj.pos_w[ff]);
+            if (q.x() < 0 && std::abs(q.y()) < half.y() + radius && std::abs(q.z()) < half.z() + radius) {
+              need = std::max(need, q.x() + radius + half.x());
+            }
+          }
+          needs.push_back(need);
+        }
+        std::nth_element(needs.begin(), needs.begin() + static_cast<long>(needs.size() / 2), needs.end());
+        const double forward = std::clamp(needs[needs.size() / 2], 0.0, std::max(0.0, half.x() - 0.03));
+        for (std::size_t f = 0; f < nn; ++f) obj.pos_w[f] += forward * (obj.quat_w[f] * Vector3d::UnitX());
       }
       obj.plate_normal_obj = {Vector3d(0, -1, 0), Vector3d(0, 1, 0)};  // plates on the +y and -y faces
       r.object = obj;
