@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -57,11 +58,15 @@ struct Running {
 };
 
 pid_t spawn(const ServiceSpec& s, const fs::path& self_dir, const fs::path& log, const st::TransportConfig& t) {
+  const pid_t launcher = ::getpid();
   const pid_t pid = ::fork();
   if (pid < 0) throw std::runtime_error(s.name + ": fork failed: " + std::strerror(errno));
   if (pid > 0) return pid;
-  // child: own process group (a stop signal reaches its children too), output to the log
+  // child: own process group (a stop signal reaches its children too), output to the log; a
+  // launcher that dies without stopping it (SIGKILL, a crash) stops it too: no unsupervised service
   ::setpgid(0, 0);
+  ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+  if (::getppid() != launcher) ::_exit(1);  // it died before the line above
   const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
   if (fd >= 0) {
     ::dup2(fd, 1);

@@ -5,6 +5,9 @@
 
 #include <filesystem>
 #include <fstream>
+#include <thread>
+
+#include <signal.h>
 
 #include "scenebot/control/policy.hpp"
 #include "support/process.hpp"
@@ -65,5 +68,42 @@ TEST(LaunchCli, RestartsACrashingServiceThenGivesUp) {
   EXPECT_NE(out.find("restart 2)"), std::string::npos) << out;
   EXPECT_NE(out.find("crasher not restarted (2 restart(s) used)"), std::string::npos) << out;
   EXPECT_NE(out.find("sleeper: signal"), std::string::npos) << "the sleeper is stopped at the end\n" << out;
+  fs::remove_all(dir);
+}
+
+// A launcher killed outright (SIGKILL: it cannot stop anything) takes its services with it: each
+// service is told by the kernel (SIGTERM on its parent's death), none runs on unsupervised.
+TEST(LaunchCli, AKilledLauncherLeavesNoServiceRunning) {
+  const fs::path dir = temp_dir();
+  const fs::path pid_file = dir / "sleeper.pid";
+  {
+    std::ofstream(dir / "sleep.yaml") << "name: sleep\ntransport: {domain_id: 203}\nservices:\n"
+                                      << "  - {name: sleeper, command: [sh, -c, 'echo $$ > " << pid_file.string() << "; exec sleep 60']}\n";
+  }
+  scenebot::testing::Process launch({bin("scenebot-launch"), (dir / "sleep.yaml").string(), "--log-dir", (dir / "logs").string()});
+  pid_t pid = 0;
+  for (int i = 0; i < 100 && pid == 0; ++i) {
+    std::this_thread::sleep_for(50ms);
+    std::ifstream in(pid_file);
+    in >> pid;
+  }
+  ASSERT_GT(pid, 0) << launch.output();
+  ASSERT_EQ(::kill(pid, 0), 0) << "the service runs";
+  launch.kill_now(SIGKILL);
+  launch.wait(10s);
+  const auto ended = [pid] {  // no such process, or a zombie nobody reaped yet (the orphan's new parent)
+    std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+    std::string line;
+    if (!std::getline(stat, line)) return true;
+    const auto close = line.rfind(')');
+    return close != std::string::npos && close + 2 < line.size() && line[close + 2] == 'Z';
+  };
+  bool gone = false;
+  for (int i = 0; i < 100 && !gone; ++i) {
+    std::this_thread::sleep_for(50ms);
+    gone = ended();
+  }
+  EXPECT_TRUE(gone) << "service pid " << pid << " outlived its launcher";
+  if (!gone) ::kill(pid, SIGKILL);
   fs::remove_all(dir);
 }
