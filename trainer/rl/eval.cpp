@@ -7,16 +7,10 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "scenebot/retarget/motion_io.hpp"
-#include "scenebot/robot/g1.hpp"
-#include "scenebot/scene/scene.hpp"
-#include "scenebot/sim/mujoco.hpp"
 #include "yaml_fields.hpp"
 
 namespace scenebot::rl {
 namespace {
-
-namespace g1 = robot::g1;
 
 std::string fixed(double v, int decimals) {
   char buf[32];

@@ -2,22 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
-#include <filesystem>
-#include <fstream>
-#include <numeric>
 #include <sstream>
 #include <stdexcept>
 
-#include "scenebot/motion/resample.hpp"
-#include "scenebot/retarget/motion_io.hpp"
 #include "scenebot/robot/g1.hpp"
-#include "scenebot/sim/mujoco.hpp"
-#include "scenebot/sim/sim_robot.hpp"
 
 namespace scenebot::rl {
 namespace {
-
-namespace fs = std::filesystem;
 
 std::uint64_t mix(std::uint64_t a, std::uint64_t b) {  // splitmix64 of a combined seed
   std::uint64_t z = a * 0x9E3779B97F4A7C15ull + b + 0x632BE59BD9B4E019ull;
