@@ -184,7 +184,7 @@ bool demo_policy(const std::string& out) {
   return true;
 }
 
-// 7. the sim-to-sim evaluation of the committed walking policy over the paper's four categories,
+// 7. the sim-to-sim evaluation of the committed policies over the paper's four categories,
 //    and a video of its walk; 8. the deployment services over loopback DDS with the standing policy.
 bool demo_evaluate(const std::string& out, const DemoOptions& o) {
   namespace rl = scenebot::rl;
@@ -197,14 +197,28 @@ bool demo_evaluate(const std::string& out, const DemoOptions& o) {
   const rl::EvalSuite suite = rl::load_eval_suite(suite_path);
   const auto clips = rl::prepare_suite(suite, (fs::path(out) / "eval").string());
   const auto policy = scenebot::control::Policy::load(walk_policy_path(root).string());
-  const rl::MethodResult m = rl::evaluate("SceneBot walk policy (iteration " +
-                                              (policy.metadata().count("iteration") ? policy.metadata().at("iteration") : std::string("?")) + ")",
-                                          policy, clips, suite.env);
-  std::printf("[7/8] Evaluated the walking policy on %zu sequences of %s (scenes rebuilt in %s/eval/scenes):\n\n%s\n",
-              clips.size(), suite_path.c_str(), out.c_str(), rl::table_markdown({m}).c_str());
-  std::ofstream((fs::path(out) / "eval" / "table.md")) << rl::table_markdown({m});
-  std::ofstream((fs::path(out) / "eval" / "table.csv")) << rl::table_csv({m});
-  scenebot::core::write_png(rl::radar_plot({m}, "SceneBot sim-to-sim evaluation"), (fs::path(out) / "eval" / "radar.png").string());
+  const auto iteration = [](const scenebot::control::Policy& p) {
+    return p.metadata().count("iteration") ? p.metadata().at("iteration") : std::string("?");
+  };
+  std::vector<rl::MethodResult> m{rl::evaluate("SceneBot walk policy (iteration " + iteration(policy) + ")", policy, clips, suite.env)};
+  // the four-category policy and its ablations (trainer/configs/scenes.yaml), where committed
+  const std::pair<const char*, const char*> kScenes[] = {{"scenes", "SceneBot four-category policy"},
+                                                         {"scenes_no_label", "No label"},
+                                                         {"scenes_no_foot_label", "No foot label"},
+                                                         {"scenes_local", "Local"}};
+  for (const auto& [dir, name] : kScenes) {
+    const fs::path file = root / "trainer/policies" / dir / "policy_best.safetensors";
+    if (!fs::is_regular_file(file)) continue;
+    const auto p = scenebot::control::Policy::load(file.string());
+    rl::EnvConfig env = suite.env;
+    env.ablation = p.ablation();
+    m.push_back(rl::evaluate(std::string(name) + " (iteration " + iteration(p) + ")", p, clips, env));
+  }
+  std::printf("[7/8] Evaluated %zu policies on %zu sequences of %s (scenes rebuilt in %s/eval/scenes):\n\n%s\n", m.size(),
+              clips.size(), suite_path.c_str(), out.c_str(), rl::table_markdown(m).c_str());
+  std::ofstream((fs::path(out) / "eval" / "table.md")) << rl::table_markdown(m);
+  std::ofstream((fs::path(out) / "eval" / "table.csv")) << rl::table_csv(m);
+  scenebot::core::write_png(rl::radar_plot(m, "SceneBot sim-to-sim evaluation"), (fs::path(out) / "eval" / "radar.png").string());
   std::printf("      wrote %s/eval/table.md, table.csv, radar.png\n", out.c_str());
   try {
     const std::string mp4 = (fs::path(out) / "rollout_walk.mp4").string();

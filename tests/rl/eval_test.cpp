@@ -172,6 +172,10 @@ TEST(Eval, StandingPolicyStandsButDoesNotSit) {
   const std::string csv = rl::table_csv({m});
   EXPECT_NE(csv.find("category,stand,free,,1,1.0000,"), std::string::npos) << csv;
   EXPECT_NE(csv.find("sequence,stand,sit,sit,1,0,"), std::string::npos) << csv;
+  rl::MethodResult zeroed = m;  // a method name with a comma is quoted, not split
+  zeroed.method = "stand, labels \"zeroed\"";
+  EXPECT_NE(rl::table_csv({zeroed}).find("category,\"stand, labels \"\"zeroed\"\"\",free,,1,"), std::string::npos)
+      << rl::table_csv({zeroed});
   // the radar plot has the method's colour on it (only free and sit axes: 6 axes)
   const auto img = rl::radar_plot({m}, "test");
   int coloured = 0;

@@ -2,7 +2,7 @@
 # free-space walking, climbing onto boxes, carrying a large box and sitting, each scene rebuilt
 # from its motion by the hindsight reconstruction at startup (into OUTPUT/scenes/). Starts from the
 # walking policy's networks (init_from; the walk recipe's iteration 14482), so the main policy and
-# its ablations share a starting point and a budget:
+# its ablations share a starting point and a budget (4,000 iterations, 4.6 M samples each):
 #   scenebot train trainer/configs/scenes.yaml                                   # ../policies/scenes
 #   scenebot train trainer/configs/scenes.yaml --ablation no-label -o trainer/policies/scenes_no_label
 #   scenebot train trainer/configs/scenes.yaml --ablation no-foot-label -o trainer/policies/scenes_no_foot_label
@@ -10,8 +10,13 @@
 # Each resumes from its output's checkpoint. The clips overlap the evaluation suite's: the shared
 # data holds one climbing and one carrying take, so those two are trained and evaluated on the
 # same take; the walks and the seats of the suite are held out (other subjects, other heights).
+# History of the committed runs (the same for all four; scenes are rebuilt at every start, so they
+# follow the reconstruction of the binary that ran): iterations 0-2000 with the carried box of
+# commit 2a1af58 (0.18 m tall, centred between the hands); 2000-4000 with e6c9ffa's (0.35 m,
+# resting on the floor at the pick-up, held clear of the body; main and no-label also ran about
+# 135 iterations with ff76cce's in between). The assist ended at iteration 1000.
 seed: 2
-iterations: 2000
+iterations: 4000
 output: ../policies/scenes
 init_from: ../policies/walk/checkpoint.pt
 checkpoint_every: 25

@@ -18,6 +18,14 @@ std::string fixed(double v, int decimals) {
   return buf;
 }
 
+/// A CSV field (RFC 4180): quoted where it holds a comma, a quote or a line break.
+std::string csv_field(const std::string& v) {
+  if (v.find_first_of(",\"\n\r") == std::string::npos) return v;
+  std::string out = "\"";
+  for (char ch : v) out += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+  return out + "\"";
+}
+
 }  // namespace
 
 const char* category_name(Category c) {
@@ -154,12 +162,12 @@ std::string table_csv(const std::vector<MethodResult>& methods) {
     for (int c = 0; c < kNumCategories; ++c) {
       const auto& cell = m.cells[static_cast<std::size_t>(c)];
       if (cell.sequences == 0) continue;
-      out << "category," << m.method << "," << category_name(static_cast<Category>(c)) << ",," << cell.sequences << ","
+      out << "category," << csv_field(m.method) << "," << category_name(static_cast<Category>(c)) << ",," << cell.sequences << ","
           << fixed(cell.success_rate(), 4) << "," << fixed(cell.root_position_error_m, 5) << ","
           << fixed(cell.root_orientation_error_rad, 5) << "," << fixed(cell.joint_error_rad, 5) << ",,,\n";
     }
     for (const SequenceResult& s : m.sequences) {
-      out << "sequence," << m.method << "," << category_name(s.category) << "," << s.name << ",1," << (s.success ? 1 : 0)
+      out << "sequence," << csv_field(m.method) << "," << category_name(s.category) << "," << csv_field(s.name) << ",1," << (s.success ? 1 : 0)
           << "," << fixed(s.play.root_error_m, 5) << "," << fixed(s.play.root_orientation_error_rad, 5) << ","
           << fixed(s.play.joint_error_rad, 5) << "," << fixed(s.play.survived_s, 3) << "," << fixed(s.play.duration_s, 3)
           << "," << s.play.ended_by << "\n";
