@@ -54,7 +54,8 @@ motion::RobotMotion generate_sit_motion(double seat_height_m) {
     throw std::invalid_argument("generate_sit_motion: seat height " + std::to_string(seat_height_m) + " m is outside 0.3..0.6 m");
   }
   const auto model = sim::load_model(g1::asset_path("g1.xml"));
-  mjData* data = mj_makeData(model.get());
+  const sim::DataPtr owned = sim::make_data(model.get());
+  mjData* data = owned.get();
   const int left = mj_name2id(model.get(), mjOBJ_SITE, "left_foot_site");
   const int right = mj_name2id(model.get(), mjOBJ_SITE, "right_foot_site");
   if (left < 0 || right < 0) throw std::runtime_error("generate_sit_motion: the G1 model has no foot sites");
@@ -90,7 +91,6 @@ motion::RobotMotion generate_sit_motion(double seat_height_m) {
   const double seated = 0.5 * (lo + hi);
   const double seat_z = root_over_feet(pose(seated)).z() - 0.10;
   if (std::abs(seat_z - seat_height_m) > 0.01) {
-    mj_deleteData(data);
     char what[128];
     std::snprintf(what, sizeof what, "generate_sit_motion: a %.2f m seat is out of the G1's reach (%.2f m at the deepest)",
                   seat_height_m, seat_z);
@@ -113,7 +113,6 @@ motion::RobotMotion generate_sit_motion(double seat_height_m) {
     m.root_pos_w.push_back(feet_w + root_over_feet(q));
     m.root_quat_w.push_back(Eigen::Quaterniond::Identity());
   }
-  mj_deleteData(data);
   m.validate("generated sit motion");
   return m;
 }

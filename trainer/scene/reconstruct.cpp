@@ -31,21 +31,31 @@ struct Tracks {
   std::vector<std::array<std::array<Vector3d, 4>, 2>> sole_corners;   // per foot
 };
 
-// The robot's body as spheres (world frame) at frame `f`: its capsule and sphere collision geoms
-// but the hands, wrists and feet (which touch things by design), each capsule as 5 spheres.
-std::vector<std::pair<Vector3d, double>> body_spheres(const mjModel* m, mjData* d, const motion::RobotMotion& motion, int f) {
-  sim::set_qpos(m, d, motion, f);
-  mj_kinematics(m, d);
-  std::vector<std::pair<Vector3d, double>> out;
+// The robot's body for the carried object to clear: its capsule and sphere collision geoms but
+// the hands, wrists and feet (which touch things by design).
+std::vector<int> body_geoms(const mjModel* m) {
+  std::vector<int> out;
   for (int g = 0; g < m->ngeom; ++g) {
     const char* name = mj_id2name(m, mjOBJ_GEOM, g);
     const std::string_view n = name ? name : "";
     if (!n.ends_with("_collision") || n.find("wrist") != n.npos || n.find("hand") != n.npos || n.find("foot") != n.npos) continue;
+    if (m->geom_type[g] == mjGEOM_SPHERE || m->geom_type[g] == mjGEOM_CAPSULE) out.push_back(g);
+  }
+  return out;
+}
+
+// Those geoms as spheres (world frame) at frame `f`, each capsule as 5.
+std::vector<std::pair<Vector3d, double>> body_spheres(const mjModel* m, mjData* d, const std::vector<int>& geoms,
+                                                      const motion::RobotMotion& motion, int f) {
+  sim::set_qpos(m, d, motion, f);
+  mj_kinematics(m, d);
+  std::vector<std::pair<Vector3d, double>> out;
+  for (int g : geoms) {
     const Vector3d c(d->geom_xpos + 3 * g);
     const double r = m->geom_size[3 * g];
     if (m->geom_type[g] == mjGEOM_SPHERE) {
       out.emplace_back(c, r);
-    } else if (m->geom_type[g] == mjGEOM_CAPSULE) {
+    } else {
       const Vector3d axis(d->geom_xmat[9 * g + 2], d->geom_xmat[9 * g + 5], d->geom_xmat[9 * g + 8]);  // local z
       for (int k = -2; k <= 2; ++k) out.emplace_back(c + (0.5 * k) * m->geom_size[3 * g + 1] * axis, r);
     }
@@ -283,16 +293,17 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
       }
       // Held against the body: a box carried in both hands rests on the forearms and chest, its
       // rear face where the body is (the median over the grasp: leaning in to lift it brings the
-      // chest closer for a moment). The hands stay on its side faces, 3 cm from the front edge.
+      // chest closer for a moment). The hands stay on its side faces, at least 3 cm from its rear.
       {
         const Vector3d half = 0.5 * obj.size_m;
+        const std::vector<int> geoms = body_geoms(m);
         sim::DataPtr d = sim::make_data(m);
         std::vector<double> needs;
         for (int f = gb; f < ge; ++f) {
           const auto ff = static_cast<std::size_t>(f);
           const Eigen::Matrix3d rt = obj.quat_w[ff].toRotationMatrix().transpose();
           double need = 0;
-          for (const auto& [centre, radius] : body_spheres(m, d.get(), motion, f)) {
+          for (const auto& [centre, radius] : body_spheres(m, d.get(), geoms, motion, f)) {
             const Vector3d q = rt * (centre - obj.pos_w[ff]);
             if (q.x() < 0 && std::abs(q.y()) < half.y() + radius && std::abs(q.z()) < half.z() + radius) {
               need = std::max(need, q.x() + radius + half.x());
