@@ -58,9 +58,7 @@ int run_eval(const EvalArgs& a) {
     }
     Method m{kAblations.at(name), spec.substr(eq + 1), suite.env};
     if (!fs::is_regular_file(m.policy)) throw std::invalid_argument("--ablation " + name + ": no such policy file " + m.policy);
-    m.env.ablation.no_labels = name == "no-label";
-    m.env.ablation.no_foot_labels = name == "no-foot-label";
-    m.env.ablation.local = name == "local";
+    rl::switch_on(m.env.ablation, name);
     methods.push_back(m);
   }
   fs::create_directories(a.out);
