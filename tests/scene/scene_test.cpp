@@ -432,6 +432,41 @@ TEST_F(Scene, OmomoBoxCentreFollowsTheTrueObject) {
   EXPECT_NEAR(r.object->size_m.z(), 2 * truth.pos_w[0].z(), 0.03);  // it rests on the floor at first: 2 x 0.184 m tall
 }
 
+// The same clip from the human capture: retargeted by us first, the world scaled by the retarget's
+// factor (its object pose with it), then rebuilt.
+TEST_F(Scene, OmomoHumanClipIsRetargetedThenRebuilt) {
+  const auto pt = scenebot::data::shared_data_file("holosoma/omomo/sub3_largebox_003.pt");
+  if (!pt) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
+  scenebot::motion::ObjectTrack human_box;
+  const auto human = scenebot::motion::read_omomo_pt(*pt, &human_box);
+  scenebot::retarget::Retargeter retargeter(model_.get());
+  scenebot::retarget::RetargetReport report;
+  const RobotMotion motion = retargeter.retarget(human, &report);
+  const sc::Reconstruction r = sc::reconstruct(model_.get(), motion);
+  ASSERT_TRUE(r.object.has_value());
+  const double true_height = 2 * human_box.pos_w[0].z() * report.scale;  // it rests on the floor at first
+  double xy = 0, full = 0;
+  int n = 0;
+  for (int f = r.object->grasp_begin; f < r.object->grasp_end; ++f) {
+    const double t = f / r.fps * human.fps;  // the capture's frame, 30 fps
+    const auto k = static_cast<std::size_t>(std::min<double>(std::lround(t), human_box.pos_w.size() - 1));
+    const Eigen::Vector3d truth = human_box.pos_w[k] * report.scale;
+    xy += (r.object->pos_w[static_cast<std::size_t>(f)] - truth).head<2>().norm();
+    full += (r.object->pos_w[static_cast<std::size_t>(f)] - truth).norm();
+    ++n;
+  }
+  std::printf("OMOMO sub3 from the human capture: grasp %.2f-%.2f s, box %.2f x %.2f x %.2f m (true height %.3f); centre error %.1f mm horizontal, %.1f mm 3D\n",
+              r.object->grasp_begin / r.fps, r.object->grasp_end / r.fps, r.object->size_m.x(), r.object->size_m.y(), r.object->size_m.z(),
+              true_height, 1000 * xy / n, 1000 * full / n);
+  EXPECT_GT(n, 150);
+  // Our retarget brings the G1's hands closer than the scaled human's wrists (0.22 against 0.27 m
+  // during the carry) and squeezes them in while the arms rise, so the grasp is found mid-lift
+  // (1.32 s) and the box comes out narrow (0.16 m). Its rest is where the hands reached down for it
+  // (2 x 0.21 m tall, the hands' midpoint then; 0.71 m when taken from the hands at the grasp).
+  EXPECT_NEAR(r.object->size_m.z(), true_height, 0.2);
+  EXPECT_LT(full / n, 0.10);
+}
+
 TEST(SceneConfig, ShippedFileHoldsTheDefaultsAndBadKeysNameFileAndLine) {
   const std::string shipped = std::string(SCENEBOT_SOURCE_DIR) + "/deploy/config/scene.yaml";
   const sc::SceneConfig c = sc::load_scene_config(shipped);

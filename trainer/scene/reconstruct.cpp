@@ -26,7 +26,6 @@ constexpr int kNumExtra = 4;  // knees and elbows: links that must not pass thro
 
 struct Tracks {
   std::vector<std::array<Vector3d, kNumLinks>> point;                 // key-link contact points
-  std::vector<std::array<Eigen::Matrix3d, 2>> hand_rot;               // wrist frames
   std::vector<std::array<Vector3d, kNumExtra>> extra;                 // knees, elbows
   std::vector<std::array<std::array<Vector3d, 4>, 2>> sole_corners;   // per foot
 };
@@ -69,8 +68,6 @@ Tracks track(const mjModel* m, const motion::RobotMotion& motion) {
                                    sim::require_id(m, mjOBJ_SITE, "left_foot_site"),
                                    sim::require_id(m, mjOBJ_SITE, "right_foot_site")};
   const int pelvis = sim::require_id(m, mjOBJ_BODY, "pelvis");
-  const int wrist[2] = {sim::require_id(m, mjOBJ_BODY, "left_wrist_yaw_link"),
-                        sim::require_id(m, mjOBJ_BODY, "right_wrist_yaw_link")};
   const int extra[kNumExtra] = {sim::require_id(m, mjOBJ_BODY, "left_knee_link"),
                                 sim::require_id(m, mjOBJ_BODY, "right_knee_link"),
                                 sim::require_id(m, mjOBJ_BODY, "left_elbow_link"),
@@ -81,7 +78,6 @@ Tracks track(const mjModel* m, const motion::RobotMotion& motion) {
   Tracks t;
   const auto n = static_cast<std::size_t>(motion.num_frames());
   t.point.resize(n);
-  t.hand_rot.resize(n);
   t.extra.resize(n);
   t.sole_corners.resize(n);
   auto rot_of = [](const double* xmat) { return Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(xmat).eval(); };
@@ -91,7 +87,6 @@ Tracks track(const mjModel* m, const motion::RobotMotion& motion) {
     for (int l = 0; l < 4; ++l) t.point[f][static_cast<std::size_t>(l)] = Vector3d(d->site_xpos + 3 * site[l]);
     // seat point: 10 cm below the pelvis origin, along the pelvis' own down axis
     t.point[f][kPelvisLink] = Vector3d(d->xpos + 3 * pelvis) + rot_of(d->xmat + 9 * pelvis) * Vector3d(0, 0, -0.10);
-    for (int h = 0; h < 2; ++h) t.hand_rot[f][static_cast<std::size_t>(h)] = rot_of(d->xmat + 9 * wrist[h]);
     for (int e = 0; e < kNumExtra; ++e) t.extra[f][static_cast<std::size_t>(e)] = Vector3d(d->xpos + 3 * extra[e]);
     for (int s = 0; s < 2; ++s) {
       const Vector3d c(d->geom_xpos + 3 * sole[s]);
@@ -267,14 +262,21 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
       const double palm = m->geom_size[3 * sim::require_id(m, mjOBJ_GEOM, "left_hand_collision")];
       const double width = std::max(0.05, seps[seps.size() / 2] - 2 * palm);
       // How far it extends above the hands is not seen. It rested on the support of the feet
-      // when the grasp began (its bottom there), held no higher than its middle, and no shorter
-      // than object_min_aspect x its width (a carton held low on its sides is taller than twice
-      // the grasp height). Its centre stays that far above the hands' midpoint all along, and
-      // never below it (a grasp too high for its support: the box came from no support we see).
-      const Vector3d start_mid = 0.5 * (p[kLeftWrist][static_cast<std::size_t>(gb)] + p[kRightWrist][static_cast<std::size_t>(gb)]);
-      const double support_z = std::max(0.0, sole_z[static_cast<std::size_t>(gb)]);
-      const double height = std::clamp(std::max(2.0 * (start_mid.z() - support_z), c.object_min_aspect * width), 0.1, 1.0);
-      const double above_hands = std::max(0.0, support_z + 0.5 * height - start_mid.z());
+      // where the hands reached it (the lowest the hands' midpoint came in the second before the
+      // grasp: one found mid-lift, the hands still closing on it, begins higher), its bottom
+      // there, held no higher than its middle, and no shorter than object_min_aspect x its width
+      // (a carton held low on its sides is taller than twice the grasp height). Its centre stays
+      // that far above the hands' midpoint all along, and never below it (a grasp too high for
+      // its support: the box came from no support we see).
+      auto mid_at = [&](int f) { return 0.5 * (p[kLeftWrist][static_cast<std::size_t>(f)] + p[kRightWrist][static_cast<std::size_t>(f)]); };
+      int rest = gb;
+      for (int f = std::max(0, gb - static_cast<int>(fps)); f < gb; ++f) {
+        if (mid_at(f).z() < mid_at(rest).z()) rest = f;
+      }
+      const double support_z = std::max(0.0, sole_z[static_cast<std::size_t>(rest)]);
+      const double rest_z = mid_at(rest).z();
+      const double height = std::clamp(std::max(2.0 * (rest_z - support_z), c.object_min_aspect * width), 0.1, 1.0);
+      const double above_hands = std::max(0.0, support_z + 0.5 * height - rest_z);
       obj.size_m = Vector3d(c.object_depth_m, width, height);
       obj.pos_w.resize(nn);
       obj.quat_w.resize(nn);
