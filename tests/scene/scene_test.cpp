@@ -360,6 +360,15 @@ TEST_F(Scene, ClimbBoxesAreRebuiltAtTheirTrueHeights) {
     EXPECT_NEAR(best->top_m, t.top, 0.03);
     EXPECT_GE(precision, 0.5);
   }
+  // Both feet stand on the high box from 7.7 s to 12.3 s; the left one then pivots heel-down on
+  // its toes (its sole centre 5 cm under the top) before it steps off. Its contact holds.
+  int both = 0, span = 0;
+  for (int f = static_cast<int>(7.7 * r.fps); f < static_cast<int>(12.3 * r.fps); ++f, ++span) {
+    const auto& l = r.labels[static_cast<std::size_t>(f)];
+    both += l[2 * sc::kLeftFoot + sc::kTerrain] && l[2 * sc::kRightFoot + sc::kTerrain];
+  }
+  std::printf("climb: both feet labelled on the high box on %d of %d frames (7.7-12.3 s)\n", both, span);
+  EXPECT_GE(both, span * 9 / 10);
   const sc::Feasibility feas = sc::check_feasibility(model_.get(), motion, r);
   std::printf("climb feasibility: support residual %.1f mm over %d contacts, deepest intrusion %.1f mm (%s, frame %d)\n",
               1000 * feas.max_support_residual_m, feas.checked_contacts, 1000 * feas.max_penetration_m,

@@ -242,8 +242,8 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
       Edge e;
       e.link = h == 0 ? kLeftWrist : kRightWrist;
       e.scene = kObject;
-      e.begin = gb;
-      e.end = ge;
+      e.begin = e.still_begin = gb;
+      e.end = e.still_end = ge;
       e.position_w = mean_point(p[static_cast<std::size_t>(e.link)], gb, ge);
       if (!closure) {
         e.pruned = true;
@@ -364,6 +364,23 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
         if (travel < c.hand_support_body_travel_m) continue;
       }
       if (edge.position_w.z() < c.ground_height_m) continue;  // the floor
+      edge.still_begin = b;
+      edge.still_end = e;
+      if (foot) {
+        // On its toes or heel: a foot that pivots on an edge before it lifts (or lands on its
+        // toes) still stands there while its sole centre stays over the contact's square and its
+        // highest sole corner within approach_depth of the contact's height.
+        const std::size_t side = l == kLeftFoot ? 0 : 1;
+        auto pivots = [&](int f) {
+          const auto ff = static_cast<std::size_t>(f);
+          if ((p[ll][ff] - edge.position_w).head<2>().cwiseAbs().maxCoeff() > 0.5 * c.foot_patch_m) return false;
+          double top = -1e9;
+          for (const Vector3d& k : t.sole_corners[ff][side]) top = std::max(top, k.z());
+          return std::abs(top - edge.position_w.z()) < c.approach_depth_m;
+        };
+        while (edge.end < n && pivots(edge.end)) ++edge.end;
+        while (edge.begin > 0 && pivots(edge.begin - 1)) --edge.begin;
+      }
       r.edges.push_back(edge);
     }
   }
@@ -627,7 +644,7 @@ Feasibility check_feasibility(const mjModel* m, const motion::RobotMotion& motio
   };
   for (const Edge& e : scene.edges) {
     if (e.pruned || e.scene != kTerrain || (e.link != kLeftFoot && e.link != kRightFoot)) continue;
-    for (int f = e.begin; f < e.end; ++f) {
+    for (int f = e.still_begin; f < e.still_end; ++f) {  // standing flat
       const Vector3d& q = t.point[static_cast<std::size_t>(f)][static_cast<std::size_t>(e.link)];
       out.max_support_residual_m = std::max(out.max_support_residual_m, std::abs(q.z() - terrain_height(q.head<2>())));
       ++out.checked_contacts;

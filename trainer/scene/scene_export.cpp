@@ -118,7 +118,7 @@ std::string graph_json(const Reconstruction& r) {
   j["edges"] = nlohmann::json::array();
   for (const Edge& e : r.edges) {
     nlohmann::json je{{"link", link_name(e.link)}, {"scene", e.scene == kTerrain ? "terrain" : "object"},
-                      {"begin_frame", e.begin}, {"end_frame", e.end},
+                      {"begin_frame", e.begin}, {"end_frame", e.end}, {"still_begin_frame", e.still_begin}, {"still_end_frame", e.still_end},
                       {"begin_s", e.begin / r.fps}, {"end_s", e.end / r.fps},
                       {"position_w", {e.position_w.x(), e.position_w.y(), e.position_w.z()}},
                       {"pruned", e.pruned}};

@@ -71,6 +71,8 @@ struct Edge {
   int link = 0;
   int scene = kTerrain;
   int begin = 0, end = 0;              ///< frames [begin, end)
+  int still_begin = 0, still_end = 0;  ///< the frames it was at rest; [begin, end) adds landing,
+                                       ///< leaving, and a foot pivoting on its toes or heel
   Eigen::Vector3d position_w{0, 0, 0}; ///< mean contact point
   int support = -1;                    ///< index of the terrain box holding it, or -1
   bool pruned = false;
