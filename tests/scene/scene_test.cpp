@@ -439,6 +439,19 @@ TEST_F(Scene, OmomoBoxCentreFollowsTheTrueObject) {
   // 7 cm inside our G1's torso); ours is rigid with the hands and clear of the body.
   EXPECT_LT(full / n, 0.09);
   EXPECT_NEAR(r.object->size_m.z(), 2 * truth.pos_w[0].z(), 0.03);  // it rests on the floor at first: 2 x 0.184 m tall
+  // Why: the true box is not rigid with the hands. Its centre in the hands' frame moves 48 mm from
+  // where it was at the pick-up, on average over the carry: a box held rigidly as it was picked up
+  // errs by that much with a perfect pick-up pose, and ours is 4-5 cm ahead of the true one from
+  // the start, because the true box passes 7 cm into our G1's torso during the carry and ours is
+  // held clear of it (a scene the simulator can run).
+  auto in_hands = [&](int f) {
+    const auto ff = static_cast<std::size_t>(f);
+    return Eigen::Vector3d(r.object->quat_w[ff].conjugate() * (truth.pos_w[ff] - r.object->pos_w[ff]));
+  };
+  double slide = 0;
+  for (int f = r.object->grasp_begin; f < r.object->grasp_end; ++f) slide += (in_hands(f) - in_hands(r.object->grasp_begin)).norm();
+  std::printf("OMOMO sub3: the true box moves %.1f mm in the hands' frame, on average over the carry, from its pick-up pose\n", 1000 * slide / n);
+  EXPECT_GT(slide / n, 0.04);
 }
 
 // The same clip from the human capture: retargeted by us first, the world scaled by the retarget's
