@@ -482,9 +482,10 @@ TEST_F(Scene, OmomoHumanClipIsRetargetedThenRebuilt) {
               true_height, 1000 * xy / n, 1000 * full / n);
   EXPECT_GT(n, 150);
   // Our retarget brings the G1's hands closer than the scaled human's wrists (0.22 against 0.27 m
-  // during the carry) and squeezes them in while the arms rise, so the grasp is found mid-lift
-  // (1.32 s) and the box comes out narrow (0.16 m). Its rest is where the hands reached down for it
-  // (2 x 0.21 m tall, the hands' midpoint then; 0.71 m when taken from the hands at the grasp).
+  // during the carry) and squeezes them in while the arms rise, so they keep their span only from
+  // mid-lift (1.32 s) and the box comes out narrow (0.16 m). The grasp begins where the hands
+  // reached down for it (0.80 s), and the box rested there: 2 x 0.21 m tall, the hands' midpoint
+  // then (0.71 m when taken from the hands at 1.32 s).
   EXPECT_NEAR(r.object->size_m.z(), true_height, 0.2);
   EXPECT_LT(full / n, 0.10);
 }

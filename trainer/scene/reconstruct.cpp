@@ -225,24 +225,32 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
     if (!grasp || g.second - g.first > grasp->second - grasp->first) grasp = g;
   }
   if (grasp) {
-    const auto [gb, ge] = *grasp;
+    const auto [held, ge] = *grasp;  // the hands keep their span from `held`
     // Force closure: the hands closed in on the object along the line between them (by at least
     // 2 cm over the 0.8 s before the grasp), so their contact normals oppose within the friction
     // cone. The retarget does not track hand orientation, so the normal is read from that
     // approach. Hands that keep their distance all along (arms swinging while walking, a body
     // moving as one) or come down from above press nothing together and hold no object.
     const double cone = std::atan(c.friction);
-    const int k0 = std::max(0, gb - static_cast<int>(0.8 * fps));
-    const auto fb = static_cast<std::size_t>(gb), f0 = static_cast<std::size_t>(k0);
+    const int k0 = std::max(0, held - static_cast<int>(0.8 * fps));
+    const auto fb = static_cast<std::size_t>(held), f0 = static_cast<std::size_t>(k0);
     const Vector3d sep_now = p[kLeftWrist][fb] - p[kRightWrist][fb];
     const Vector3d closing = (p[kLeftWrist][f0] - p[kRightWrist][f0]) - sep_now;  // how far the hands came together
     const bool closure = closing.norm() >= 0.02 &&
                          std::acos(std::clamp(closing.normalized().dot(sep_now.normalized()), -1.0, 1.0)) < cone;
+    // The hands took it where they reached it: the lowest their midpoint came in the second before
+    // they kept their span (a span still settling as the lift begins is found late, mid-lift).
+    auto mid_at = [&](int f) { return 0.5 * (p[kLeftWrist][static_cast<std::size_t>(f)] + p[kRightWrist][static_cast<std::size_t>(f)]); };
+    int gb = held;
+    for (int f = std::max(0, held - static_cast<int>(fps)); f < held; ++f) {
+      if (mid_at(f).z() < mid_at(gb).z()) gb = f;
+    }
     for (int h = 0; h < 2; ++h) {
       Edge e;
       e.link = h == 0 ? kLeftWrist : kRightWrist;
       e.scene = kObject;
-      e.begin = e.still_begin = gb;
+      e.begin = gb;
+      e.still_begin = held;
       e.end = e.still_end = ge;
       e.position_w = mean_point(p[static_cast<std::size_t>(e.link)], gb, ge);
       if (!closure) {
@@ -256,25 +264,18 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
       obj.grasp_begin = gb;
       obj.grasp_end = ge;
       obj.mass_kg = c.object_mass_kg;
-      std::vector<double> seps(separation.begin() + gb, separation.begin() + ge);
+      std::vector<double> seps(separation.begin() + held, separation.begin() + ge);
       std::nth_element(seps.begin(), seps.begin() + static_cast<long>(seps.size() / 2), seps.end());
       // its side faces at the palms: the hand points are on the hands' capsule axes
       const double palm = m->geom_size[3 * sim::require_id(m, mjOBJ_GEOM, "left_hand_collision")];
       const double width = std::max(0.05, seps[seps.size() / 2] - 2 * palm);
       // How far it extends above the hands is not seen. It rested on the support of the feet
-      // where the hands reached it (the lowest the hands' midpoint came in the second before the
-      // grasp: one found mid-lift, the hands still closing on it, begins higher), its bottom
-      // there, held no higher than its middle, and no shorter than object_min_aspect x its width
-      // (a carton held low on its sides is taller than twice the grasp height). Its centre stays
-      // that far above the hands' midpoint all along, and never below it (a grasp too high for
-      // its support: the box came from no support we see).
-      auto mid_at = [&](int f) { return 0.5 * (p[kLeftWrist][static_cast<std::size_t>(f)] + p[kRightWrist][static_cast<std::size_t>(f)]); };
-      int rest = gb;
-      for (int f = std::max(0, gb - static_cast<int>(fps)); f < gb; ++f) {
-        if (mid_at(f).z() < mid_at(rest).z()) rest = f;
-      }
-      const double support_z = std::max(0.0, sole_z[static_cast<std::size_t>(rest)]);
-      const double rest_z = mid_at(rest).z();
+      // where the hands reached it, its bottom there, held no higher than its middle, and no
+      // shorter than object_min_aspect x its width (a carton held low on its sides is taller than
+      // twice the grasp height). Its centre stays that far above the hands' midpoint all along,
+      // and never below it (a grasp too high for its support: the box came from no support we see).
+      const double support_z = std::max(0.0, sole_z[static_cast<std::size_t>(gb)]);
+      const double rest_z = mid_at(gb).z();
       const double height = std::clamp(std::max(2.0 * (rest_z - support_z), c.object_min_aspect * width), 0.1, 1.0);
       const double above_hands = std::max(0.0, support_z + 0.5 * height - rest_z);
       obj.size_m = Vector3d(c.object_depth_m, width, height);
