@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <numeric>
 
 #include "scenebot/core/data.hpp"
 #include "scenebot/motion/formats.hpp"
@@ -490,6 +491,24 @@ TEST_F(Scene, OmomoHumanClipIsRetargetedThenRebuilt) {
   EXPECT_LT(full / n, 0.10);
 }
 
+// Flat ground stays flat: Unitree's G1 clips of walking, running and dancing on the studio floor
+// rebuild no terrain and no object. Their stance soles sit 0-4 cm up (the retarget's floor), a
+// foot on its toes has its sole centre higher still: 3 to 6 spurious plateaus of 3-4 cm in these
+// four before a foot's height became its lowest point and the floor 5 cm thick.
+TEST_F(Scene, FlatGroundClipsRebuildFlatGround) {
+  for (const char* clip : {"walk1_subject1", "walk2_subject3", "dance1_subject1", "sprint1_subject2"}) {
+    const auto csv = scenebot::data::shared_data_file(std::string("g1_lafan1_csv/") + clip + ".csv");
+    if (!csv) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
+    const RobotMotion motion = scenebot::motion::read_g1_csv(*csv, 30.0);
+    const sc::Reconstruction r = sc::reconstruct(model_.get(), motion);
+    EXPECT_TRUE(r.terrain.empty()) << clip << ": " << r.terrain.size() << " plateaus, the first " << r.terrain[0].top_m << " m high";
+    EXPECT_FALSE(r.object.has_value()) << clip;
+    int labelled = 0;
+    for (const auto& l : r.labels) labelled += std::accumulate(l.begin(), l.end(), 0) > 0;
+    EXPECT_EQ(labelled, 0) << clip;
+  }
+}
+
 TEST(SceneConfig, ShippedFileHoldsTheDefaultsAndBadKeysNameFileAndLine) {
   const std::string shipped = std::string(SCENEBOT_SOURCE_DIR) + "/deploy/config/scene.yaml";
   const sc::SceneConfig c = sc::load_scene_config(shipped);
@@ -498,6 +517,9 @@ TEST(SceneConfig, ShippedFileHoldsTheDefaultsAndBadKeysNameFileAndLine) {
   EXPECT_EQ(c.merge_gap_m, d.merge_gap_m);
   EXPECT_EQ(c.object_depth_m, d.object_depth_m);
   EXPECT_EQ(c.object_min_aspect, d.object_min_aspect);
+  EXPECT_EQ(c.object_max_height_m, d.object_max_height_m);
+  EXPECT_EQ(c.seat_min_height_m, d.seat_min_height_m);
+  EXPECT_EQ(c.ground_height_m, d.ground_height_m);
   char tmpl[] = "/tmp/scenebot_scene_cfg_XXXXXX";
   const int fd = mkstemp(tmpl);
   close(fd);

@@ -28,6 +28,7 @@ struct Tracks {
   std::vector<std::array<Vector3d, kNumLinks>> point;                 // key-link contact points
   std::vector<std::array<Vector3d, kNumExtra>> extra;                 // knees, elbows
   std::vector<std::array<std::array<Vector3d, 4>, 2>> sole_corners;   // per foot
+  std::vector<std::array<double, 2>> foot_lowest;                     // lowest corner of each foot box
 };
 
 // The robot's body for the carried object to clear: its capsule and sphere collision geoms but
@@ -80,22 +81,29 @@ Tracks track(const mjModel* m, const motion::RobotMotion& motion) {
   t.point.resize(n);
   t.extra.resize(n);
   t.sole_corners.resize(n);
+  t.foot_lowest.resize(n);
   auto rot_of = [](const double* xmat) { return Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(xmat).eval(); };
   for (std::size_t f = 0; f < n; ++f) {
     sim::set_qpos(m, d.get(), motion, static_cast<int>(f));
     mj_kinematics(m, d.get());
     for (int l = 0; l < 4; ++l) t.point[f][static_cast<std::size_t>(l)] = Vector3d(d->site_xpos + 3 * site[l]);
-    // seat point: 10 cm below the pelvis origin, along the pelvis' own down axis
-    t.point[f][kPelvisLink] = Vector3d(d->xpos + 3 * pelvis) + rot_of(d->xmat + 9 * pelvis) * Vector3d(0, 0, -0.10);
+    // seat point: 10 cm straight below the pelvis origin (the buttocks of a seated G1; a pelvis
+    // lying on its back rests that low too, not along its own down axis)
+    t.point[f][kPelvisLink] = Vector3d(d->xpos + 3 * pelvis) - Vector3d(0, 0, 0.10);
     for (int e = 0; e < kNumExtra; ++e) t.extra[f][static_cast<std::size_t>(e)] = Vector3d(d->xpos + 3 * extra[e]);
     for (int s = 0; s < 2; ++s) {
       const Vector3d c(d->geom_xpos + 3 * sole[s]);
       const Eigen::Matrix3d r = rot_of(d->geom_xmat + 9 * sole[s]);
       const double* h = m->geom_size + 3 * sole[s];
       int k = 0;
+      double lowest = 1e9;
       for (double sx : {-1.0, 1.0}) {
-        for (double sy : {-1.0, 1.0}) t.sole_corners[f][static_cast<std::size_t>(s)][static_cast<std::size_t>(k++)] = c + r * Vector3d(sx * h[0], sy * h[1], -h[2]);
+        for (double sy : {-1.0, 1.0}) {
+          t.sole_corners[f][static_cast<std::size_t>(s)][static_cast<std::size_t>(k++)] = c + r * Vector3d(sx * h[0], sy * h[1], -h[2]);
+          for (double sz : {-1.0, 1.0}) lowest = std::min(lowest, (c + r * Vector3d(sx * h[0], sy * h[1], sz * h[2])).z());
+        }
       }
+      t.foot_lowest[f][static_cast<std::size_t>(s)] = lowest;
     }
   }
   return t;
@@ -269,14 +277,15 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
       // its side faces at the palms: the hand points are on the hands' capsule axes
       const double palm = m->geom_size[3 * sim::require_id(m, mjOBJ_GEOM, "left_hand_collision")];
       const double width = std::max(0.05, seps[seps.size() / 2] - 2 * palm);
-      // How far it extends above the hands is not seen. It rested on the support of the feet
-      // where the hands reached it, its bottom there, held no higher than its middle, and no
-      // shorter than object_min_aspect x its width (a carton held low on its sides is taller than
-      // twice the grasp height). Its centre stays that far above the hands' midpoint all along,
-      // and never below it (a grasp too high for its support: the box came from no support we see).
+      // it rested on the support of the feet where the hands took it, its bottom there
       const double support_z = std::max(0.0, sole_z[static_cast<std::size_t>(gb)]);
       const double rest_z = mid_at(gb).z();
-      const double height = std::clamp(std::max(2.0 * (rest_z - support_z), c.object_min_aspect * width), 0.1, 1.0);
+      // How far it extends above the hands is not seen: no less than twice the height it was
+      // taken at (held no higher than its middle), nor than object_min_aspect x its width (a
+      // carton held low on its sides is taller than twice the grasp height), nor more than
+      // object_max_height. Its centre stays that far above the hands' midpoint all along, and
+      // never below it (taken from higher than it could stand: from no support we see).
+      const double height = std::clamp(std::max(2.0 * (rest_z - support_z), c.object_min_aspect * width), 0.1, c.object_max_height_m);
       const double above_hands = std::max(0.0, support_z + 0.5 * height - rest_z);
       obj.size_m = Vector3d(c.object_depth_m, width, height);
       obj.pos_w.resize(nn);
@@ -357,6 +366,13 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
       edge.begin = b;
       edge.end = e;
       edge.position_w = mean_point(p[ll], b, e);
+      if (foot) {
+        // a foot rests on its lowest point (on its toes, the sole centre is higher; kneeling, the
+        // top of the foot is lowest)
+        double z = 0;
+        for (int f = b; f < e; ++f) z += t.foot_lowest[static_cast<std::size_t>(f)][l == kLeftFoot ? 0 : 1];
+        edge.position_w.z() = z / (e - b);
+      }
       if (l == kLeftWrist || l == kRightWrist) {
         // a still hand is a support only while the body moves relative to it (a hanging arm is not)
         double travel = 0;
@@ -364,7 +380,7 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
         for (int f = b; f < e; ++f) travel = std::max(travel, (p[kPelvisLink][static_cast<std::size_t>(f)] - p0).norm());
         if (travel < c.hand_support_body_travel_m) continue;
       }
-      if (edge.position_w.z() < c.ground_height_m) continue;  // the floor
+      if (edge.position_w.z() < (l == kPelvisLink ? c.seat_min_height_m : c.ground_height_m)) continue;  // the floor
       edge.still_begin = b;
       edge.still_end = e;
       if (foot) {

@@ -268,6 +268,7 @@ SceneConfig load_scene_config(const std::string& path) {
       {"contact_accel_m_s2", &c.contact_accel_m_s2}, {"min_contact_s", &c.min_contact_s},
       {"ground_height_m", &c.ground_height_m}, {"support_window_s", &c.support_window_s},
       {"support_tolerance_m", &c.support_tolerance_m}, {"seat_max_pelvis_over_feet_m", &c.seat_max_pelvis_over_feet_m},
+      {"seat_min_height_m", &c.seat_min_height_m},
       {"hand_support_body_travel_m", &c.hand_support_body_travel_m}, {"foot_patch_m", &c.foot_patch_m},
       {"hand_patch_m", &c.hand_patch_m}, {"seat_patch_m", &c.seat_patch_m}, {"merge_height_m", &c.merge_height_m},
       {"merge_gap_m", &c.merge_gap_m}, {"carve_margin_m", &c.carve_margin_m}, {"approach_s", &c.approach_s}, {"approach_depth_m", &c.approach_depth_m}, {"grasp_min_lift_m", &c.grasp_min_lift_m}, {"resolution_m", &c.resolution_m},
@@ -276,7 +277,7 @@ SceneConfig load_scene_config(const std::string& path) {
       {"grasp_separation_tolerance_m", &c.grasp_separation_tolerance_m}, {"grasp_min_travel_m", &c.grasp_min_travel_m},
       {"friction", &c.friction}, {"seat_min_pelvis_behind_feet_m", &c.seat_min_pelvis_behind_feet_m},
       {"object_mass_kg", &c.object_mass_kg}, {"object_depth_m", &c.object_depth_m},
-      {"object_min_aspect", &c.object_min_aspect}};
+      {"object_min_aspect", &c.object_min_aspect}, {"object_max_height_m", &c.object_max_height_m}};
   for (const auto& kv : node) {
     const std::string key = config::yaml_key(kv.first, path, "scene");
     const std::string where = path + ":" + std::to_string(kv.first.Mark().line + 1);

@@ -36,11 +36,12 @@ struct SceneConfig {
   double release_speed_m_s = 0.25;      ///< ... and moving again above this (hysteresis)
   double contact_accel_m_s2 = 4.0;      ///< and its acceleration is below this when contact starts
   double min_contact_s = 0.12;          ///< shorter contacts are noise
-  double ground_height_m = 0.03;        ///< contacts lower than this are the floor (not labelled)
+  double ground_height_m = 0.05;        ///< contacts lower than this are the floor (not labelled)
   double support_window_s = 0.5;        ///< a foot contact must be at its lowest height within +-window
   double support_tolerance_m = 0.03;
   double seat_max_pelvis_over_feet_m = 0.45;  ///< seat point (10 cm under the pelvis) this close above the soles ...
   double seat_min_pelvis_behind_feet_m = 0.20;  ///< ... and this far from over the feet: sitting
+  double seat_min_height_m = 0.15;      ///< a seat lower than this is the floor (sitting or lying on the ground)
   double hand_support_body_travel_m = 0.05;   ///< a still hand is a support only if the pelvis moves this much meanwhile
   double foot_patch_m = 0.26;           ///< square plateau side under a foot contact
   double hand_patch_m = 0.16;
@@ -61,6 +62,7 @@ struct SceneConfig {
   double friction = 0.8;                ///< for the force-closure check
   double object_mass_kg = 2.0;
   double object_depth_m = 0.35;         ///< the extent the hands cannot see
+  double object_max_height_m = 1.0;     ///< the tallest carried object
   double object_min_aspect = 1.0;       ///< height >= this x width (hand separation); 0: grasped at mid-height
 };
 
