@@ -509,6 +509,19 @@ TEST_F(Scene, FlatGroundClipsRebuildFlatGround) {
   }
 }
 
+// Getting up from the floor, the G1 pushes off it with both hands close together and lifts them:
+// a span kept while they travel and rise, closed in on before, as a grasp. The hands were on the
+// floor (their midpoint 1 cm up), not on an object's sides: no object.
+TEST_F(Scene, HandsPushingOffTheFloorHoldNoObject) {
+  const auto csv = scenebot::data::shared_data_file("g1_lafan1_csv/fallAndGetUp2_subject3.csv");
+  if (!csv) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
+  const sc::Reconstruction r = sc::reconstruct(model_.get(), scenebot::motion::read_g1_csv(*csv, 30.0));
+  EXPECT_FALSE(r.object.has_value());
+  int pruned = 0;
+  for (const sc::Edge& e : r.edges) pruned += e.scene == sc::kObject && e.pruned && e.prune_reason.find("on the floor") != std::string::npos;
+  EXPECT_EQ(pruned, 2);  // both hands' edges, with the reason
+}
+
 TEST(SceneConfig, ShippedFileHoldsTheDefaultsAndBadKeysNameFileAndLine) {
   const std::string shipped = std::string(SCENEBOT_SOURCE_DIR) + "/deploy/config/scene.yaml";
   const sc::SceneConfig c = sc::load_scene_config(shipped);

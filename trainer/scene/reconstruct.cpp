@@ -253,6 +253,11 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
     for (int f = std::max(0, held - static_cast<int>(fps)); f < held; ++f) {
       if (mid_at(f).z() < mid_at(gb).z()) gb = f;
     }
+    // it rested on the support of the feet there, its bottom on it; hands that took it within
+    // ground_height of that support were on the floor (pushing off it), not on an object's sides
+    const double support_z = std::max(0.0, sole_z[static_cast<std::size_t>(gb)]);
+    const double rest_z = mid_at(gb).z();
+    const bool off_floor = rest_z - support_z >= c.ground_height_m;
     for (int h = 0; h < 2; ++h) {
       Edge e;
       e.link = h == 0 ? kLeftWrist : kRightWrist;
@@ -264,10 +269,13 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
       if (!closure) {
         e.pruned = true;
         e.prune_reason = "no force closure: the hands did not close in on each other within the friction cone";
+      } else if (!off_floor) {
+        e.pruned = true;
+        e.prune_reason = "the hands were on the floor (pushing off it), not on an object's sides";
       }
       r.edges.push_back(e);
     }
-    if (closure) {
+    if (closure && off_floor) {
       ObjectModel obj;
       obj.grasp_begin = gb;
       obj.grasp_end = ge;
@@ -277,9 +285,6 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
       // its side faces at the palms: the hand points are on the hands' capsule axes
       const double palm = m->geom_size[3 * sim::require_id(m, mjOBJ_GEOM, "left_hand_collision")];
       const double width = std::max(0.05, seps[seps.size() / 2] - 2 * palm);
-      // it rested on the support of the feet where the hands took it, its bottom there
-      const double support_z = std::max(0.0, sole_z[static_cast<std::size_t>(gb)]);
-      const double rest_z = mid_at(gb).z();
       // How far it extends above the hands is not seen: no less than twice the height it was
       // taken at (held no higher than its middle), nor than object_min_aspect x its width (a
       // carton held low on its sides is taller than twice the grasp height), nor more than
