@@ -35,8 +35,11 @@ YAML
   done
   "$build/bin/scenebot" train "$work/train$n.yaml" --fresh > "$work/learner$n.log" 2>&1
   kill "${pids[@]}" 2>/dev/null || true; wait "${pids[@]}" 2>/dev/null || true
-  # skip the first two iterations (discovery, first weights)
-  rate=$(awk -F, -v n="$iterations" 'NR>3 {s+=$2; t+=$(NF-1)} END {printf "%.0f", s/t}' "$work/out$n/metrics.csv")
+  # skip the first two iterations (discovery, first weights); columns by name (metrics.csv grows)
+  rate=$(awk -F, 'NR == 1 {for (i = 1; i <= NF; ++i) col[$i] = i; next}
+                  NR > 3 {s += $col["samples"]; t += $col["rollout_s"]}
+                  END {if (!("samples" in col) || !("rollout_s" in col) || t <= 0) exit 1; printf "%.0f", s / t}' \
+         "$work/out$n/metrics.csv") || { echo "worker_scaling: no samples/rollout_s in $work/out$n/metrics.csv" >&2; exit 1; }
   [ -z "$one" ] && one=$rate
   echo "| $n | $rate | $(awk -v a="$rate" -v b="$one" 'BEGIN {printf "%.2fx", a/b}') |"
   domain=$((domain + 1))

@@ -247,6 +247,55 @@ scenebot_next_domain(domain)
 add_test(NAME e2e.DeployLoop COMMAND deploy_loop_test)
 set_tests_properties(e2e.DeployLoop PROPERTIES ENVIRONMENT "SCENEBOT_TEST_DOMAIN=${domain}" LABELS "e2e;dds" TIMEOUT 300 RUN_SERIAL TRUE)
 
+# --- the operator's transport and teleop (issue #23) ------------------------------------------------
+# transport_precedence_test: config::choose_transport's rule (flag, environment, file, default), in process.
+scenebot_gtest(transport_precedence_test SOURCES core/transport_precedence_test.cpp LIBS scenebot::common scenebot_launch_file)
+# teleop_test: the teleop's reading of the bridge's heartbeat and its confirmations (CommandTracker), in process.
+scenebot_gtest(teleop_test SOURCES deploy/teleop_test.cpp LIBS scenebot_teleop)
+
+# transport.cli.<binary>: every binary as a process with the file's, the environment's and the flags'
+# transport; three domains of its own each (A file, A+1 environment, A+2 flags).
+add_executable(transport_cli_test deploy/transport_cli_test.cpp)
+target_link_libraries(transport_cli_test PRIVATE GTest::gtest_main scenebot_test_support)
+target_compile_definitions(transport_cli_test PRIVATE SCENEBOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+set_target_properties(transport_cli_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin/tests)
+add_dependencies(transport_cli_test scenebot scenebot-launch scenebot-sim scenebot-robot scenebot-odometry scenebot-fusion
+                 scenebot-reference scenebot-policy)
+foreach(binary robot odometry fusion reference policy sim teleop launch)
+  scenebot_next_domain(domain)
+  scenebot_next_domain(unused_env_domain)
+  scenebot_next_domain(unused_flag_domain)
+  add_test(NAME transport.cli.${binary} COMMAND transport_cli_test --gtest_filter=Binaries/TransportCli.*/${binary})
+  set_tests_properties(transport.cli.${binary} PROPERTIES ENVIRONMENT "SCENEBOT_TEST_DOMAIN=${domain}"
+                       LABELS "dds;integration" TIMEOUT 180)
+endforeach()
+
+# e2e.TeleopEStop.<vendor>[_security]: the deployment loop under scenebot-launch (--domain over the file's
+# domain 0), `scenebot teleop` processes on the right and the wrong domain, key to damping on rt/lowcmd.
+# RUN_SERIAL: six services fill the two cores (as e2e.DeployLoop). Two domains each (D, and D+1 the wrong one).
+add_executable(teleop_estop_test e2e/teleop_estop_test.cpp)
+target_link_libraries(teleop_estop_test PRIVATE scenebot::common GTest::gtest_main scenebot_test_support)
+target_compile_definitions(teleop_estop_test PRIVATE SCENEBOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+set_target_properties(teleop_estop_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin/tests)
+add_dependencies(teleop_estop_test scenebot scenebot-launch scenebot-sim scenebot-robot scenebot-odometry scenebot-fusion
+                 scenebot-reference scenebot-policy)
+foreach(variant cyclonedds fastdds cyclonedds_security)
+  if(variant STREQUAL "fastdds" AND NOT SCENEBOT_WITH_FASTDDS)
+    continue()
+  endif()
+  string(REPLACE "_security" "" vendor ${variant})
+  set(security 0)
+  if(variant MATCHES "_security$")
+    set(security 1)
+  endif()
+  scenebot_next_domain(domain)
+  scenebot_next_domain(unused_wrong_domain)
+  add_test(NAME e2e.TeleopEStop.${variant} COMMAND teleop_estop_test)
+  set_tests_properties(e2e.TeleopEStop.${variant} PROPERTIES
+    ENVIRONMENT "SCENEBOT_TEST_DOMAIN=${domain};SCENEBOT_TEST_DDS=${vendor};SCENEBOT_TEST_SECURITY=${security}"
+    LABELS "e2e;dds" TIMEOUT 300 RUN_SERIAL TRUE)
+endforeach()
+
 # --- fuzz targets (tests/fuzz): without SCENEBOT_FUZZ, each harness replays its corpus under ctest --
 add_subdirectory(fuzz)
 
@@ -256,3 +305,4 @@ add_custom_target(scenebot-unit-tests)
 add_dependencies(scenebot-unit-tests ${unit_targets})
 add_subdirectory(security)
 add_subdirectory(faults)
+

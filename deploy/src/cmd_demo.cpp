@@ -144,17 +144,18 @@ bool demo_reconstruct(const std::string& out_dir) {
   return ok;
 }
 
-// The walking recipe's policy: the best of its checkpoint evaluations where it has one, else its last.
+// The general walking recipe's policy (trainer/configs/walk_many.yaml): the best as judged by its
+// checkpoint evaluations where it has one, else its last.
 fs::path walk_policy_path(const fs::path& root) {
-  const fs::path best = root / "trainer/policies/walk/policy_best.safetensors";
-  return fs::exists(best) ? best : root / "trainer/policies/walk/policy.safetensors";
+  const fs::path best = root / "trainer/policies/walk_many/policy_best.safetensors";
+  return fs::exists(best) ? best : root / "trainer/policies/walk_many/policy.safetensors";
 }
 
 // 6. the committed policy of the training recipe, played without noise from the clip's start
 bool demo_policy(const std::string& out) {
   const fs::path root(SCENEBOT_SOURCE_DIR);
   const fs::path policy_path = walk_policy_path(root);
-  const fs::path config_path = root / "trainer/configs/walk.yaml";
+  const fs::path config_path = root / "trainer/configs/walk_many.yaml";
   if (!scenebot::data::shared_data_dir()) {
     std::printf("[6/8] policy: the shared data folder was not found, skipped (set SCENEBOT_DATA)\n");
     return true;

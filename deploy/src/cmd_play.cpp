@@ -1,23 +1,54 @@
 // `scenebot play POLICY CONFIG`: the trained policy on the config's clips in MuJoCo, without
 // exploration noise, from each clip's first frame: survival and tracking errors, and a plot.
+#include <Eigen/Geometry>
+
+#include <cmath>
 #include <cstdio>
+#include <stdexcept>
+#include <vector>
 #include <filesystem>
 
 #include "commands.hpp"
 #include "scenebot/core/image.hpp"
 #include "scenebot/rl/config.hpp"
 #include "scenebot/rl/play.hpp"
+#include "scenebot/robot/g1.hpp"
 
 namespace {
 
 struct PlayArgs {
-  std::string policy, config, plot;
+  std::string policy, config, plot, only;
+  std::vector<double> move{0, 0};
+  double turn_deg = 0;
 };
+
+// The clip moved rigidly in the world: turned by `turn_deg` about z through the origin, then
+// shifted by `move` (x, y). A policy that does not know where the world origin is plays it the same.
+void move_clip(scenebot::rl::Clip& clip, const std::vector<double>& move, double turn_deg) {
+  const Eigen::Quaterniond turn(Eigen::AngleAxisd(turn_deg * M_PI / 180.0, Eigen::Vector3d::UnitZ()));
+  for (std::size_t f = 0; f < clip.motion.root_pos_w.size(); ++f) {
+    clip.motion.root_pos_w[f] = turn * clip.motion.root_pos_w[f] + Eigen::Vector3d(move[0], move[1], 0.0);
+    clip.motion.root_quat_w[f] = turn * clip.motion.root_quat_w[f];
+  }
+}
 
 int run_play(const PlayArgs& a) {
   const scenebot::rl::TrainConfig c = scenebot::rl::load_train_config(a.config);
   const scenebot::control::Policy policy = scenebot::control::Policy::load(a.policy);
-  const auto clips = scenebot::rl::load_clips(c);
+  auto clips = scenebot::rl::load_clips(c);
+  if (!a.only.empty()) {
+    std::erase_if(clips, [&](const scenebot::rl::Clip& clip) { return clip.name != a.only; });
+    if (clips.empty()) throw std::invalid_argument(a.config + ": no clip named '" + a.only + "'");
+  }
+  const bool moved = a.move[0] != 0 || a.move[1] != 0 || a.turn_deg != 0;
+  for (auto& clip : clips) {
+    if (!moved) break;
+    if (clip.scene != scenebot::robot::g1::asset_path("g1_flat.xml")) {
+      throw std::invalid_argument(clip.name + ": --move/--turn need a flat-ground clip (its scene would have to move too)");
+    }
+    move_clip(clip, a.move, a.turn_deg);
+  }
+  if (moved) std::printf("every clip moved by (%.2f, %.2f) m and turned %.1f deg about z\n", a.move[0], a.move[1], a.turn_deg);
   std::printf("%s (iteration %s) on %zu clip(s) of %s\n", a.policy.c_str(),
               policy.metadata().count("iteration") ? policy.metadata().at("iteration").c_str() : "?", clips.size(), a.config.c_str());
   std::printf("| clip | survived | ended by | body error | joint error | root error (max) | reward/step |\n|---|---|---|---|---|---|---|\n");
@@ -53,6 +84,9 @@ void add_play_command(CLI::App& app, int& exit_code) {
   cmd->add_option("policy", args->policy, "policy file (.safetensors, from scenebot train)")->required()->check(CLI::ExistingFile);
   cmd->add_option("config", args->config, "training config naming the clips")->required()->check(CLI::ExistingFile);
   cmd->add_option("--plot", args->plot, "PNG of pelvis height and body error over time (first clip)");
+  cmd->add_option("--clip", args->only, "play only the clip of this name");
+  cmd->add_option("--move", args->move, "move every clip by X Y metres (flat clips; an invariance check)")->expected(2);
+  cmd->add_option("--turn", args->turn_deg, "turn every clip by this many degrees about z through the origin");
   cmd->callback([args, &exit_code] { exit_code = run_play(*args); });
 }
 

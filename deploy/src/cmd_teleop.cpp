@@ -1,11 +1,16 @@
 // `scenebot teleop`: the operator's keyboard on the wire. Contact labels go to the reference
 // streamer as ContactCommand_ overrides; arm, active, disarm go to the robot bridge (rt/scenebot/arm)
-// and the e-stop to rt/scenebot/estop. Keys are read one at a time (raw terminal when stdin is a
-// terminal; piped input works the same, for scripts and tests):
+// and the e-stop to rt/scenebot/estop. It shows the bridge live from its heartbeat (matched on this
+// domain or not, its state, fault and e-stop latch), and an e-stop, e-stop clear or arm the bridge has
+// not confirmed within 200 ms is re-sent and shown NOT CONFIRMED (scenebot/deploy/teleop.hpp).
+// Keys are read one at a time (raw terminal when stdin is a terminal; piped input works the same, for
+// scripts and tests: then it waits up to 3 s for a bridge before the first key):
 //   1..9, 0  toggle contact label 0..9 (index 2*link + scene; links l wrist, r wrist, l foot,
 //            r foot, pelvis; scenes terrain, object)     c  all labels off     r  release the override
 //   a  arm (ramp to the default pose and hold)    g  go active    d  disarm
 //   x  e-stop (damping now)    z  clear the e-stop (re-arm with a)    q  quit
+// Exit code 0, or 3 when an e-stop, clear or arm ended without the bridge's confirmation.
+#include <poll.h>
 #include <termios.h>
 #include <unistd.h>
 
@@ -15,19 +20,11 @@
 
 #include "commands.hpp"
 #include "scenebot/core/config.hpp"
-#include "scenebot/msg/scenebot.hpp"
-#include "scenebot/transport/topics.hpp"
-#include "scenebot/transport/transport.hpp"
+#include "scenebot/deploy/teleop.hpp"
 
 namespace {
 
-namespace st = scenebot::transport;
-namespace msg = scenebot::msg;
-
-std::uint64_t wall_ns() {
-  return static_cast<std::uint64_t>(
-      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
-}
+using Clock = std::chrono::steady_clock;
 
 struct RawTerminal {
   RawTerminal() : active(::isatty(STDIN_FILENO) == 1) {
@@ -47,69 +44,47 @@ struct RawTerminal {
 struct TeleopArgs {
   std::string dds;
   int domain = -1;
+  std::string config;
   std::string source = "teleop";
 };
 
-const char* kLabelNames[10] = {"l wrist terrain", "l wrist object", "r wrist terrain", "r wrist object", "l foot terrain",
-                               "l foot object",   "r foot terrain", "r foot object",   "pelvis terrain", "pelvis object"};
+void say(const std::string& line) { std::fprintf(stderr, "teleop: %s\n", line.c_str()); }
 
 int run_teleop(const TeleopArgs& a) {
-  const st::TransportConfig t = scenebot::config::service_transport("", a.dds, a.domain, "teleop");
-  auto participant = st::Participant::create(t);
-  st::Publisher<msg::ContactCommand> contacts(*participant, scenebot::topics::kContactCommand, st::Qos::command(8));
-  st::Publisher<msg::EStop> arm(*participant, scenebot::topics::kArm, st::Qos::command(8));
-  st::Publisher<msg::EStop> estop(*participant, scenebot::topics::kEStop, st::Qos::command(8));
-  // the reference streamer and the bridge must hear the first key
-  contacts.wait_for_subscribers(1, std::chrono::seconds(3));
+  const scenebot::config::TransportChoice t = scenebot::config::service_transport_choice(a.config, a.dds, a.domain, "teleop");
+  std::fprintf(stderr, "scenebot teleop: transport %s\n", t.summary().c_str());
+  scenebot::deploy::TeleopSession session(t, a.source, say);
   std::fprintf(stderr, "scenebot teleop (dds %s domain %d): 1-0 toggle labels, c clear, r release, a arm, g active, d disarm, x e-stop, z clear e-stop, q quit\n",
-               std::string(st::to_string(t.vendor)).c_str(), t.domain_id);
+               std::string(scenebot::transport::to_string(t.config.vendor)).c_str(), t.config.domain_id);
   RawTerminal terminal;
-  std::array<std::uint8_t, 10> labels{};
-  int sent = 0;
-  const auto operator_word = [&](st::Publisher<msg::EStop>& pub, bool engage, const char* reason) {
-    msg::EStop e;
-    e.stamp_ns = wall_ns();
-    e.source = a.source;
-    e.engage = engage;
-    e.reason = reason;
-    pub.publish(e);
-    ++sent;
-  };
-  for (int ch; (ch = std::getchar()) != EOF && ch != 'q';) {
-    msg::ContactCommand cmd;
-    cmd.stamp_ns = wall_ns();
-    cmd.source = a.source;
-    if (ch >= '0' && ch <= '9') {
-      const int i = ch == '0' ? 9 : ch - '1';
-      labels[static_cast<std::size_t>(i)] ^= 1;
-      cmd.mode = 0;
-      cmd.contact_labels = labels;
-      contacts.publish(cmd);
-      ++sent;
-      std::fprintf(stderr, "label %d (%s) %s\n", i, kLabelNames[i], labels[static_cast<std::size_t>(i)] ? "on" : "off");
-    } else if (ch == 'c') {
-      labels = {};
-      cmd.mode = 0;
-      cmd.contact_labels = labels;
-      contacts.publish(cmd);
-      ++sent;
-      std::fprintf(stderr, "all labels off\n");
-    } else if (ch == 'r') {
-      cmd.mode = 1;
-      contacts.publish(cmd);
-      ++sent;
-      std::fprintf(stderr, "labels released to the clip's\n");
-    } else if (ch == 'a' || ch == 'g' || ch == 'd') {
-      operator_word(arm, false, ch == 'a' ? "arm" : ch == 'g' ? "active" : "disarm");
-      std::fprintf(stderr, "%s\n", ch == 'a' ? "arm" : ch == 'g' ? "active" : "disarm");
-    } else if (ch == 'x' || ch == 'z') {
-      operator_word(estop, ch == 'x', ch == 'x' ? "operator e-stop" : "operator cleared");
-      std::fprintf(stderr, "%s\n", ch == 'x' ? "E-STOP" : "e-stop cleared (arm again with a)");
+  if (!terminal.active) {
+    // a script's keys are read at once: give discovery its chance first (an e-stop is re-sent anyway)
+    const auto deadline = Clock::now() + std::chrono::seconds(3);
+    while (!session.bridge().matched && Clock::now() < deadline) {
+      session.poll();
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
   }
+  for (bool running = true; running;) {
+    session.poll();
+    pollfd p{STDIN_FILENO, POLLIN, 0};
+    if (::poll(&p, 1, 5) <= 0) continue;
+    char ch = 0;
+    const ssize_t n = ::read(STDIN_FILENO, &ch, 1);
+    running = n == 1 && session.key(ch);
+  }
+  // what is still unconfirmed gets its re-sends for up to 1 s more
+  const auto deadline = Clock::now() + std::chrono::seconds(1);
+  while (session.tracker().any_pending() && Clock::now() < deadline) {
+    session.poll();
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  const bool pending = session.tracker().any_pending();
+  const int unconfirmed = session.tracker().unconfirmed() + (pending ? 1 : 0);
   std::this_thread::sleep_for(std::chrono::milliseconds(200));  // reliable samples on their way
-  std::fprintf(stderr, "teleop: %d command(s) sent\n", sent);
-  return 0;
+  std::fprintf(stderr, "teleop: %d command(s) sent%s\n", session.sent(),
+               unconfirmed > 0 ? ", NOT CONFIRMED by a robot bridge: an e-stop, clear or arm" : "");
+  return unconfirmed > 0 ? 3 : 0;
 }
 
 }  // namespace
@@ -118,10 +93,11 @@ namespace scenebot::cli {
 
 void add_teleop_command(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<TeleopArgs>();
-  CLI::App* cmd = app.add_subcommand("teleop", "Keyboard teleop: contact labels to the reference, arm/e-stop to the robot bridge");
-  cmd->add_option("--dds", args->dds, "DDS vendor (env SCENEBOT_DDS)")->check(CLI::IsMember({"fastdds", "cyclonedds"}));
-  cmd->add_option("--domain", args->domain, "DDS domain id (env SCENEBOT_DOMAIN)");
-  cmd->add_option("--source", args->source, "name in the commands' source field");
+  CLI::App* cmd = app.add_subcommand("teleop", "Keyboard teleop: contact labels to the reference, arm/e-stop to the robot bridge, the bridge's state live");
+  cmd->add_option("--dds", args->dds, "DDS vendor (wins over env SCENEBOT_DDS and --config)")->check(CLI::IsMember({"fastdds", "cyclonedds"}));
+  cmd->add_option("--domain", args->domain, "DDS domain id (wins over env SCENEBOT_DOMAIN and --config)")->check(CLI::Range(0, 232));
+  cmd->add_option("--config", args->config, "YAML file with a `transport:` section")->check(CLI::ExistingFile);
+  cmd->add_option("--source", args->source, "name in the commands' source field (each command adds #N)");
   cmd->callback([args, &exit_code] { exit_code = run_teleop(*args); });
 }
 

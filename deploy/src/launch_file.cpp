@@ -39,7 +39,7 @@ std::string expand(const std::string& word, const fs::path& launch_dir, const st
 
 }  // namespace
 
-LaunchFile load_launch_file(const std::string& path) {
+LaunchFile load_launch_file(const std::string& path, const std::string& dds, int domain) {
   const fs::path launch_dir = fs::absolute(path).parent_path();
   const YAML::Node root = config::load_yaml_file(path);
   if (!root.IsMap()) throw ConfigError(where(path, root) + ": expected a mapping with 'services'");
@@ -57,7 +57,9 @@ LaunchFile load_launch_file(const std::string& path) {
   } catch (const YAML::Exception&) {
     throw ConfigError(path + ": fields 'name' and 'log_dir' are strings");
   }
-  f.transport = config::transport_from_yaml(config::yaml_section(root, "transport", path), path, transport::TransportConfig::from_environment());
+  const config::TransportChoice transport = config::choose_transport(config::yaml_section(root, "transport", path), path, dds, domain);
+  f.transport = transport.config;
+  f.transport_summary = transport.summary();
   const YAML::Node services = root["services"];
   if (!services || !services.IsSequence() || services.size() == 0) throw ConfigError(where(path, root) + ": field 'services': expected a list");
   for (std::size_t i = 0; i < services.size(); ++i) {

@@ -3,6 +3,9 @@
 // LOG_DIR/NAME.log, restarts one that crashes (exit code != 0 or a signal; with a backoff, at most
 // `max_restarts` times), prints a live status line from the services' heartbeats
 // (rt/scenebot/health), and on SIGINT/SIGTERM stops them all (SIGTERM, then SIGKILL after 3 s).
+// Transport: --dds / --domain, then SCENEBOT_DDS / SCENEBOT_DOMAIN / SCENEBOT_SECURITY_DIR, then the
+// file's `transport:`, then the defaults (config::choose_transport); the result goes to every service
+// in its environment, which a service's own --dds / --domain in the file would override (warned).
 #include <CLI/CLI.hpp>
 #include <fcntl.h>
 #include <signal.h>
@@ -96,8 +99,28 @@ std::string describe(int status) {
   return "?";
 }
 
-int run(const std::string& file, const std::string& log_dir_arg, double seconds, fs::path self_dir) {
-  const LaunchFile f = scenebot::deploy::load_launch_file(file);
+// A service whose command line or env in the file names its own transport leaves the launcher's.
+void warn_own_transport(const ServiceSpec& s, const st::TransportConfig& t) {
+  for (const auto& w : s.command) {
+    if (w == "--domain" || w == "--dds" || w.rfind("--domain=", 0) == 0 || w.rfind("--dds=", 0) == 0) {
+      std::printf("scenebot-launch: warning: %s has its own %s in the launch file: it wins over the launcher's dds %s domain %d\n",
+                  s.name.c_str(), w.c_str(), std::string(st::to_string(t.vendor)).c_str(), t.domain_id);
+    }
+  }
+  for (const char* v : {"SCENEBOT_DOMAIN", "SCENEBOT_DDS", "SCENEBOT_SECURITY_DIR"}) {
+    if (s.env.count(v)) {
+      std::printf("scenebot-launch: warning: %s sets %s=%s in the launch file: it wins over the launcher's\n", s.name.c_str(), v,
+                  s.env.at(v).c_str());
+    }
+  }
+}
+
+int run(const std::string& file, const std::string& dds, int domain, const std::string& log_dir_arg, double seconds,
+        fs::path self_dir) {
+  const LaunchFile f = scenebot::deploy::load_launch_file(file, dds, domain);
+  std::printf("scenebot-launch: transport %s\n", f.transport_summary.c_str());
+  for (const auto& s : f.services) warn_own_transport(s, f.transport);
+  std::fflush(stdout);
   const fs::path log_dir = !log_dir_arg.empty() ? fs::path(log_dir_arg) : !f.log_dir.empty() ? fs::path(f.log_dir) : fs::temp_directory_path() / ("scenebot-" + f.name);
   fs::create_directories(log_dir);
   st::TransportConfig own = f.transport;  // the launcher's own participant: the "launch" identity
@@ -203,18 +226,26 @@ int run(const std::string& file, const std::string& log_dir_arg, double seconds,
 
 int main(int argc, char** argv) {
   CLI::App app{"scenebot-launch: start, watch and restart SceneBot's services from a launch file"};
-  std::string file, log_dir;
+  std::string file, log_dir, dds;
+  int domain = -1;
   double seconds = 0;
   app.add_option("file", file, "launch file (deploy/launch/*.yaml)")->required()->check(CLI::ExistingFile);
   app.add_option("--log-dir", log_dir, "folder for the services' output (default: the file's log_dir, else /tmp/scenebot-NAME)");
+  app.add_option("--dds", dds, "DDS vendor of every service (wins over $SCENEBOT_DDS and the file's transport.vendor)")
+      ->check(CLI::IsMember({"fastdds", "cyclonedds"}));
+  app.add_option("--domain", domain, "DDS domain of every service (wins over $SCENEBOT_DOMAIN and the file's transport.domain_id)")
+      ->check(CLI::Range(0, 232));
   app.add_option("--seconds", seconds, "stop after this long (0: until SIGINT/SIGTERM)")->check(CLI::Range(0.0, 1e7));
   CLI11_PARSE(app, argc, argv);
   std::signal(SIGINT, on_stop);
   std::signal(SIGTERM, on_stop);
   std::signal(SIGCHLD, SIG_DFL);
   try {
-    return run(file, log_dir, seconds, fs::canonical("/proc/self/exe").parent_path());
+    return run(file, dds, domain, log_dir, seconds, fs::canonical("/proc/self/exe").parent_path());
   } catch (const ConfigError& e) {
+    std::fprintf(stderr, "scenebot-launch: %s\n", e.what());
+    return 2;
+  } catch (const std::invalid_argument& e) {  // a bad SCENEBOT_* variable
     std::fprintf(stderr, "scenebot-launch: %s\n", e.what());
     return 2;
   } catch (const std::exception& e) {

@@ -2,7 +2,9 @@
 // counted), rt/secondary_imu, rt/scenebot/joint_targets, rt/scenebot/estop and the operator's
 // rt/scenebot/arm; runs the SafetyController at 500 Hz and publishes its command on rt/lowcmd (sealed,
 // mode_machine echoed); republishes the robot's state as rt/scenebot/joint_state and rt/scenebot/imu;
-// sends a heartbeat on rt/scenebot/health (2 Hz and on every state change).
+// sends a heartbeat on rt/scenebot/health (2 Hz, on every state change, and right after every e-stop or
+// operator command it applied: the operator's tool reads its acknowledgement there; latched, so a tool
+// started later hears the bridge's state at once).
 //
 // Every input is stamped with the steady clock on the vendor's receive thread and handed to the control
 // loop through a bounded inbox; the controller itself never reads a clock.
@@ -97,7 +99,10 @@ class Inbox {
 };
 
 int run(const Options& o) {
-  const st::TransportConfig transport = scenebot::config::service_transport(o.config, o.dds, o.domain, "robot");
+  const scenebot::config::TransportChoice choice = scenebot::config::service_transport_choice(o.config, o.dds, o.domain, "robot");
+  const st::TransportConfig& transport = choice.config;
+  std::printf("scenebot-robot: transport %s\n", choice.summary().c_str());  // before anything else can fail
+  std::fflush(stdout);
   rs::SafetyConfig safety;
   if (!o.config.empty()) safety = rs::safety_from_yaml(scenebot::config::yaml_section(scenebot::config::load_yaml_file(o.config), "safety", o.config), o.config);
   if (o.auto_active) safety.auto_active = true;
@@ -114,8 +119,9 @@ int run(const Options& o) {
   st::Publisher<LowCmd> low_cmd(*participant, scenebot::topics::kLowCmd, st::Qos::sensor());
   st::Publisher<scenebot::msg::JointState> joint_state(*participant, scenebot::topics::kJointState, st::Qos::sensor());
   st::Publisher<scenebot::msg::Imu> imu(*participant, scenebot::topics::kImu, st::Qos::sensor());
-  // reliable: matches best-effort and reliable health monitors alike
-  st::Publisher<scenebot::msg::Health> health(*participant, scenebot::topics::kHealth, st::Qos::command());
+  // reliable: matches best-effort and reliable health monitors alike; transient local (depth 1): a
+  // teleop started later gets the bridge's current state when it matches, not 0.5 s after
+  st::Publisher<scenebot::msg::Health> health(*participant, scenebot::topics::kHealth, st::Qos::latched(1));
   // the CRC is checked here, on the receive thread, so the control loop never sees a bad one
   st::Subscriber<LowState> low_state_sub(*participant, scenebot::topics::kLowState, st::Qos::sensor(),
                                          [&](const LowState& s) {
@@ -155,21 +161,22 @@ int run(const Options& o) {
   beat.service = "robot";
   beat.pid = static_cast<std::uint32_t>(::getpid());
   std::uint64_t lowcmds = 0;
+  std::string last_command = "none";  // the newest e-stop or operator command and its result, for the operator's tool
   auto send_health = [&](std::optional<std::uint8_t> state_override) {
     const auto& c = controller.counts();
     beat.stamp_ns = wall_ns();
     beat.state = state_override ? *state_override : rs::health_state(controller.state(), controller.fault());
     ++beat.seq;
-    char detail[256];
+    char detail[512];
     std::snprintf(detail, sizeof detail,
                   "%s; fault %s; e-stop %s; lowstate %llu, bad crc %llu, bad value %llu; targets %llu, non-finite "
-                  "%llu; lowcmd %llu",
+                  "%llu; lowcmd %llu; last command %s",
                   std::string(rs::to_string(controller.state())).c_str(),
                   std::string(rs::to_string(controller.fault())).c_str(),
                   controller.estop_engaged() ? "engaged" : "clear", static_cast<unsigned long long>(c.low_states),
                   static_cast<unsigned long long>(bad_crc.load()), static_cast<unsigned long long>(c.bad_low_states),
                   static_cast<unsigned long long>(c.targets), static_cast<unsigned long long>(c.non_finite_targets),
-                  static_cast<unsigned long long>(lowcmds));
+                  static_cast<unsigned long long>(lowcmds), last_command.c_str());
     beat.detail = detail;
     health.publish(beat);
   };
@@ -185,8 +192,9 @@ int run(const Options& o) {
   rs::SafetyState last_state = controller.state();
   const rs::Time started = steady_now();
 
+  // true when it sent a heartbeat
   auto report_transition = [&](rs::Time now) {
-    if (controller.state() == last_state) return;
+    if (controller.state() == last_state) return false;
     std::printf("scenebot-robot: %s -> %s", std::string(rs::to_string(last_state)).c_str(),
                 std::string(rs::to_string(controller.state())).c_str());
     if (controller.state() == rs::SafetyState::kDamping) {
@@ -196,12 +204,17 @@ int run(const Options& o) {
     std::fflush(stdout);
     last_state = controller.state();
     send_health(std::nullopt);
+    return true;
   };
 
   // one control tick: inputs in a fixed order (stops first), the controller, the command
   auto tick = [&](rs::Time now) {
     estops.drain(estop_items);
-    for (const auto& e : estop_items) controller.on_estop(e.sample.engage, e.arrived);
+    for (const auto& e : estop_items) {
+      controller.on_estop(e.sample.engage, e.arrived);
+      last_command = std::string(e.sample.engage ? "e-stop" : "e-stop clear") + " from " + e.sample.source;
+    }
+    bool acknowledge = !estop_items.empty();
     torso_imus.drain(imu_items);
     if (!imu_items.empty()) torso = imu_items.back().sample;
     low_states.drain(ls_items);
@@ -217,12 +230,15 @@ int run(const Options& o) {
     operator_commands.drain(command_items);
     for (const auto& c : command_items) {
       const auto command = rs::parse_operator_command(c.sample);
+      acknowledge = true;
       if (!command) {
         std::printf("scenebot-robot: ignored operator command '%s' from '%s' (expected arm, active or disarm)\n",
                     c.sample.reason.c_str(), c.sample.source.c_str());
+        last_command = "'" + c.sample.reason.substr(0, 32) + "' from " + c.sample.source + ": ignored";
         continue;
       }
       const auto result = controller.on_operator(*command, c.arrived);
+      last_command = std::string(rs::to_string(*command)) + " from " + c.sample.source + ": " + std::string(rs::to_string(result));
       std::printf("scenebot-robot: operator '%s' from '%s': %s\n", std::string(rs::to_string(*command)).c_str(),
                   c.sample.source.c_str(), std::string(rs::to_string(result)).c_str());
     }
@@ -237,7 +253,8 @@ int run(const Options& o) {
       low_cmd.publish(rs::make_low_cmd(command, *mode_machine));
       ++lowcmds;
     }
-    report_transition(now);
+    // the acknowledgement: a heartbeat after every e-stop or operator command, changed state or not
+    if (!report_transition(now) && acknowledge) send_health(std::nullopt);
   };
 
   const auto wall0 = Clock::now();
@@ -295,10 +312,8 @@ int main(int argc, char** argv) {
   CLI::App app{"scenebot-robot: the G1 bridge (safety state machine) between rt/scenebot/joint_targets and rt/lowcmd"};
   Options o;
   app.add_option("--dds", o.dds, "DDS vendor (env SCENEBOT_DDS; default cyclonedds)")
-      ->envname("SCENEBOT_DDS")
       ->check(CLI::IsMember({"fastdds", "cyclonedds"}));
   app.add_option("--domain", o.domain, "DDS domain id (env SCENEBOT_DOMAIN; default 0)")
-      ->envname("SCENEBOT_DOMAIN")
       ->check(CLI::Range(0, 232));
   app.add_option("--config", o.config,
                  "YAML file with optional `transport:` and `safety:` sections (--dds/--domain/--auto-active override)")

@@ -42,7 +42,7 @@ identities=(
   "fusion:root_state,health:odometry"
   "reference:reference,health:contact_command"
   "policy:joint_targets,health:root_state,reference,joint_state"
-  "teleop:contact_command,arm,estop:"
+  "teleop:contact_command,arm,estop:health"
   "launch::health"
 )
 

@@ -77,6 +77,12 @@ TrackingEnv::TrackingEnv(const std::string& scene, motion::RobotMotion reference
   action_.assign(g1::kNumJoints, 0.0f);
   previous_action_.assign(g1::kNumJoints, 0.0f);
   pelvis_ = m->body_rootid[tracked_bodies_[0]];
+  contact_allowed_.assign(static_cast<std::size_t>(m->nbody), 0);
+  for (const char* name : kContactLinks) {
+    const int b = mj_name2id(m, mjOBJ_BODY, name);
+    if (b < 0) throw std::invalid_argument(robot_.scene_path() + ": no body '" + name + "'");
+    contact_allowed_[static_cast<std::size_t>(b)] = 1;
+  }
   set_root_assist(options_.root_assist);
   const int object = mj_name2id(m, mjOBJ_BODY, "object");
   const std::filesystem::path trajectory = std::filesystem::path(robot_.scene_path()).parent_path() / "object_trajectory.csv";
@@ -164,19 +170,58 @@ void TrackingEnv::set_state_from_reference(int frame) {
   robot_.refresh();
 }
 
+Vector3d TrackingEnv::uniform_kick(const std::array<double, 3>& range) {
+  Vector3d v;
+  for (int k = 0; k < 3; ++k) v[k] = std::uniform_real_distribution<double>(-range[static_cast<std::size_t>(k)], range[static_cast<std::size_t>(k)])(rng_);
+  return v;
+}
+
+void TrackingEnv::add_start_noise() {
+  const mjModel* m = robot_.model();
+  mjData* d = robot_.mutable_data();
+  const StartNoise& n = options_.start_noise;
+  const Vector3d dp = uniform_kick(n.position_m), rpy = uniform_kick(n.rotation_rad);
+  const Vector3d dv = uniform_kick(n.lin_vel_m_s), dw = uniform_kick(n.ang_vel_rad_s);
+  const Quaterniond q0 = Quaterniond(d->qpos[3], d->qpos[4], d->qpos[5], d->qpos[6]).normalized();
+  const Vector3d w_world = q0 * Vector3d(d->qvel[3], d->qvel[4], d->qvel[5]);
+  const Quaterniond turn = Eigen::AngleAxisd(rpy.z(), Vector3d::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Vector3d::UnitY()) *
+                           Eigen::AngleAxisd(rpy.x(), Vector3d::UnitX());
+  const Quaterniond q = (turn * q0).normalized();
+  const Vector3d w_b = q.conjugate() * (w_world + dw);
+  for (int k = 0; k < 3; ++k) {
+    d->qpos[k] += dp[k];
+    d->qvel[k] += dv[k];
+    d->qvel[3 + k] = w_b[k];
+  }
+  d->qpos[3] = q.w();
+  d->qpos[4] = q.x();
+  d->qpos[5] = q.y();
+  d->qpos[6] = q.z();
+  std::uniform_real_distribution<double> joint(-n.joint_rad, n.joint_rad);
+  for (std::size_t j = 0; j < g1::kNumJoints; ++j) {
+    const auto& spec = g1::kJoints[j];
+    const double mid = 0.5 * (spec.lower_rad + spec.upper_rad);
+    const double half = 0.5 * (spec.upper_rad - spec.lower_rad) * options_.soft_limit_factor;
+    mjtNum& qj = d->qpos[m->jnt_qposadr[j + 1]];
+    qj = std::clamp(qj + joint(rng_), mid - half, mid + half);
+  }
+  robot_.refresh();
+}
+
 void TrackingEnv::reset(int frame) {
   frame_ = std::clamp(frame, 0, num_frames() - 1);
   set_state_from_reference(frame_);
+  if (options_.start_noise.enabled) add_start_noise();
   std::fill(previous_action_.begin(), previous_action_.end(), 0.0f);
   std::fill(action_.begin(), action_.end(), 0.0f);
   contact_time_s_ = {};
   missing_time_s_ = {};
   const DomainRandomization& dr = options_.randomization;
   pending_actions_.clear();
-  if (dr.enabled) {
-    std::uniform_real_distribution<double> interval(dr.push_interval_s[0], dr.push_interval_s[1]);
+  if (dr.enabled) action_delay_ = std::uniform_int_distribution<int>(0, dr.max_action_delay_steps)(rng_);
+  if (options_.pushes.enabled) {
+    std::uniform_real_distribution<double> interval(options_.pushes.interval_s[0], options_.pushes.interval_s[1]);
     next_push_s_ = robot_.time_s() + interval(rng_);
-    action_delay_ = std::uniform_int_distribution<int>(0, dr.max_action_delay_steps)(rng_);
   }
   evaluate(action_);
 }
@@ -190,22 +235,28 @@ StepResult TrackingEnv::step(std::span<const float> action) {
     std::copy(pending_actions_.front().begin(), pending_actions_.front().end(), action_.begin());
     pending_actions_.erase(pending_actions_.begin());
   }
-  const DomainRandomization& dr = options_.randomization;
-  if (dr.enabled && robot_.time_s() >= next_push_s_) {
-    std::uniform_real_distribution<double> angle(0.0, 2.0 * M_PI), speed(0.0, dr.push_speed_m_s);
-    std::uniform_real_distribution<double> interval(dr.push_interval_s[0], dr.push_interval_s[1]);
-    const double a = angle(rng_), v = speed(rng_);
-    robot_.mutable_data()->qvel[0] += v * std::cos(a);
-    robot_.mutable_data()->qvel[1] += v * std::sin(a);
+  const Pushes& push = options_.pushes;
+  if (push.enabled && robot_.time_s() >= next_push_s_) {
+    mjData* d = robot_.mutable_data();
+    const Vector3d lin = uniform_kick(push.lin_vel_m_s), ang = uniform_kick(push.ang_vel_rad_s);
+    const Quaterniond q = Quaterniond(d->qpos[3], d->qpos[4], d->qpos[5], d->qpos[6]).normalized();
+    const Vector3d ang_b = q.conjugate() * ang;  // the free joint's angular velocity is in the pelvis frame
+    for (int k = 0; k < 3; ++k) {
+      d->qvel[k] += lin[k];
+      d->qvel[3 + k] += ang_b[k];
+    }
+    std::uniform_real_distribution<double> interval(push.interval_s[0], push.interval_s[1]);
     next_push_s_ = robot_.time_s() + interval(rng_);
     ++pushes_;
   }
+  // the reference frame the observation showed (the policy service has only that one too)
+  const auto& q_ref = reference_.joint_pos[static_cast<std::size_t>(frame_)];
   unitree_hg::msg::LowCmd cmd;
   cmd.mode_machine = g1::kModeMachine29Dof;
   for (std::size_t j = 0; j < g1::kNumJoints; ++j) {
     auto& mc = cmd.motor_cmd[j];
     mc.mode = 1;
-    mc.q = static_cast<float>(g1::kJoints[j].default_rad + g1::action_scale(j) * action_[j]);
+    mc.q = static_cast<float>(control::action_to_target(options_.action_rule, j, action_[j], q_ref[static_cast<Eigen::Index>(j)]));
     mc.kp = static_cast<float>(g1::training_kp(j));
     mc.kd = static_cast<float>(g1::training_kd(j));
   }
@@ -230,6 +281,16 @@ StepResult TrackingEnv::step(std::span<const float> action) {
 StepResult TrackingEnv::score_reference(int frame) {
   frame_ = std::clamp(frame, 0, num_frames() - 1);
   set_state_from_reference(frame_);
+  return evaluate(action_);
+}
+
+StepResult TrackingEnv::score_pose(int frame, const motion::RobotMotion& pose, int pose_frame) {
+  if (pose_frame < 0 || pose_frame >= pose.num_frames()) throw std::invalid_argument("score_pose: no frame " + std::to_string(pose_frame));
+  frame_ = std::clamp(frame, 0, num_frames() - 1);
+  mjData* d = robot_.mutable_data();
+  set_qpos(robot_.model(), d, pose, pose_frame);
+  mju_zero(d->qvel, robot_.model()->nv);
+  robot_.refresh();
   return evaluate(action_);
 }
 
@@ -260,6 +321,13 @@ StepResult TrackingEnv::evaluate(std::span<const float> action) {
   const double root_ori = angle_between(s.root_quat_w, ref_q);
   track(kRootOrientation, root_ori * root_ori);
   track(kRootPosition, (s.root_pos_w - ref_p).squaredNorm());
+  // Bodies are compared in the world frame against the reference's bodies moved to the robot's
+  // anchor (the pelvis) in x, y and yaw only, the reference's height kept (BeyondMimic's
+  // commands.py rule): a robot that leans or sinks is scored for it, one that is merely
+  // displaced or turned is not (the root terms score that).
+  const Quaterniond to_robot = control::heading(s.root_quat_w * ref_q.conjugate());
+  const Vector3d anchor(s.root_pos_w.x(), s.root_pos_w.y(), ref_p.z());
+  const Quaterniond robot_heading = control::heading(s.root_quat_w);
   double pos2 = 0, ori2 = 0, lin2 = 0, ang2 = 0;
   std::size_t priv = 4;  // root velocity and height error first (below)
   for (std::size_t i = 0; i < tracked_bodies_.size(); ++i) {
@@ -267,11 +335,11 @@ StepResult TrackingEnv::evaluate(std::span<const float> action) {
     const auto rb = static_cast<std::size_t>(tracked_ref_index_[i]);
     const Vector3d p(d->xpos + 3 * b);
     const Quaterniond q(d->xquat[4 * b], d->xquat[4 * b + 1], d->xquat[4 * b + 2], d->xquat[4 * b + 3]);
-    const Vector3d local = s.root_quat_w.conjugate() * (p - s.root_pos_w);
-    const Vector3d ref_local = ref_q.conjugate() * (ref_bodies_.pos_w[f][rb] - ref_p);
-    pos2 += (local - ref_local).squaredNorm();
-    for (int k = 0; k < 3; ++k) privileged_[priv++] = static_cast<float>(local[k] - ref_local[k]);
-    const double a = angle_between(s.root_quat_w.conjugate() * q, ref_q.conjugate() * ref_bodies_.quat_w[f][rb]);
+    const Vector3d error = p - (anchor + to_robot * (ref_bodies_.pos_w[f][rb] - ref_p));
+    pos2 += error.squaredNorm();
+    const Vector3d error_h = robot_heading.conjugate() * error;  // the critic sees it in the heading frame
+    for (int k = 0; k < 3; ++k) privileged_[priv++] = static_cast<float>(error_h[k]);
+    const double a = angle_between(q, to_robot * ref_bodies_.quat_w[f][rb]);
     ori2 += a * a;
     mjtNum vel[6];
     mj_objectVelocity(m, d, mjOBJ_BODY, b, vel, 0);  // [angular, linear] at the body's centre of mass, world frame
@@ -322,16 +390,15 @@ StepResult TrackingEnv::evaluate(std::span<const float> action) {
     beyond += std::max(0.0, std::abs(s.q[static_cast<Eigen::Index>(j)] - mid) - half);
   }
   out.terms[kJointLimit] = kRewardSpecs[kJointLimit].weight * beyond;
+  // the pelvis may touch what its own label asks for (a seat); ankles and wrists always may
+  const bool pelvis_labelled = labels_[f][8] || labels_[f][9];
   int undesired = 0;
   for (int c = 0; c < d->ncon; ++c) {
     const mjContact& con = d->contact[c];
     for (int g : {con.geom1, con.geom2}) {
       const int b = m->geom_bodyid[g];
       if (m->body_rootid[b] != m->body_rootid[tracked_bodies_[0]]) continue;  // not the robot
-      const char* name = mj_id2name(m, mjOBJ_BODY, b);
-      bool allowed = false;
-      for (const char* ok : kContactLinks) allowed = allowed || (name && std::string_view(name) == ok);
-      if (allowed) continue;
+      if (contact_allowed_[static_cast<std::size_t>(b)] || (b == pelvis_ && pelvis_labelled)) continue;
       mjtNum force[6];
       mj_contactForce(m, d, c, force);
       if (std::abs(force[0]) > options_.undesired_contact_n) ++undesired;

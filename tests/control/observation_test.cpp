@@ -27,9 +27,9 @@ sc::RobotState default_state() {
 
 TEST(ObservationLayout, DimensionsAndContiguousSegments) {
   const sc::Layout full(sc::Ablation{});
-  EXPECT_EQ(full.dim(), 181u);
+  EXPECT_EQ(full.dim(), 172u);
   const sc::Layout local(sc::Ablation{.local = true});
-  EXPECT_EQ(local.dim(), 169u);
+  EXPECT_EQ(local.dim(), 160u);
   EXPECT_FALSE(local.has(sc::Segment::kRootState));
   EXPECT_THROW(local.offset(sc::Segment::kRootState), std::out_of_range);
   std::size_t expect = 0;
@@ -39,7 +39,7 @@ TEST(ObservationLayout, DimensionsAndContiguousSegments) {
     expect += seg.size;
   }
   EXPECT_EQ(expect, full.dim());
-  EXPECT_EQ(local.offset(sc::Segment::kPreviousAction), 169u - 29u);
+  EXPECT_EQ(local.offset(sc::Segment::kPreviousAction), 160u - 29u);
 }
 
 TEST(Observation, KnownStateGivesKnownValues) {
@@ -58,20 +58,21 @@ TEST(Observation, KnownStateGivesKnownValues) {
   ASSERT_TRUE(sc::build_observation(layout, ablation, s, ref, prev, out));
   const std::size_t cmd = layout.offset(sc::Segment::kCommand);
   EXPECT_FLOAT_EQ(out[cmd + 0], -0.3f);
-  // root position error in the robot frame: 1 m straight ahead
-  EXPECT_NEAR(out[cmd + 57], 1.0, 1e-6);
-  EXPECT_NEAR(out[cmd + 58], 0.0, 1e-6);
+  const std::size_t root = layout.offset(sc::Segment::kRootState);
+  // root position error in the robot's heading frame: 1 m straight ahead
+  EXPECT_NEAR(out[root + 0], 1.0, 1e-6);
+  EXPECT_NEAR(out[root + 1], 0.0, 1e-6);
   // orientation error: the reference faces +x, the robot +y: a -90 degree yaw, 6D = [0 -1 0 1 0 0]
-  EXPECT_NEAR(out[cmd + 60], 0.0, 1e-6);
-  EXPECT_NEAR(out[cmd + 61], -1.0, 1e-6);
-  EXPECT_NEAR(out[cmd + 63], 1.0, 1e-6);
+  EXPECT_NEAR(out[root + 3], 0.0, 1e-6);
+  EXPECT_NEAR(out[root + 4], -1.0, 1e-6);
+  EXPECT_NEAR(out[root + 6], 1.0, 1e-6);
   EXPECT_EQ(out[layout.offset(sc::Segment::kContactLabels) + 4], 1.0f);
   const std::size_t prop = layout.offset(sc::Segment::kProprioception);
   EXPECT_NEAR(out[prop + 3], 0.25, 1e-6);  // knee relative to the default pose
   EXPECT_NEAR(out[prop + 0], 0.0, 1e-6);
   EXPECT_NEAR(out[prop + 58 + 2], -1.0, 1e-6);  // gravity straight down in an upright root frame
-  const std::size_t root = layout.offset(sc::Segment::kRootState);
-  EXPECT_NEAR(out[root + 1], 2.0, 1e-6);
+  // no absolute position anywhere: the robot stands at y = 2, nothing reads 2
+  for (float v : out) EXPECT_NE(v, 2.0f);
   EXPECT_EQ(out[layout.offset(sc::Segment::kPreviousAction) + 5], 0.5f);
 }
 
@@ -104,4 +105,41 @@ TEST(Observation, NonFiniteInputOrWrongSizesAreRefused) {
   std::vector<float> short_out(layout.dim() - 1);
   EXPECT_FALSE(sc::build_observation(layout, ablation, default_state(), identity_reference(), prev, short_out));
   EXPECT_TRUE(sc::build_observation(layout, ablation, default_state(), identity_reference(), prev, out));
+}
+
+// The same robot and reference moved 3 m and turned 90 degrees about z (as a user moves a clip)
+// give the same observation: the policy cannot know where the world origin is.
+TEST(Observation, AClipMovedAndTurnedGivesTheSameObservation) {
+  const sc::Ablation ablation;
+  const sc::Layout layout(ablation);
+  sc::RobotState s = default_state();
+  s.root_pos_w = {0.4, -0.2, 0.78};
+  s.root_quat_w = Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()) *
+                                     Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitX()));
+  s.root_lin_vel_w = {0.8, 0.1, -0.05};
+  s.root_ang_vel_b = {0.1, -0.2, 0.3};
+  auto ref = identity_reference();
+  ref.root_pos_w = {0.5, -0.1, 0.8};
+  const Eigen::Quaterniond ref_q(Eigen::AngleAxisd(0.25, Eigen::Vector3d::UnitZ()));
+  ref.root_quat_wxyz = {float(ref_q.w()), float(ref_q.x()), float(ref_q.y()), float(ref_q.z())};
+  std::vector<float> prev(29, 0.1f), before(layout.dim()), after(layout.dim());
+  ASSERT_TRUE(sc::build_observation(layout, ablation, s, ref, prev, before));
+
+  const Eigen::Quaterniond turn(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()));
+  const Eigen::Vector3d shift(3.0, 0.0, 0.0);
+  sc::RobotState moved = s;
+  moved.root_pos_w = turn * s.root_pos_w + shift;
+  moved.root_quat_w = turn * s.root_quat_w;
+  moved.root_lin_vel_w = turn * s.root_lin_vel_w;
+  auto moved_ref = ref;
+  const Eigen::Vector3d rp = turn * Eigen::Vector3d(0.5, -0.1, 0.8) + shift;
+  moved_ref.root_pos_w = {float(rp.x()), float(rp.y()), float(rp.z())};
+  const Eigen::Quaterniond mq = turn * ref_q;
+  moved_ref.root_quat_wxyz = {float(mq.w()), float(mq.x()), float(mq.y()), float(mq.z())};
+  ASSERT_TRUE(sc::build_observation(layout, ablation, moved, moved_ref, prev, after));
+  for (std::size_t i = 0; i < before.size(); ++i) EXPECT_NEAR(before[i], after[i], 2e-6) << "column " << i;
+  // and the root state says something: the reference 0.1 m ahead and to the side, velocity in the body frame
+  const std::size_t root = layout.offset(sc::Segment::kRootState);
+  EXPECT_GT(std::abs(before[root + 0]) + std::abs(before[root + 1]), 0.1);
+  EXPECT_NEAR(std::hypot(before[root + 9], before[root + 10], before[root + 11]), std::hypot(0.8, 0.1, 0.05), 1e-6);
 }

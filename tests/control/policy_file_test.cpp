@@ -66,7 +66,7 @@ TEST(PolicyFile, RoundTripsBitExactly) {
   const std::string path = temp_path("roundtrip.safetensors");
   p.to_safetensors().write(path);
   const sc::Policy q = sc::Policy::load(path);
-  ASSERT_EQ(q.obs_dim(), 181);
+  ASSERT_EQ(q.obs_dim(), 172);
   ASSERT_EQ(q.act_dim(), 29);
   ASSERT_EQ(q.actor().layers().size(), 3u);
   for (std::size_t i = 0; i < 3; ++i) {
@@ -76,7 +76,9 @@ TEST(PolicyFile, RoundTripsBitExactly) {
   EXPECT_EQ(q.mean(), p.mean());
   EXPECT_EQ(q.stddev(), p.stddev());
   EXPECT_EQ(q.log_std(), p.log_std());
-  EXPECT_EQ(q.metadata().at("layout_version"), "1");
+  EXPECT_EQ(q.metadata().at("layout_version"), "2");
+  EXPECT_EQ(q.action_rule(), p.action_rule());
+  EXPECT_EQ(q.metadata().at("action_rule"), "default_offset");
   EXPECT_EQ(q.metadata().at("hidden"), "32,16");
   // the header is padded to 8 bytes and the data follows it exactly
   const auto b = bytes_of(path);
@@ -93,17 +95,17 @@ TEST(PolicyFile, MlpMatchesAHandComputation) {
   const sc::Policy p = random_policy(2, {8});
   std::mt19937_64 rng(3);
   std::normal_distribution<float> n(0.0f, 2.0f);
-  std::vector<float> obs(181), act(29);
+  std::vector<float> obs(172), act(29);
   for (auto& v : obs) v = n(rng);
   p.act(obs, act);
   // by hand, in double
-  std::vector<double> x(181), h(8);
-  for (std::size_t i = 0; i < 181; ++i) x[i] = std::clamp((obs[i] - p.mean()[i]) / p.stddev()[i], -10.0f, 10.0f);
+  std::vector<double> x(172), h(8);
+  for (std::size_t i = 0; i < 172; ++i) x[i] = std::clamp((obs[i] - p.mean()[i]) / p.stddev()[i], -10.0f, 10.0f);
   const auto& l0 = p.actor().layers()[0];
   const auto& l1 = p.actor().layers()[1];
   for (int r = 0; r < 8; ++r) {
     double s = l0.bias[r];
-    for (int c = 0; c < 181; ++c) s += static_cast<double>(l0.weight(r, c)) * x[static_cast<std::size_t>(c)];
+    for (int c = 0; c < 172; ++c) s += static_cast<double>(l0.weight(r, c)) * x[static_cast<std::size_t>(c)];
     h[static_cast<std::size_t>(r)] = s > 0 ? s : std::expm1(s);
   }
   for (int r = 0; r < 29; ++r) {
@@ -146,9 +148,17 @@ TEST(PolicyFile, BadFilesAreNamedWithTheirFault) {
   f.write(path);
   EXPECT_NE(load_error(path).find("no tensor 'normalizer.std'"), std::string::npos) << load_error(path);
   f = p.to_safetensors();
-  f.metadata["obs_dim"] = "169";
+  f.metadata["obs_dim"] = "160";
   f.write(path);
-  EXPECT_NE(load_error(path).find("obs_dim 169"), std::string::npos) << load_error(path);
+  EXPECT_NE(load_error(path).find("obs_dim 160"), std::string::npos) << load_error(path);
+  f = p.to_safetensors();
+  f.metadata["action_rule"] = "torque";
+  f.write(path);
+  EXPECT_NE(load_error(path).find("'action_rule' is 'torque'"), std::string::npos) << load_error(path);
+  f = p.to_safetensors();  // trained with other gains than this build's G1 table: refused
+  f.metadata["kp"] = "40" + f.metadata["kp"].substr(f.metadata["kp"].find(','));
+  f.write(path);
+  EXPECT_NE(load_error(path).find("metadata 'kp'"), std::string::npos) << load_error(path);
   f = p.to_safetensors();
   f.metadata["hidden"] = "32,17";
   f.write(path);

@@ -158,3 +158,24 @@ TEST(Ppo, WarmStartMapsTheObservationColumnsBySegment) {
   EXPECT_GT(moved, 1e-3);  // the root state mattered to the source: the comparison can fail
   EXPECT_TRUE(torch::equal(copy.model()->log_std, source.model()->log_std));
 }
+
+// The adaptive learning rate's KL(old || new) against the closed form of two diagonal Gaussians:
+// sigma 1 -> 0.9 alone is log 0.9 + 1 / (2 * 0.81) - 1/2 = 0.011923 per dimension (the reversed
+// log term gave 0.2226 and cut the rate whenever the noise shrank); a mean shift of 0.3 at equal
+// sigma 0.5 is 0.3^2 / (2 * 0.25) = 0.18.
+TEST(Ppo, GaussianKlMatchesTheClosedForm) {
+  using scenebot::rl::gaussian_kl;
+  const torch::Tensor zero = torch::zeros({1, 4});
+  const double shrink = gaussian_kl(zero, torch::zeros({4}), zero, torch::full({4}, std::log(0.9))).item<double>();
+  EXPECT_NEAR(shrink, 4 * (std::log(0.9) + 1.0 / (2 * 0.81) - 0.5), 1e-6);
+  EXPECT_NEAR(shrink / 4, 0.011923, 1e-5);
+  const torch::Tensor log_half = torch::full({3}, std::log(0.5));
+  const double shift = gaussian_kl(zero.narrow(1, 0, 3), log_half, torch::full({1, 3}, 0.3), log_half).item<double>();
+  EXPECT_NEAR(shift, 3 * 0.18, 1e-6);
+  // both at once, and the KL of a distribution with itself is 0
+  const double both = gaussian_kl(torch::zeros({1, 1}), torch::zeros({1}), torch::full({1, 1}, 0.2),
+                                  torch::full({1}, std::log(0.9))).item<double>();
+  EXPECT_NEAR(both, std::log(0.9) + (1.0 + 0.04) / (2 * 0.81) - 0.5, 1e-6);
+  EXPECT_NEAR(gaussian_kl(torch::full({2, 5}, 0.7), log_half.narrow(0, 0, 1).expand({5}), torch::full({2, 5}, 0.7),
+                          log_half.narrow(0, 0, 1).expand({5})).abs().max().item<double>(), 0.0, 1e-7);
+}

@@ -3,6 +3,8 @@
 // an uninterrupted one, a rollout worker killed mid-run costs throughput only, and bad input is
 // refused with the file and field named.
 #include <gtest/gtest.h>
+
+#include <algorithm>
 #include <signal.h>
 
 #include <filesystem>
@@ -113,13 +115,15 @@ TEST(TrainCli, ResumesExactlyAfterSigkill) {
   const auto clip = walk_clip();
   if (!clip) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
   const fs::path a = temp_dir(), b = temp_dir();
-  // with a root assist annealed over iterations 2-6 and an evaluation at every checkpoint: the
-  // resumed run continues the schedule and knows the best evaluation on record
-  const Tiny tiny{.extra = "eval_every: 4\nenv: {root_assist: {scale: 0.8, from_iteration: 2, until_iteration: 6}}\n"};
+  // with a root assist annealed over iterations 2-6 and an evaluation at every checkpoint (every 2
+  // iterations: the 4th, after iteration 7, is the first that judges the run by its worst of 4):
+  // the resumed run continues the schedule and the window of evaluations on record
+  const Tiny tiny{.checkpoint_every = 2,
+                  .extra = "eval_every: 2\nenv: {root_assist: {scale: 0.8, from_iteration: 2, until_iteration: 6}}\n"};
   Process whole({scenebot_exe(), "train", write_config(a, *clip, tiny), "--iterations", "8"});
   ASSERT_EQ(whole.wait(300s), 0) << whole.output();
 
-  // the same run, killed without warning once its first checkpoint (iteration 4) is on disk
+  // the same run, killed without warning once its first checkpoint (iteration 2) is on disk
   const std::string cfg = write_config(b, *clip, tiny);
   {
     Process killed({scenebot_exe(), "train", cfg, "--iterations", "8"});
@@ -129,8 +133,8 @@ TEST(TrainCli, ResumesExactlyAfterSigkill) {
     killed.kill_now(SIGKILL);
     killed.wait(10s);
   }
-  // it died between its first checkpoint and its second: 4 iterations on record
-  ASSERT_EQ(read_csv(b / "out" / "metrics.csv").size(), 5u);
+  // it died between its first checkpoint and its second: 2 iterations on record
+  ASSERT_EQ(read_csv(b / "out" / "metrics.csv").size(), 3u);
   Process resumed({scenebot_exe(), "train", cfg, "--iterations", "8"});
   ASSERT_EQ(resumed.wait(300s), 0) << resumed.output();
   EXPECT_NE(resumed.output().find("resumed"), std::string::npos) << resumed.output();
@@ -143,23 +147,30 @@ TEST(TrainCli, ResumesExactlyAfterSigkill) {
   for (std::size_t row = 1; row < ta.size(); ++row) {
     for (const char* name : {"iteration", "mean_reward", "body_position", "episodes", "value_loss", "surrogate", "kl",
                              "learning_rate", "noise_std", "episode_length_s", "root_assist", "eval_survived_s",
-                             "eval_root_error_m"}) {
+                             "eval_root_error_m", "eval_survived_share", "eval_judged_share"}) {
       const auto c = static_cast<std::size_t>(column(ta, name));
       EXPECT_EQ(ta[row][c], tb[row][c]) << name << " at iteration " << row - 1;
       ++compared;
     }
   }
-  EXPECT_EQ(compared, 104);
-  // evaluated after iterations 3 and 7: a survival within the 3 s clip, carried to the next rows
+  EXPECT_EQ(compared, 120);
+  // evaluated after iterations 1, 3, 5 and 7: a survival within the 3 s clip, carried to the next
+  // rows; judged (the worst share of the last 4) only from the 4th on
   const auto survived = static_cast<std::size_t>(column(ta, "eval_survived_s"));
+  const auto judged = static_cast<std::size_t>(column(ta, "eval_judged_share"));
+  const auto share_col = static_cast<std::size_t>(column(ta, "eval_survived_share"));
   EXPECT_EQ(std::stod(ta[1][survived]), 0.0);
-  EXPECT_GT(std::stod(ta[4][survived]), 0.0);
-  EXPECT_LE(std::stod(ta[4][survived]), 3.0);
-  EXPECT_EQ(ta[5][survived], ta[4][survived]);
+  EXPECT_GT(std::stod(ta[2][survived]), 0.0);
+  EXPECT_LE(std::stod(ta[2][survived]), 3.0);
+  EXPECT_EQ(ta[3][survived], ta[2][survived]);
+  EXPECT_EQ(std::stod(ta[7][judged]), -1.0);
+  double worst = 1.0;
+  for (std::size_t row : {2u, 4u, 6u, 8u}) worst = std::min(worst, std::stod(ta[row][share_col]));
+  EXPECT_NEAR(std::stod(ta[8][judged]), worst, 1e-5);
   const auto best = scenebot::control::Policy::load((a / "out" / "policy_best.safetensors").string());
   const double share = std::stod(best.metadata().at("eval_survived_share"));
-  EXPECT_GT(share, 0.0);
-  EXPECT_LE(share, 1.0);
+  EXPECT_NEAR(share, worst, 1e-5);  // the worst of the 4, not the newest
+  EXPECT_EQ(best.metadata().at("eval_judged_over"), "4");
   EXPECT_TRUE(fs::exists(b / "out" / "policy_best.safetensors"));
   const auto assist = static_cast<std::size_t>(column(ta, "root_assist"));
   const double expected[] = {0.8, 0.8, 0.8, 0.6, 0.4, 0.2, 0, 0};

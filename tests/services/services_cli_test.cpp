@@ -33,11 +33,11 @@ TEST(PolicyCli, RefusesACorruptedFileAndAnotherLayout) {
 
   const auto committed = fs::path(SCENEBOT_SOURCE_DIR) / "trainer/policies/stand/policy.safetensors";
   auto file = scenebot::control::SafeTensors::read(committed.string());
-  file.metadata["layout_version"] = "2";
-  file.write((dir / "v2.safetensors").string());
-  scenebot::testing::Process other({bin("scenebot-policy"), (dir / "v2.safetensors").string(), "--domain", "201"});
+  file.metadata["layout_version"] = "1";  // the layout with absolute positions, refused
+  file.write((dir / "v1.safetensors").string());
+  scenebot::testing::Process other({bin("scenebot-policy"), (dir / "v1.safetensors").string(), "--domain", "201"});
   EXPECT_EQ(other.wait(30s), 2);
-  EXPECT_NE(other.output().find("observation layout version 2, this build uses 1"), std::string::npos) << other.output();
+  EXPECT_NE(other.output().find("observation layout version 1, this build uses 2"), std::string::npos) << other.output();
   fs::remove_all(dir);
 }
 

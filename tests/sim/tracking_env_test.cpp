@@ -9,7 +9,10 @@
 #include "scenebot/sim/start_sampler.hpp"
 #include "scenebot/sim/vector_env.hpp"
 
+#include <algorithm>
 #include <numeric>
+#include <random>
+#include <string>
 
 namespace {
 
@@ -187,7 +190,8 @@ TEST(StartSampler, StartsWhereThePolicyFails) {
 TEST(TrackingEnv, DomainRandomizationIsDrawnFromItsRangesAndSeed) {
   ss::EnvOptions options;
   options.randomization.enabled = true;
-  options.randomization.push_interval_s = {0.2, 0.4};
+  options.pushes.enabled = true;
+  options.pushes.interval_s = {0.2, 0.4};
   std::vector<double> frictions;
   for (std::uint64_t seed : {1u, 2u, 3u, 4u}) {
     options.randomization.seed = seed;
@@ -207,4 +211,147 @@ TEST(TrackingEnv, DomainRandomizationIsDrawnFromItsRangesAndSeed) {
   ss::TrackingEnv b(g1::asset_path("g1_flat.xml"), standing(200), {}, options);
   const std::vector<float> zero(29, 0.0f);
   for (int k = 0; k < 40; ++k) ASSERT_EQ(a.step(zero).reward, b.step(zero).reward) << "step " << k;
+}
+
+namespace {
+
+// `m` moved rigidly: turned by `yaw` about z at the origin, then shifted by `shift`.
+RobotMotion moved(RobotMotion m, double yaw, const Eigen::Vector3d& shift) {
+  const Eigen::Quaterniond turn(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()));
+  for (std::size_t f = 0; f < m.root_pos_w.size(); ++f) {
+    m.root_pos_w[f] = turn * m.root_pos_w[f] + shift;
+    m.root_quat_w[f] = turn * m.root_quat_w[f];
+  }
+  return m;
+}
+
+}  // namespace
+
+// Bodies are scored in the world frame against the reference moved to the robot's anchor in x, y
+// and yaw (BeyondMimic's rule): a pose that is only displaced and turned keeps the body terms at
+// their maximum (the root terms pay for it), a pose that leans or sinks loses them. In the pelvis
+// frame (the old rule) leaning and sinking cost nothing: both assertions below fail there.
+TEST(TrackingEnv, BodyRewardsSeeLeaningAndSinkingButNotADisplacedRobot) {
+  const RobotMotion ref = standing(60);
+  ss::TrackingEnv env(g1::asset_path("g1_flat.xml"), ref, {});
+  const auto body = [](const ss::StepResult& r) { return r.terms[ss::kBodyPosition]; };
+  const auto ori = [](const ss::StepResult& r) { return r.terms[ss::kBodyOrientation]; };
+
+  const ss::StepResult shifted = env.score_pose(30, moved(ref, 0.7, {0.5, -0.3, 0.0}), 30);
+  EXPECT_NEAR(body(shifted), 1.0, 1e-9);
+  EXPECT_NEAR(ori(shifted), 1.0, 1e-9);
+  EXPECT_LT(shifted.terms[ss::kRootPosition], 0.5 * 0.1);  // 0.58 m off: the root term pays
+
+  RobotMotion leaning = ref;  // 0.3 rad forward about the pelvis
+  for (auto& q : leaning.root_quat_w) q = Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY())) * q;
+  const ss::StepResult leaned = env.score_pose(30, leaning, 30);
+  std::printf("lean 0.3 rad: body position %.3f, body orientation %.3f (max 1.0)\n", body(leaned), ori(leaned));
+  EXPECT_LT(body(leaned), 0.9);  // 0.870 (the pelvis frame: 1.0)
+  EXPECT_LT(ori(leaned), 0.7);
+
+  RobotMotion sunk = ref;
+  for (auto& p : sunk.root_pos_w) p.z() -= 0.15;
+  const ss::StepResult low = env.score_pose(30, sunk, 30);
+  EXPECT_NEAR(body(low), std::exp(-0.15 * 0.15 / (0.3 * 0.3)), 1e-6);  // every body 15 cm low
+}
+
+// The invariance a user relies on: the same clip moved 3 m and turned 90 degrees plays the same.
+// Under the training gains alone (a zero default-offset action) the robot falls within about a
+// second; it falls at the same step, with the same rewards, wherever the clip is.
+TEST(TrackingEnv, AClipMovedAndTurnedPlaysTheSame) {
+  const RobotMotion ref = standing(200, 0.05);
+  ss::TrackingEnv here(g1::asset_path("g1_flat.xml"), ref, {});
+  ss::TrackingEnv there(g1::asset_path("g1_flat.xml"), moved(ref, M_PI / 2, {3.0, 0.0, 0.0}), {});
+  here.reset(0);
+  there.reset(0);
+  const std::vector<float> zero(29, 0.0f);
+  int fell_here = -1, fell_there = -1;
+  double reward_gap = 0;
+  for (int k = 0; k < 199 && (fell_here < 0 || fell_there < 0); ++k) {
+    const ss::StepResult a = fell_here < 0 ? here.step(zero) : ss::StepResult{};
+    const ss::StepResult b = fell_there < 0 ? there.step(zero) : ss::StepResult{};
+    if (fell_here < 0 && fell_there < 0) reward_gap = std::max(reward_gap, std::abs(a.reward - b.reward));
+    if (fell_here < 0 && a.termination != ss::Termination::kNone) fell_here = k;
+    if (fell_there < 0 && b.termination != ss::Termination::kNone) fell_there = k;
+  }
+  std::printf("fell at step %d here, %d moved and turned; largest reward gap %.2e\n", fell_here, fell_there, reward_gap);
+  ASSERT_GT(fell_here, 0);
+  EXPECT_LE(std::abs(fell_here - fell_there), std::max(1, fell_here / 20));  // within 5 %
+  EXPECT_LT(reward_gap, 0.02);
+}
+
+// Start noise: BeyondMimic's ranges, per episode, from the seed; off: exactly the reference.
+TEST(TrackingEnv, StartNoiseStaysInItsRangesAndFollowsTheSeed) {
+  const RobotMotion ref = standing(100);
+  ss::EnvOptions options;
+  options.start_noise.enabled = true;
+  options.randomization.seed = 5;
+  ss::TrackingEnv env(g1::asset_path("g1_flat.xml"), ref, {}, options);
+  ss::TrackingEnv twin(g1::asset_path("g1_flat.xml"), ref, {}, options);
+  double max_dx = 0, max_joint = 0;
+  for (int episode = 0; episode < 20; ++episode) {
+    env.reset(40);
+    twin.reset(40);
+    const mjData* d = env.robot().data();
+    const mjModel* m = env.robot().model();
+    ASSERT_EQ(d->qpos[0], twin.robot().data()->qpos[0]);
+    max_dx = std::max(max_dx, std::abs(d->qpos[0] - ref.root_pos_w[40].x()));
+    EXPECT_LE(std::abs(d->qpos[2] - ref.root_pos_w[40].z()), 0.01 + 1e-9);
+    EXPECT_LE(std::abs(d->qvel[0]), 0.5 + 1e-9);
+    for (std::size_t j = 0; j < g1::kNumJoints; ++j) {
+      const double dq = std::abs(d->qpos[m->jnt_qposadr[j + 1]] - ref.joint_pos[40][static_cast<Eigen::Index>(j)]);
+      EXPECT_LE(dq, 0.1 + 1e-9) << "joint " << j;
+      max_joint = std::max(max_joint, dq);
+    }
+  }
+  EXPECT_GT(max_dx, 0.02);     // the noise is there
+  EXPECT_GT(max_joint, 0.05);
+  ss::TrackingEnv quiet(g1::asset_path("g1_flat.xml"), ref, {});
+  quiet.reset(40);
+  EXPECT_EQ(quiet.robot().data()->qpos[0], ref.root_pos_w[40].x());
+}
+
+#include "scenebot/sim/motion_kinematics.hpp"
+#include "scenebot/sim/mujoco.hpp"
+
+// The left/right mirror of a motion is a motion of the same robot: by forward kinematics every
+// body of the mirror is its partner's position reflected through the x-z plane (our G1 is
+// symmetric), and mirroring twice gives the motion back.
+TEST(Mirror, EveryBodyIsItsPartnersReflection) {
+  RobotMotion m = standing(30);
+  std::mt19937 rng(3);
+  for (std::size_t f = 0; f < m.joint_pos.size(); ++f) {
+    for (std::size_t j = 0; j < g1::kNumJoints; ++j) {  // an asymmetric pose, inside every range
+      std::uniform_real_distribution<double> in(0.8 * g1::kJoints[j].lower_rad, 0.8 * g1::kJoints[j].upper_rad);
+      m.joint_pos[f][static_cast<Eigen::Index>(j)] = in(rng);
+    }
+    m.root_pos_w[f] = {0.3 * f / 30.0, 0.2, 0.8};
+    m.root_quat_w[f] = Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitX()));
+  }
+  const RobotMotion mirrored = scenebot::motion::mirror(m);
+  const auto model = ss::load_model(g1::asset_path("g1.xml"));
+  const auto a = ss::forward_kinematics(model.get(), m);
+  const auto b = ss::forward_kinematics(model.get(), mirrored);
+  double worst = 0;
+  int pairs = 0;
+  for (std::size_t i = 0; i < a.body_names.size(); ++i) {
+    std::string partner = a.body_names[i];
+    if (partner.rfind("left_", 0) == 0) partner = "right_" + partner.substr(5);
+    else if (partner.rfind("right_", 0) == 0) partner = "left_" + partner.substr(6);
+    const auto k = static_cast<std::size_t>(std::find(b.body_names.begin(), b.body_names.end(), partner) - b.body_names.begin());
+    ASSERT_LT(k, b.body_names.size()) << partner;
+    for (std::size_t f = 0; f < m.joint_pos.size(); ++f) {
+      const Eigen::Vector3d p = a.pos_w[f][i];
+      worst = std::max(worst, (b.pos_w[f][k] - Eigen::Vector3d(p.x(), -p.y(), p.z())).norm());
+    }
+    ++pairs;
+  }
+  std::printf("%d bodies, worst mirror mismatch %.2e m\n", pairs, worst);
+  EXPECT_GT(pairs, 25);
+  EXPECT_LT(worst, 1e-4);
+  const RobotMotion twice = scenebot::motion::mirror(mirrored);
+  for (std::size_t f = 0; f < m.joint_pos.size(); ++f) {
+    EXPECT_LT((twice.joint_pos[f] - m.joint_pos[f]).norm(), 1e-12);
+    EXPECT_LT(twice.root_quat_w[f].angularDistance(m.root_quat_w[f]), 1e-12);
+  }
 }

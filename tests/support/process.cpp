@@ -14,11 +14,14 @@ extern char** environ;
 
 namespace scenebot::testing {
 
-Process::Process(std::vector<std::string> argv) {
+Process::Process(std::vector<std::string> argv, bool stdin_pipe) {
   int fds[2];
   if (pipe2(fds, O_CLOEXEC) != 0) throw std::runtime_error("pipe failed");
+  int in[2] = {-1, -1};
+  if (stdin_pipe && pipe2(in, O_CLOEXEC) != 0) throw std::runtime_error("pipe failed");
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
+  if (stdin_pipe) posix_spawn_file_actions_adddup2(&actions, in[0], 0);
   posix_spawn_file_actions_adddup2(&actions, fds[1], 1);
   posix_spawn_file_actions_adddup2(&actions, fds[1], 2);
   std::vector<char*> args;
@@ -28,6 +31,10 @@ Process::Process(std::vector<std::string> argv) {
   posix_spawn_file_actions_destroy(&actions);
   close(fds[1]);
   fd_ = fds[0];
+  if (stdin_pipe) {
+    close(in[0]);
+    stdin_fd_ = in[1];
+  }
   if (rc != 0) {
     close(fd_);
     throw std::runtime_error("cannot start " + argv[0]);
@@ -40,6 +47,18 @@ Process::~Process() {
     waitpid(pid_, &status_, 0);
   }
   if (fd_ >= 0) close(fd_);
+  if (stdin_fd_ >= 0) close(stdin_fd_);
+}
+
+bool Process::write_stdin(const std::string& text) {
+  if (stdin_fd_ < 0) return false;
+  ::signal(SIGPIPE, SIG_IGN);  // a child that has exited: false, not a dead test
+  return ::write(stdin_fd_, text.data(), text.size()) == static_cast<ssize_t>(text.size());
+}
+
+void Process::close_stdin() {
+  if (stdin_fd_ >= 0) close(stdin_fd_);
+  stdin_fd_ = -1;
 }
 
 void Process::pump(int timeout_ms) {

@@ -10,8 +10,9 @@ namespace scenebot::testing {
 
 class Process {
  public:
-  /// Starts argv[0] (a path) with the given arguments; throws std::runtime_error on failure.
-  explicit Process(std::vector<std::string> argv);
+  /// Starts argv[0] (a path) with the given arguments; throws std::runtime_error on failure. With
+  /// `stdin_pipe`, its standard input is a pipe that write_stdin() feeds (else it is this process's).
+  explicit Process(std::vector<std::string> argv, bool stdin_pipe = false);
   Process(const Process&) = delete;
   Process& operator=(const Process&) = delete;
   ~Process();
@@ -23,11 +24,17 @@ class Process {
   /// Reads output until `text` appears or the timeout passes.
   bool wait_for_output(const std::string& text, std::chrono::milliseconds timeout);
   void kill_now(int signal);
+  /// Writes to the process's standard input (stdin_pipe only); false when it cannot.
+  bool write_stdin(const std::string& text);
+  /// Closes the standard input pipe: the process reads end of file.
+  void close_stdin();
+  int pid() const { return pid_; }
 
  private:
   void pump(int timeout_ms);
   int pid_ = -1;
   int fd_ = -1;
+  int stdin_fd_ = -1;
   int status_ = 0;
   bool exited_ = false;
   std::string output_;

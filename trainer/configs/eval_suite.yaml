@@ -1,7 +1,8 @@
 # The sim-to-sim evaluation suite (`scenebot eval --policy P --suite trainer/configs/eval_suite.yaml`),
 # the paper's four categories. Where each sequence comes from:
-#   free     Unitree's G1 retargets of LAFAN1 walks (shared data, g1_lafan1_csv): walk1_subject1 is
-#            the walking policy's training clip, the other two are subjects/clips it never saw
+#   free     Unitree's G1 retargets of LAFAN1 walks, runs and dances (shared data, g1_lafan1_csv):
+#            walk1_subject1 0-12 s is a training clip of the walking recipes, the other nine are
+#            clips or stretches no recipe trains on
 #   terrain  the holosoma climbing capture (shared data, human joint positions at 120 Hz): retargeted
 #            to the G1 here, its boxes rebuilt by the hindsight scene reconstruction
 #   object   the OMOMO large-box carry (shared data, holosoma's G1 retarget): the box rebuilt from the
@@ -16,6 +17,15 @@ sequences:
   # (the LAFAN1 takes open with a T-pose calibration: these excerpts start after it, mid-walk)
   - {category: free, motion: "data:g1_lafan1_csv/walk1_subject2.csv", fps: 30, start_s: 16, end_s: 26}
   - {category: free, motion: "data:g1_lafan1_csv/walk2_subject3.csv", fps: 30, start_s: 4, end_s: 14}
+  # clips no training recipe uses (trainer/configs/walk_many.yaml trains on other takes and
+  # other stretches of these subjects): walks, runs and dances of subjects 1-4
+  - {category: free, motion: "data:g1_lafan1_csv/walk2_subject4.csv", fps: 30, start_s: 20, end_s: 30}
+  - {category: free, motion: "data:g1_lafan1_csv/walk3_subject1.csv", fps: 30, start_s: 5, end_s: 15}
+  - {category: free, motion: "data:g1_lafan1_csv/walk3_subject4.csv", fps: 30, start_s: 5, end_s: 15}
+  - {category: free, motion: "data:g1_lafan1_csv/run1_subject2.csv", fps: 30, start_s: 10, end_s: 20}
+  - {category: free, motion: "data:g1_lafan1_csv/run2_subject4.csv", fps: 30, start_s: 10, end_s: 20}
+  - {category: free, motion: "data:g1_lafan1_csv/dance1_subject2.csv", fps: 30, start_s: 10, end_s: 20}
+  - {category: free, motion: "data:g1_lafan1_csv/dance2_subject4.csv", fps: 30, start_s: 10, end_s: 20}
   - category: terrain
     name: climb_seq_1
     reconstruct: true

@@ -18,7 +18,7 @@
 seed: 2
 iterations: 4000
 output: ../policies/scenes
-init_from: ../policies/walk/checkpoint.pt
+init_from: ../policies/walk_many/checkpoint.pt
 checkpoint_every: 25
 eval_every: 100
 envs: 48

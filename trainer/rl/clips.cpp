@@ -2,6 +2,7 @@
 // label tracks, and building the scenes of clips that ask for it (a reconstruction, or a generated
 // sitting clip and its reconstructed seat).
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -189,6 +190,20 @@ std::vector<Clip> load_clips(const TrainConfig& config, const std::string& scene
         const auto k = static_cast<std::size_t>(std::clamp(static_cast<int>(std::lround(t * raw_fps)), 0, raw_frames - 1));
         clip.labels.push_back(raw[k]);
       }
+    }
+    if (c.mirror) {
+      Clip m = clip;
+      m.name = clip.name + "_mirror";
+      m.origin = "mirrored " + clip.origin;
+      m.motion = motion::mirror(clip.motion);
+      constexpr std::array<std::size_t, control::kNumLabels> kMirrored{2, 3, 0, 1, 6, 7, 4, 5, 8, 9};  // left <-> right links
+      for (auto& row : m.labels) {
+        const auto original = row;
+        for (std::size_t i = 0; i < control::kNumLabels; ++i) row[i] = original[kMirrored[i]];
+      }
+      clips.push_back(std::move(clip));
+      clips.push_back(std::move(m));
+      continue;
     }
     clips.push_back(std::move(clip));
   }

@@ -8,7 +8,12 @@ namespace yaml {
 EnvConfig read_env(const YAML::Node& node, const std::string& path) {
   Fields f(node, path, "env");
   EnvConfig e;
+  std::string rule(control::action_rule_name(e.action_rule));
   f.get<bool>("randomization", e.randomization)
+      .get<bool>("start_noise", e.start_noise)
+      .get<bool>("pushes", e.pushes)
+      .get<std::string>("action_rule", rule, [](const std::string& r) { return control::parse_action_rule(r).has_value(); },
+                        "expected 'default_offset' or 'reference_offset'")
       .get<bool>("local", e.ablation.local)
       .get<bool>("no_labels", e.ablation.no_labels)
       .get<bool>("no_foot_labels", e.ablation.no_foot_labels)
@@ -17,6 +22,7 @@ EnvConfig read_env(const YAML::Node& node, const std::string& path) {
       .get<double>("max_root_drift_m", e.max_root_drift_m, non_negative, "must be >= 0 (0: off)");
   f.nested({"root_assist"});
   f.finish();
+  e.action_rule = *control::parse_action_rule(rule);
   const YAML::Node assist = node ? node["root_assist"] : YAML::Node();
   Fields a(assist, path, "env.root_assist");
   RootAssistSchedule& r = e.root_assist;
@@ -43,6 +49,7 @@ ClipConfig read_clip(Fields& f, const YAML::Node& node, const fs::path& base, co
       .get<double>("end_s", clip.end_s, non_negative, "must be >= 0")
       .get<double>("weight", clip.weight, positive, "must be > 0")
       .get<bool>("reconstruct", clip.reconstruct)
+      .get<bool>("mirror", clip.mirror)
       .get<std::string>("generate", clip.generate, [](const std::string& g) { return g == "sit"; }, "expected 'sit'")
       .get<double>("seat_height_m", clip.seat_height_m, [](const double& h) { return h >= 0.3 && h <= 0.6; },
                    "must be in 0.3..0.6 m");
@@ -75,6 +82,9 @@ ClipConfig read_clip(Fields& f, const YAML::Node& node, const fs::path& base, co
     throw ConfigError(where + ": field '" + prefix + ".labels': no such file " + clip.labels);
   }
   if (clip.end_s > 0 && clip.end_s <= clip.start_s) throw ConfigError(where + ": field '" + prefix + ".end_s': must exceed start_s");
+  if (clip.mirror && (clip.scene != "flat" || clip.reconstruct)) {
+    throw ConfigError(where + ": field '" + prefix + ".mirror': only flat-ground clips can be mirrored (the scene is not)");
+  }
   if (clip.name.empty()) clip.name = fs::path(clip.motion).stem().string();
   return clip;
 }
@@ -96,6 +106,9 @@ sim::EnvOptions EnvConfig::options() const {
   o.fall_tilt = fall_tilt;
   o.max_root_drift_m = max_root_drift_m;
   o.randomization.enabled = randomization;
+  o.start_noise.enabled = start_noise;
+  o.pushes.enabled = pushes;
+  o.action_rule = action_rule;
   return o;
 }
 

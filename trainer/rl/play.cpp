@@ -9,6 +9,9 @@ PlayResult play(const Clip& clip, const control::Policy& policy, const EnvConfig
                 const StepObserver& observer) {
   sim::EnvOptions o = env.options();
   o.max_root_drift_m = 0;  // a drift is measured here (root error), not a reason to stop
+  o.start_noise.enabled = false;  // deterministic: the clip's own first frame, no kicks
+  o.pushes.enabled = false;
+  o.action_rule = policy.action_rule();
   sim::TrackingEnv e(clip.scene, clip.motion, clip.labels, o);
   if (policy.obs_dim() != static_cast<int>(e.layout().dim())) {
     throw std::invalid_argument("policy takes " + std::to_string(policy.obs_dim()) + " observations, the environment gives " +

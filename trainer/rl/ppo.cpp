@@ -77,6 +77,13 @@ void Ppo::warm_start(const Ppo& source, const std::vector<std::int64_t>& obs_col
   optimizer_ = std::make_unique<torch::optim::Adam>(model_->parameters(), torch::optim::AdamOptions(learning_rate_));
 }
 
+torch::Tensor gaussian_kl(const torch::Tensor& old_mean, const torch::Tensor& old_log_std, const torch::Tensor& mean,
+                          const torch::Tensor& log_std) {
+  // per dimension: log(sigma_new / sigma_old) + (sigma_old^2 + (mu_old - mu_new)^2) / (2 sigma_new^2) - 1/2
+  return (log_std - old_log_std + (torch::exp(2 * old_log_std) + (old_mean - mean).pow(2)) / (2 * torch::exp(2 * log_std)) - 0.5)
+      .sum(-1);
+}
+
 torch::Tensor Ppo::critic_input(const torch::Tensor& obs_n, const torch::Tensor& priv_n) const {
   return torch::cat({obs_n, priv_n}, 1);
 }
@@ -141,8 +148,7 @@ UpdateStats Ppo::update(const Batch& b, const RunningNormalizer& obs_norm, const
       if (config_.desired_kl > 0) {
         torch::NoGradGuard guard;
         const torch::Tensor om = old_mean.index_select(0, idx);
-        const torch::Tensor kl = (old_log_std - log_std + (torch::exp(2 * old_log_std) + (om - mean).pow(2)) / (2 * var) - 0.5).sum(1).mean();
-        const double k = kl.item<double>();
+        const double k = gaussian_kl(om, old_log_std, mean, log_std).mean().item<double>();
         stats.kl += k;
         if (k > 2.0 * config_.desired_kl) learning_rate_ = std::max(1e-5, learning_rate_ / 1.5);
         else if (k < 0.5 * config_.desired_kl && k > 0) learning_rate_ = std::min(1e-2, learning_rate_ * 1.5);
@@ -175,7 +181,8 @@ UpdateStats Ppo::update(const Batch& b, const RunningNormalizer& obs_norm, const
   return stats;
 }
 
-control::Policy Ppo::export_policy(const RunningNormalizer& obs_norm, const control::Ablation& ablation) const {
+control::Policy Ppo::export_policy(const RunningNormalizer& obs_norm, const control::Ablation& ablation,
+                                  control::ActionRule action_rule) const {
   std::vector<control::Mlp::Layer> layers;
   for (const auto& l : linears(model_->actor)) {
     const torch::Tensor w = l->weight.detach().contiguous(), bias = l->bias.detach().contiguous();
@@ -186,7 +193,7 @@ control::Policy Ppo::export_policy(const RunningNormalizer& obs_norm, const cont
   }
   const torch::Tensor ls = model_->log_std.detach().contiguous();
   return control::Policy(ablation, obs_norm.mean(), obs_norm.stddev(), control::Mlp(std::move(layers)),
-                         std::vector<float>(ls.data_ptr<float>(), ls.data_ptr<float>() + ls.numel()));
+                         std::vector<float>(ls.data_ptr<float>(), ls.data_ptr<float>() + ls.numel()), action_rule);
 }
 
 bool Ppo::finite() const {

@@ -34,7 +34,8 @@ class Ppo final {
   /// normalizers the batch was collected with (frozen for it).
   UpdateStats update(const Batch& batch, const RunningNormalizer& obs_norm, const RunningNormalizer& priv_norm);
   /// The actor with the observation normalizer, as the policy file and the workers use it.
-  control::Policy export_policy(const RunningNormalizer& obs_norm, const control::Ablation& ablation) const;
+  control::Policy export_policy(const RunningNormalizer& obs_norm, const control::Ablation& ablation,
+                                control::ActionRule action_rule = control::ActionRule::kDefaultOffset) const;
   /// Network, optimizer, learning rate and minibatch generator into / from an archive.
   void save(torch::serialize::OutputArchive& archive) const;
   void load(torch::serialize::InputArchive& archive);
@@ -56,6 +57,12 @@ class Ppo final {
   double learning_rate_;
   std::mt19937_64 rng_;
 };
+
+/// KL(old || new) of two diagonal Gaussians, summed over the last dimension (one value per row):
+/// sum log(sigma_new / sigma_old) + (sigma_old^2 + (mu_old - mu_new)^2) / (2 sigma_new^2) - 1/2, as
+/// rsl_rl computes it for the adaptive learning rate.
+torch::Tensor gaussian_kl(const torch::Tensor& old_mean, const torch::Tensor& old_log_std, const torch::Tensor& mean,
+                          const torch::Tensor& log_std);
 
 /// Normalized inputs as a [rows, dim] tensor: clamp((x - mean) / std, -10, 10), as Policy does.
 torch::Tensor normalize(const std::vector<float>& raw, int dim, const RunningNormalizer& norm);

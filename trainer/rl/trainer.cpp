@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <numeric>
@@ -170,7 +171,7 @@ struct Learner {
   }
 
   control::Policy policy(int iteration) const {
-    control::Policy p = ppo.export_policy(obs_norm, config.env.ablation);
+    control::Policy p = ppo.export_policy(obs_norm, config.env.ablation, config.env.action_rule);
     p.metadata()["iteration"] = std::to_string(iteration);
     p.metadata()["policy_version"] = std::to_string(iteration + 1);
     std::string clips;
@@ -294,7 +295,12 @@ struct Learner {
 const char* const kColumns[] = {"iteration", "samples", "steps_per_s", "mean_reward"};
 const char* const kTail[] = {"episode_length_s", "success", "episodes", "value_loss", "surrogate", "entropy", "kl",
                              "learning_rate", "noise_std", "batches", "stale_dropped", "rollout_s", "update_s",
-                             "root_assist", "eval_survived_s", "eval_root_error_m"};
+                             "root_assist", "eval_survived_s", "eval_root_error_m", "eval_survived_share",
+                             "eval_judged_share"};
+// eval_judged_share: the minimum survived share of the last kJudgedEvaluations evaluations, by
+// which the run is judged and policy_best.safetensors chosen (one lucky checkpoint is not a policy)
+constexpr std::size_t kJudgedEvaluations = 4;
+constexpr std::size_t kEvalColumn = 4 + sim::kNumRewardTerms + 14;  // eval_survived_s, then the other three
 
 std::string csv_header() {
   std::string h;
@@ -346,7 +352,7 @@ std::vector<double> smooth(const std::vector<double>& v, std::size_t window) {
 void plot(const std::string& dir, const std::vector<std::string>& rows) {
   if (rows.size() < 2) return;
   std::vector<double> x, reward, length, success, evaluated;
-  const int eval_col = 4 + sim::kNumRewardTerms + 14;  // eval_survived_s
+  const int eval_col = static_cast<int>(kEvalColumn);
   const int n_cols = eval_col + 1;
   for (const std::string& row : rows) {
     std::vector<double> v;
@@ -379,10 +385,24 @@ struct Evaluation {
   }
 };
 
+/// The worst of the last evaluations (share and seconds: the lowest; root error: the highest), or
+/// none (share -1) until there are kJudgedEvaluations of them.
+Evaluation judged(const std::deque<Evaluation>& recent) {
+  if (recent.size() < kJudgedEvaluations) return {};
+  Evaluation worst = recent.front();
+  for (const Evaluation& e : recent) {
+    worst.survived_share = std::min(worst.survived_share, e.survived_share);
+    worst.survived_s = std::min(worst.survived_s, e.survived_s);
+    worst.root_error_m = std::max(worst.root_error_m, e.root_error_m);
+  }
+  return worst;
+}
+
 Evaluation evaluate(const MotionLibrary& library, const control::Policy& policy, const EnvConfig& env) {
   Evaluation e{.survived_share = 0};
   for (int i = 0; i < library.size(); ++i) {
     const PlayResult r = play(library.clip(i), policy, env);
+    spdlog::info("  {}: {:.2f} of {:.2f} s, root error {:.3f} m", r.clip, r.survived_s, r.duration_s, r.root_error_m);
     e.survived_share += r.survived_s / std::max(r.duration_s, 1e-9);
     e.survived_s += r.survived_s;
     e.root_error_m += r.root_error_m;
@@ -442,12 +462,21 @@ TrainSummary train(const TrainConfig& c, const TrainOptions& options) {
   double last_length = 0, last_success = 0;
   Evaluation best = iteration > 0 ? best_on_record(best_path) : Evaluation{};
   Evaluation last_eval{.survived_share = 0};  // carried on from the last row on record
-  if (!rows.empty()) {
+  std::deque<Evaluation> recent;              // the last kJudgedEvaluations, from the rows on record
+  for (const std::string& row : rows) {
     std::vector<std::string> cells;
-    std::stringstream last(rows.back());
-    for (std::string cell; std::getline(last, cell, ',');) cells.push_back(cell);
-    last_eval.survived_s = std::atof(cells[cells.size() - 2].c_str());
-    last_eval.root_error_m = std::atof(cells.back().c_str());
+    std::stringstream in(row);
+    for (std::string cell; std::getline(in, cell, ',');) cells.push_back(cell);
+    if (cells.size() < kEvalColumn + 3) continue;
+    last_length = std::atof(cells[4 + sim::kNumRewardTerms].c_str());  // episode_length_s, success: carried on
+    last_success = std::atof(cells[5 + sim::kNumRewardTerms].c_str());
+    last_eval.survived_s = std::atof(cells[kEvalColumn].c_str());
+    last_eval.root_error_m = std::atof(cells[kEvalColumn + 1].c_str());
+    last_eval.survived_share = std::atof(cells[kEvalColumn + 2].c_str());
+    if (c.eval_every > 0 && (std::atoi(cells[0].c_str()) + 1) % c.eval_every == 0) {
+      recent.push_back(last_eval);
+      if (recent.size() > kJudgedEvaluations) recent.pop_front();
+    }
   }
   const auto flush = [&](int done) {
     if (!learner.ppo.finite()) {
@@ -502,14 +531,19 @@ TrainSummary train(const TrainConfig& c, const TrainOptions& options) {
     if (c.eval_every > 0 && (it + 1) % c.eval_every == 0) {
       control::Policy p = learner.policy(it);
       last_eval = evaluate(learner.library, p, c.env);
-      spdlog::info("iteration {}: evaluation: {:.2f} s survived (mean over {} clip(s)), root error {:.3f} m{}", it,
-                   last_eval.survived_s, learner.library.size(), last_eval.root_error_m,
-                   last_eval.better_than(best) ? ", the best so far" : "");
-      if (last_eval.better_than(best)) {
-        best = last_eval;
-        p.metadata()["eval_survived_share"] = fmt::format("{:.17g}", last_eval.survived_share);
-        p.metadata()["eval_survived_s"] = fmt::format("{:.17g}", last_eval.survived_s);
-        p.metadata()["eval_root_error_m"] = fmt::format("{:.17g}", last_eval.root_error_m);
+      recent.push_back(last_eval);
+      if (recent.size() > kJudgedEvaluations) recent.pop_front();
+      const Evaluation worst = judged(recent);
+      spdlog::info("iteration {}: evaluation: {:.2f} s survived (mean over {} clip(s)), share {:.3f}, root error {:.3f} m; "
+                   "worst of the last {}: share {:.3f}{}", it, last_eval.survived_s, learner.library.size(),
+                   last_eval.survived_share, last_eval.root_error_m, kJudgedEvaluations, worst.survived_share,
+                   worst.better_than(best) ? ", the best so far" : "");
+      if (worst.better_than(best)) {  // judged by the worst of the last evaluations, kept: the newest
+        best = worst;
+        p.metadata()["eval_survived_share"] = fmt::format("{:.17g}", worst.survived_share);
+        p.metadata()["eval_survived_s"] = fmt::format("{:.17g}", worst.survived_s);
+        p.metadata()["eval_root_error_m"] = fmt::format("{:.17g}", worst.root_error_m);
+        p.metadata()["eval_judged_over"] = std::to_string(kJudgedEvaluations);
         p.to_safetensors().write(best_path);
       }
     }
@@ -520,7 +554,8 @@ TrainSummary train(const TrainConfig& c, const TrainOptions& options) {
     row << ',' << last_length << ',' << last_success << ',' << batch.episodes << ',' << st.value_loss << ',' << st.surrogate
         << ',' << st.entropy << ',' << st.kl << ',' << st.learning_rate << ',' << st.noise_std << ',' << batches << ','
         << stale << ',' << rollout_s << ',' << update_s << ',' << root_assist << ','
-        << last_eval.survived_s << ',' << last_eval.root_error_m;
+        << last_eval.survived_s << ',' << last_eval.root_error_m << ',' << last_eval.survived_share << ','
+        << judged(recent).survived_share;
     rows.push_back(row.str());
     if (it == iteration) summary.first_mean_reward = reward;
     summary.last_mean_reward = reward;

@@ -40,6 +40,11 @@ std::size_t Layout::offset(Segment s) const {
   return offset_[index_of(s)];
 }
 
+Eigen::Quaterniond heading(const Eigen::Quaterniond& q) {
+  const Eigen::Vector3d x = q.normalized() * Eigen::Vector3d::UnitX();
+  return Eigen::Quaterniond(Eigen::AngleAxisd(std::atan2(x.y(), x.x()), Eigen::Vector3d::UnitZ()));
+}
+
 std::array<double, 6> rotation_6d(const Eigen::Quaterniond& q) {
   const Eigen::Matrix3d r = q.normalized().toRotationMatrix();
   return {r(0, 0), r(1, 0), r(2, 0), r(0, 1), r(1, 1), r(2, 1)};
@@ -60,9 +65,6 @@ bool build_observation(const Layout& layout, const Ablation& ablation, const Rob
     w.put_all(pose->position);
     w.put_all(rotation_6d(quat_of(pose->quat_wxyz)));
   }
-  const Eigen::Vector3d ref_pos(ref.root_pos_w[0], ref.root_pos_w[1], ref.root_pos_w[2]);
-  w.put_all(root.conjugate() * (ref_pos - s.root_pos_w));  // where the reference root is, seen from ours
-  w.put_all(rotation_6d(root.conjugate() * ref_root));
 
   // contact labels
   for (std::size_t i = 0; i < kNumLabels; ++i) {
@@ -77,11 +79,12 @@ bool build_observation(const Layout& layout, const Ablation& ablation, const Rob
   w.put_all(root.conjugate() * Eigen::Vector3d(0, 0, -1));
   w.put_all(s.root_ang_vel_b);
 
-  // root state
+  // root state: relative to the reference only
   if (layout.has(Segment::kRootState)) {
-    w.put_all(s.root_pos_w);
-    w.put_all(rotation_6d(root));
-    w.put_all(s.root_lin_vel_w);
+    const Eigen::Vector3d ref_pos(ref.root_pos_w[0], ref.root_pos_w[1], ref.root_pos_w[2]);
+    w.put_all(heading(root).conjugate() * (ref_pos - s.root_pos_w));
+    w.put_all(rotation_6d(root.conjugate() * ref_root));
+    w.put_all(root.conjugate() * s.root_lin_vel_w);
   }
 
   // previous action

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -256,8 +257,23 @@ Eigen::MatrixXf Mlp::forward(const Eigen::Ref<const Eigen::MatrixXf>& x) const {
 
 // --- policy ----------------------------------------------------------------------------------------
 
-Policy::Policy(Ablation ablation, std::vector<float> mean, std::vector<float> stddev, Mlp actor, std::vector<float> log_std)
-    : ablation_(ablation), mean_(std::move(mean)), std_(std::move(stddev)), actor_(std::move(actor)), log_std_(std::move(log_std)) {
+namespace {
+// "v0,v1,...,v28" of a per-joint figure, 9 significant digits
+std::string joint_list(double (*of)(std::size_t)) {
+  std::string out;
+  char buf[32];
+  for (std::size_t j = 0; j < robot::g1::kNumJoints; ++j) {
+    std::snprintf(buf, sizeof buf, "%s%.9g", j ? "," : "", of(j));
+    out += buf;
+  }
+  return out;
+}
+}  // namespace
+
+Policy::Policy(Ablation ablation, std::vector<float> mean, std::vector<float> stddev, Mlp actor, std::vector<float> log_std,
+               ActionRule action_rule)
+    : ablation_(ablation), mean_(std::move(mean)), std_(std::move(stddev)), actor_(std::move(actor)), log_std_(std::move(log_std)),
+      action_rule_(action_rule) {
   const auto obs = static_cast<std::size_t>(actor_.input_dim());
   if (mean_.size() != obs || std_.size() != obs || log_std_.size() != static_cast<std::size_t>(actor_.output_dim())) {
     throw std::invalid_argument("policy: normalizer or log_std does not fit the actor");
@@ -302,7 +318,16 @@ Policy Policy::from_safetensors(const SafeTensors& f, const std::string& source)
     if (!(v > 0.0f)) fail(source, "tensor 'normalizer.std' holds a value <= 0");
   }
   const Tensor& log_std = f.at("log_std", {act}, source);
-  Policy p(ablation, mean.data, std_t.data, Mlp(std::move(layers)), log_std.data);
+  const auto rule = parse_action_rule(f.meta("action_rule", source));
+  if (!rule) fail(source, "metadata 'action_rule' is '" + f.meta("action_rule", source) + "', not 'default_offset' or 'reference_offset'");
+  // the PD targets' scale and gains it was trained with must be this build's (g1.hpp)
+  for (const auto& [key, value] : {std::pair{"action_scale", &robot::g1::action_scale}, std::pair{"kp", &robot::g1::training_kp},
+                                   std::pair{"kd", &robot::g1::training_kd}}) {
+    if (f.meta(key, source) != joint_list(value)) {
+      fail(source, std::string("metadata '") + key + "' (the " + key + " it was trained with) differs from this build's G1 table");
+    }
+  }
+  Policy p(ablation, mean.data, std_t.data, Mlp(std::move(layers)), log_std.data, *rule);
   p.metadata_ = f.metadata;
   return p;
 }
@@ -318,6 +343,10 @@ SafeTensors Policy::to_safetensors() const {
   f.metadata["local"] = ablation_.local ? "1" : "0";
   f.metadata["no_labels"] = ablation_.no_labels ? "1" : "0";
   f.metadata["no_foot_labels"] = ablation_.no_foot_labels ? "1" : "0";
+  f.metadata["action_rule"] = std::string(action_rule_name(action_rule_));
+  f.metadata["action_scale"] = joint_list(&robot::g1::action_scale);
+  f.metadata["kp"] = joint_list(&robot::g1::training_kp);
+  f.metadata["kd"] = joint_list(&robot::g1::training_kd);
   std::string hidden;
   for (std::size_t i = 0; i + 1 < actor_.layers().size(); ++i) hidden += (i ? "," : "") + std::to_string(actor_.layers()[i].weight.rows());
   f.metadata["hidden"] = hidden;

@@ -1,5 +1,6 @@
 #include "scenebot/core/config.hpp"
 
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <set>
@@ -127,15 +128,64 @@ transport::TransportConfig transport_from_yaml(const YAML::Node& node, const std
   return c;
 }
 
+std::string TransportChoice::summary() const {
+  std::string s = "dds " + std::string(transport::to_string(config.vendor)) + " (" + vendor_from + "), domain " +
+                  std::to_string(config.domain_id) + " (" + domain_from + "), security ";
+  if (!config.security.enabled()) return s + "off";
+  return s + "on (identity " + (config.security.identity.empty() ? std::string("each service's own") : config.security.identity) +
+         ", " + security_from + ")";
+}
+
+TransportChoice choose_transport(const YAML::Node& section, const std::string& path, const std::string& dds,
+                                 int domain) {
+  TransportChoice c;
+  // the file over the defaults
+  const transport::TransportConfig defaults;
+  c.config = transport_from_yaml(section, path, defaults);
+  if (section && section.IsMap()) {
+    if (section["vendor"]) c.vendor_from = path;
+    if (section["domain_id"]) c.domain_from = path;
+    if (section["security"]) c.security_from = path;
+  }
+  // the environment over the file
+  c.config = transport::TransportConfig::from_environment(c.config);
+  const auto set = [](const char* name) {
+    const char* v = std::getenv(name);
+    return v != nullptr && *v != '\0';
+  };
+  if (set("SCENEBOT_DDS")) c.vendor_from = "SCENEBOT_DDS";
+  if (set("SCENEBOT_DOMAIN")) c.domain_from = "SCENEBOT_DOMAIN";
+  if (set("SCENEBOT_SECURITY_DIR")) c.security_from = "SCENEBOT_SECURITY_DIR";
+  // the flags over everything
+  if (!dds.empty()) {
+    try {
+      c.config.vendor = transport::parse_vendor(dds);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(std::string("--dds: ") + e.what());
+    }
+    c.vendor_from = "--dds";
+  }
+  if (domain != -1) {  // -1: no flag
+    if (domain < 0 || domain > 232) throw std::invalid_argument("--domain " + std::to_string(domain) + " is not a domain id in 0..232");
+    c.config.domain_id = domain;
+    c.domain_from = "--domain";
+  }
+  return c;
+}
+
+TransportChoice service_transport_choice(const std::string& config_file, const std::string& dds, int domain,
+                                         const std::string& identity) {
+  const YAML::Node section =
+      config_file.empty() ? YAML::Node(YAML::NodeType::Null) : yaml_section(load_yaml_file(config_file), "transport", config_file);
+  TransportChoice c = choose_transport(section, config_file, dds, domain);
+  if (c.config.security.enabled() && c.config.security.identity.empty()) c.config.security.identity = identity;
+  c.config.security.validate();  // a missing or unreadable file: an error naming it, never a participant without security
+  return c;
+}
+
 transport::TransportConfig service_transport(const std::string& config_file, const std::string& dds, int domain,
                                              const std::string& identity) {
-  transport::TransportConfig t = transport::TransportConfig::from_environment();
-  if (!config_file.empty()) t = transport_from_yaml(yaml_section(load_yaml_file(config_file), "transport", config_file), config_file, t);
-  if (!dds.empty()) t.vendor = transport::parse_vendor(dds);
-  if (domain >= 0) t.domain_id = domain;
-  if (t.security.enabled() && t.security.identity.empty()) t.security.identity = identity;
-  t.security.validate();  // a missing or unreadable file: an error naming it, never a participant without security
-  return t;
+  return service_transport_choice(config_file, dds, domain, identity).config;
 }
 
 }  // namespace scenebot::config

@@ -1,7 +1,9 @@
 // Invariants of the in-memory motion types, checked once where data enters (readers, writers).
 #include "scenebot/motion/motion.hpp"
 
+#include <array>
 #include <cmath>
+#include <string_view>
 #include <string>
 
 #include "file_io.hpp"
@@ -89,6 +91,43 @@ void RobotMotion::validate(const std::string& source) const {
     }
     if (!joint_pos[f].allFinite()) throw FormatError(where + ": joint angle not finite");
   }
+}
+
+}  // namespace scenebot::motion
+
+namespace scenebot::motion {
+
+int mirror_joint(std::size_t joint, double& sign) {
+  const std::string_view name = robot::g1::kJoints[joint].name;
+  // rotations about x (roll) and z (yaw) change sign in a mirror through the x-z plane; about y (pitch) not
+  sign = name.find("roll") != std::string_view::npos || name.find("yaw") != std::string_view::npos ? -1.0 : 1.0;
+  std::string partner(name);
+  if (name.starts_with("left_")) partner = "right_" + partner.substr(5);
+  else if (name.starts_with("right_")) partner = "left_" + partner.substr(6);
+  for (std::size_t k = 0; k < robot::g1::kNumJoints; ++k) {
+    if (robot::g1::kJoints[k].name == partner) return static_cast<int>(k);
+  }
+  throw std::logic_error("mirror: no G1 joint named " + partner);
+}
+
+RobotMotion mirror(const RobotMotion& m) {
+  RobotMotion out;
+  out.fps = m.fps;
+  std::array<int, robot::g1::kNumJoints> partner{};
+  std::array<double, robot::g1::kNumJoints> sign{};
+  for (std::size_t j = 0; j < robot::g1::kNumJoints; ++j) partner[j] = mirror_joint(j, sign[j]);
+  for (int f = 0; f < m.num_frames(); ++f) {
+    const auto i = static_cast<std::size_t>(f);
+    out.root_pos_w.emplace_back(m.root_pos_w[i].x(), -m.root_pos_w[i].y(), m.root_pos_w[i].z());
+    const Eigen::Quaterniond& q = m.root_quat_w[i];
+    out.root_quat_w.emplace_back(q.w(), -q.x(), q.y(), -q.z());  // M R M with M = diag(1, -1, 1)
+    JointVector qj;
+    for (std::size_t j = 0; j < robot::g1::kNumJoints; ++j) {
+      qj[static_cast<Eigen::Index>(j)] = sign[j] * m.joint_pos[i][partner[j]];
+    }
+    out.joint_pos.push_back(qj);
+  }
+  return out;
 }
 
 }  // namespace scenebot::motion

@@ -26,8 +26,7 @@ std::vector<Vendor> available_vendors() {
   return vendors;
 }
 
-TransportConfig TransportConfig::from_environment() {
-  TransportConfig config;
+TransportConfig TransportConfig::from_environment(TransportConfig config) {
   if (const char* vendor = std::getenv("SCENEBOT_DDS"); vendor != nullptr && *vendor != '\0') {
     try {
       config.vendor = parse_vendor(vendor);
@@ -43,7 +42,10 @@ TransportConfig TransportConfig::from_environment() {
     }
     config.domain_id = static_cast<int>(value);
   }
-  config.security = SecurityConfig::from_environment();
+  // each variable on its own: SCENEBOT_SECURITY_DIR alone keeps a file's identity
+  const SecurityConfig env = SecurityConfig::from_environment();
+  if (!env.directory.empty()) config.security.directory = env.directory;
+  if (!env.identity.empty()) config.security.identity = env.identity;
   return config;
 }
 

@@ -33,7 +33,10 @@ struct Options {
 };
 
 int run(const Options& o) {
-  const st::TransportConfig transport = scenebot::config::service_transport(o.config, o.dds, o.domain, "fusion");
+  const scenebot::config::TransportChoice choice = scenebot::config::service_transport_choice(o.config, o.dds, o.domain, "fusion");
+  const st::TransportConfig& transport = choice.config;
+  std::printf("scenebot-fusion: transport %s\n", choice.summary().c_str());  // before anything else can fail
+  std::fflush(stdout);
   auto participant = st::Participant::create(transport);
   st::Heartbeat heartbeat(*participant, "fusion");
   st::Publisher<msg::RootState> out(*participant, scenebot::topics::kRootState, st::Qos::sensor());

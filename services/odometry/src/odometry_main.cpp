@@ -99,7 +99,10 @@ scenebot::msg::Odometry to_msg(const od::PelvisState& s) {
 }
 
 int run(const Options& o) {
-  const st::TransportConfig transport = scenebot::config::service_transport(o.config, o.dds, o.domain, "odometry");
+  const scenebot::config::TransportChoice choice = scenebot::config::service_transport_choice(o.config, o.dds, o.domain, "odometry");
+  const st::TransportConfig& transport = choice.config;
+  std::printf("scenebot-odometry: transport %s\n", choice.summary().c_str());  // before anything else can fail
+  std::fflush(stdout);
   od::OdometryServiceConfig cfg;
   if (!o.config.empty()) cfg = od::odometry_config_from_yaml(
         scenebot::config::yaml_section(scenebot::config::load_yaml_file(o.config), "odometry", o.config), o.config);
@@ -249,10 +252,8 @@ int main(int argc, char** argv) {
                "rt/scenebot/odometry)"};
   Options o;
   app.add_option("--dds", o.dds, "DDS vendor (env SCENEBOT_DDS; default cyclonedds)")
-      ->envname("SCENEBOT_DDS")
       ->check(CLI::IsMember({"fastdds", "cyclonedds"}));
   app.add_option("--domain", o.domain, "DDS domain id (env SCENEBOT_DOMAIN; default 0)")
-      ->envname("SCENEBOT_DOMAIN")
       ->check(CLI::Range(0, 232));
   app.add_option("--config", o.config,
                  "YAML file with `transport:` and `odometry:` sections (services/odometry/config/odometry.yaml); "

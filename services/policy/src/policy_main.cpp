@@ -54,10 +54,14 @@ double percentile(std::vector<double> v, double p) {
 }
 
 int run(const Options& o) {
-  // the policy first: a bad file commands no motion (nothing is published)
+  // the transport is only chosen and printed here; the policy is loaded before any participant
+  // exists: a bad file commands no motion (nothing is published)
+  const scenebot::config::TransportChoice choice = scenebot::config::service_transport_choice(o.config, o.dds, o.domain, "policy");
+  const st::TransportConfig& transport = choice.config;
+  std::printf("scenebot-policy: transport %s\n", choice.summary().c_str());
+  std::fflush(stdout);
   scenebot::control::Policy policy = scenebot::control::Policy::load(o.policy);
   scenebot::services::PolicyRunner runner(std::move(policy));
-  const st::TransportConfig transport = scenebot::config::service_transport(o.config, o.dds, o.domain, "policy");
   auto participant = st::Participant::create(transport);
   st::Heartbeat heartbeat(*participant, "policy");
   st::Publisher<msg::JointTargets> targets(*participant, scenebot::topics::kJointTargets, st::Qos::sensor());

@@ -31,7 +31,7 @@ bool PolicyRunner::step(const control::RobotState& state, const msg::ReferenceFr
   policy_.act(observation_, action_);
   if (!std::all_of(action_.begin(), action_.end(), [](float a) { return std::isfinite(a); })) return false;
   for (std::size_t j = 0; j < g1::kNumJoints; ++j) {
-    out.q[j] = static_cast<float>(g1::kJoints[j].default_rad + g1::action_scale(j) * action_[j]);
+    out.q[j] = static_cast<float>(control::action_to_target(policy_.action_rule(), j, action_[j], reference.joint_pos[j]));
     out.kp[j] = static_cast<float>(g1::training_kp(j));
     out.kd[j] = static_cast<float>(g1::training_kd(j));
   }

@@ -67,7 +67,10 @@ int run(const Options& o) {
   if (!o.wait_start) g_start.store(true);
   scenebot::services::ReferenceStreamer streamer(std::move(frames), clip.name, o.blend_s);
 
-  const st::TransportConfig transport = scenebot::config::service_transport(o.config, o.dds, o.domain, "reference");
+  const scenebot::config::TransportChoice choice = scenebot::config::service_transport_choice(o.config, o.dds, o.domain, "reference");
+  const st::TransportConfig& transport = choice.config;
+  std::printf("scenebot-reference: transport %s\n", choice.summary().c_str());  // before anything else can fail
+  std::fflush(stdout);
   auto participant = st::Participant::create(transport);
   st::Heartbeat heartbeat(*participant, "reference");
   st::Publisher<msg::ReferenceFrame> out(*participant, scenebot::topics::kReference, st::Qos::sensor());

@@ -3,21 +3,25 @@
 // shared by the simulation environment and the deployed policy service, so the two can never
 // disagree on an index. Policy at 50 Hz, physics at 0.005 s (4 steps per action).
 //
-//   segment              size  contents (frames: _b = root/pelvis frame, _w = world)
-//   command               66   lower-body (legs + waist, motor order 0-14) reference angles (15) and
+//   segment              size  contents (frames: _b = root/pelvis frame, _h = heading frame: the root's
+//                              yaw only, _w = world)
+//   command               57   lower-body (legs + waist, motor order 0-14) reference angles (15) and
 //                              velocities (15); head pose in the root frame (position 3 + 6D rotation 6);
-//                              left and right wrist poses likewise (2 x 9); global root position error
-//                              in the root frame (3) and orientation error as 6D (6)
+//                              left and right wrist poses likewise (2 x 9)
 //   contact_labels        10   index 2*link + scene, links [l wrist, r wrist, l foot, r foot, pelvis],
 //                              scenes [terrain, object]; all zeros = free-space tracking
 //   proprioception        64   joint angles relative to the default pose (29), joint velocities (29),
 //                              projected gravity in the root frame (3), root angular velocity _b (3)
-//   root_state            12   global root position (3), orientation as 6D (6), linear velocity _w (3);
-//                              absent in the Local ablation
-//   previous_action       29   the last action (offsets from the default pose, in action units)
+//   root_state            12   the global information, only relative to the reference: where the
+//                              reference root is, seen from ours, _h (3); the reference root's
+//                              orientation in ours as 6D (6); the root's linear velocity _b (3).
+//                              Never absolute world x, y or yaw (a policy that sees them memorises
+//                              where its clips are). Absent in the Local ablation
+//   previous_action       29   the last action (in action units; see the policy's action rule)
 //
-// The paper states 93 command dimensions without a breakdown; ours is this table (181 in all,
-// 169 without the root state), asserted in tests. 6D rotation = the first two columns of the
+// The paper states 93 command dimensions without a breakdown; ours is this table (172 in all,
+// 160 without the root state), asserted in tests. The observation is the same for a clip moved
+// or turned anywhere in the world (tested). 6D rotation = the first two columns of the
 // rotation matrix (Zhou et al.), column-major: [r00 r10 r20 r01 r11 r21].
 
 #include <Eigen/Core>
@@ -43,7 +47,7 @@ inline constexpr std::size_t kNumLabels = 10;
 struct Ablation {
   bool no_labels = false;       ///< contact labels zeroed
   bool no_foot_labels = false;  ///< foot labels (indices 4-7) zeroed
-  bool local = false;           ///< no global root state (the root_state segment is absent)
+  bool local = false;           ///< no global information (the root_state segment is absent)
 };
 
 enum class Segment { kCommand, kContactLabels, kProprioception, kRootState, kPreviousAction };
@@ -55,7 +59,7 @@ struct SegmentSpec {
 };
 
 inline constexpr std::array<SegmentSpec, 5> kSegments{{
-    {Segment::kCommand, "command", 66},
+    {Segment::kCommand, "command", 57},
     {Segment::kContactLabels, "contact_labels", kNumLabels},
     {Segment::kProprioception, "proprioception", 64},
     {Segment::kRootState, "root_state", 12},
@@ -69,8 +73,9 @@ struct Layout {
   bool has(Segment s) const;
   std::size_t size(Segment s) const;
   std::size_t dim() const { return dim_; }
-  /// Identifies the layout in exported policy files: bumps whenever the table changes.
-  static constexpr int kVersion = 1;
+  /// Identifies the layout in exported policy files: bumps whenever the table changes (2: the
+  /// root state relative to the reference, no absolute position or heading).
+  static constexpr int kVersion = 2;
 
  private:
   std::array<std::size_t, kSegments.size()> offset_{};
@@ -87,6 +92,9 @@ struct RobotState {
   Eigen::Vector3d root_lin_vel_w = Eigen::Vector3d::Zero();
   Eigen::Vector3d root_ang_vel_b = Eigen::Vector3d::Zero();
 };
+
+/// The rotation about world z that `q` makes (its yaw alone): the heading frame.
+Eigen::Quaterniond heading(const Eigen::Quaterniond& q);
 
 /// The first two columns of R, column-major.
 std::array<double, 6> rotation_6d(const Eigen::Quaterniond& q);

@@ -8,7 +8,9 @@
 //   tensors   normalizer.mean [obs], normalizer.std [obs], actor.<i>.weight [out, in] (torch's
 //             row-major Linear layout), actor.<i>.bias [out], log_std [act]
 //   metadata  format "scenebot-policy", layout_version, obs_dim, act_dim, hidden ("512,256,128"),
-//             activation "elu", ablation flags (local, no_labels, no_foot_labels), policy_version,
+//             activation "elu", ablation flags (local, no_labels, no_foot_labels), action_rule
+//             (control/action.hpp), the per-joint action_scale, kp and kd it was trained with
+//             (checked at load against this build's G1 table), policy_version,
 //             iteration, and whatever the trainer adds (clip names, config)
 //
 // Network: x' = clamp((x - mean) / std, -kNormClip, kNormClip); hidden layers Linear + ELU; the
@@ -22,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "scenebot/control/action.hpp"
 #include "scenebot/control/observation.hpp"
 
 namespace scenebot::control {
@@ -100,9 +103,12 @@ class Policy final {
   SafeTensors to_safetensors() const;
 
   Policy() = default;
-  Policy(Ablation ablation, std::vector<float> mean, std::vector<float> stddev, Mlp actor, std::vector<float> log_std);
+  Policy(Ablation ablation, std::vector<float> mean, std::vector<float> stddev, Mlp actor, std::vector<float> log_std,
+         ActionRule action_rule = ActionRule::kDefaultOffset);
 
   const Ablation& ablation() const { return ablation_; }
+  /// How its actions become PD targets (control/action.hpp), as it was trained.
+  ActionRule action_rule() const { return action_rule_; }
   int obs_dim() const { return actor_.input_dim(); }
   int act_dim() const { return actor_.output_dim(); }
   const Mlp& actor() const { return actor_; }
@@ -125,6 +131,7 @@ class Policy final {
   std::vector<float> mean_, std_;
   Mlp actor_;
   std::vector<float> log_std_;
+  ActionRule action_rule_ = ActionRule::kDefaultOffset;
   std::map<std::string, std::string> metadata_;
 };
 

@@ -70,4 +70,12 @@ struct BodyTrajectories {
   std::vector<JointVector> joint_vel;  ///< rad/s
 };
 
+/// The motion mirrored through the world's x-z plane (left and right swapped): y -> -y, the
+/// root's roll and yaw negated, each joint takes its partner's angle (left <-> right), negated for
+/// roll and yaw joints. Our G1 is left/right symmetric, so the mirror is a motion of the same
+/// robot (tested by forward kinematics): the left/right augmentation of training clips.
+RobotMotion mirror(const RobotMotion& m);
+/// The joint that `joint` becomes in the mirror, and the sign its angle takes (+1 pitch, -1 roll/yaw).
+int mirror_joint(std::size_t joint, double& sign);
+
 }  // namespace scenebot::motion

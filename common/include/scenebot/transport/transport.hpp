@@ -88,10 +88,13 @@ struct TransportConfig {
   std::chrono::milliseconds announce_period{500};   ///< participant announcements (SPDP)
   SecurityConfig security;                          ///< DDS-Security; off by default
 
-  /// Defaults overridden by SCENEBOT_DDS (fastdds|cyclonedds), SCENEBOT_DOMAIN (integer) and
-  /// SCENEBOT_SECURITY_DIR / SCENEBOT_SECURITY_IDENTITY (SecurityConfig::from_environment()).
-  /// Throws std::invalid_argument naming the variable and its bad value.
-  static TransportConfig from_environment();
+  /// `base` (the defaults, or what a config file set) overridden by the variables that are set and
+  /// not empty: SCENEBOT_DDS (fastdds|cyclonedds), SCENEBOT_DOMAIN (integer), SCENEBOT_SECURITY_DIR,
+  /// SCENEBOT_SECURITY_IDENTITY. The environment wins over a file, a command-line flag over both
+  /// (config::choose_transport, the one rule every binary follows). Throws std::invalid_argument
+  /// naming the variable and its bad value.
+  static TransportConfig from_environment(TransportConfig base);
+  static TransportConfig from_environment() { return from_environment(TransportConfig{}); }
   /// Throws std::invalid_argument naming the first field out of range.
   void validate() const;
 };

@@ -3,7 +3,8 @@
 //
 //   name: sim
 //   log_dir: /tmp/scenebot-sim            # optional
-//   transport: {domain_id: 0}              # given to every service as SCENEBOT_DOMAIN / SCENEBOT_DDS
+//   transport: {domain_id: 0}              # given to every service as SCENEBOT_DOMAIN / SCENEBOT_DDS;
+//                                          # $SCENEBOT_DOMAIN etc. win over it, --domain / --dds over both
 //   services:
 //     - name: sim
 //       command: [scenebot-sim, --no-lidar]  # a bare name is looked up beside scenebot-launch, then on PATH
@@ -33,12 +34,17 @@ struct ServiceSpec {
 struct LaunchFile {
   std::string name;     ///< the file's `name`, else its stem
   std::string log_dir;  ///< empty: the launcher's default
-  transport::TransportConfig transport;
+  transport::TransportConfig transport;  ///< flags, then the environment, then the file, then the defaults
+  std::string transport_summary;         ///< config::TransportChoice::summary(): each setting and its origin
   std::vector<ServiceSpec> services;  ///< at least one
 };
 
 /// Reads a launch file; throws config::ConfigError "FILE:LINE: field 'x': why" on anything wrong
 /// (a missing file, a YAML syntax error, an unknown key, a wrong type, an unset variable).
-LaunchFile load_launch_file(const std::string& path);
+/// `dds` (not empty) and `domain` (not -1) are scenebot-launch's --dds / --domain: the transport is
+/// config::choose_transport's (flags, then SCENEBOT_DDS / SCENEBOT_DOMAIN / SCENEBOT_SECURITY_DIR,
+/// then the file's `transport:`, then the defaults); a bad flag or variable throws
+/// std::invalid_argument naming it.
+LaunchFile load_launch_file(const std::string& path, const std::string& dds = "", int domain = -1);
 
 }  // namespace scenebot::deploy

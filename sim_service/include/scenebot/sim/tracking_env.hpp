@@ -18,6 +18,7 @@
 #include <string_view>
 #include <vector>
 
+#include "scenebot/control/action.hpp"
 #include "scenebot/control/observation.hpp"
 #include "scenebot/motion/motion.hpp"
 #include "scenebot/sim/object_assist.hpp"
@@ -44,17 +45,38 @@ inline constexpr std::array<RewardSpec, kNumRewardTerms> kRewardSpecs{{
 enum class Termination { kNone, kFall, kContactMismatch, kDrift, kTimeOut };
 std::string_view termination_name(Termination t);
 
-/// Domain randomization, drawn per environment at construction (physics) and per episode (pushes,
-/// delay) from `seed`. Ranges are [min, max].
+/// Domain randomization, drawn per environment at construction (physics) and per episode (delay)
+/// from `seed` (which also seeds the start noise and the pushes). Ranges are [min, max].
 struct DomainRandomization {
   bool enabled = false;
   std::uint64_t seed = 1;
   std::array<double, 2> friction_scale{0.6, 1.2};    ///< every geom's sliding friction
   std::array<double, 2> mass_scale{0.9, 1.1};        ///< every robot body's mass
   double torso_com_offset_m = 0.025;                 ///< each axis, uniform in +-
-  std::array<double, 2> push_interval_s{1.0, 3.0};   ///< time between pushes
-  double push_speed_m_s = 0.5;                       ///< horizontal root velocity change, up to
   int max_action_delay_steps = 1;                    ///< policy steps an action waits, 0..max
+};
+
+/// Reference-state starts with noise, BeyondMimic's ranges (its MotionCommand pose_range,
+/// velocity_range, joint_position_range): each episode's first state is the reference frame with
+/// the root moved and turned, its velocities kicked and every joint offset, uniform in +-range
+/// (joints then clamped to their soft range). Without it the policy learns a thin tube around
+/// one trajectory.
+struct StartNoise {
+  bool enabled = false;
+  std::array<double, 3> position_m{0.05, 0.05, 0.01};
+  std::array<double, 3> rotation_rad{0.1, 0.1, 0.2};  ///< roll, pitch, yaw (world axes)
+  std::array<double, 3> lin_vel_m_s{0.5, 0.5, 0.2};   ///< world frame
+  std::array<double, 3> ang_vel_rad_s{0.52, 0.52, 0.78};
+  double joint_rad = 0.1;
+};
+
+/// Pushes (BeyondMimic's push_robot): every 1-3 s the root's linear and angular velocity (world
+/// frame) change by a kick uniform in +-range.
+struct Pushes {
+  bool enabled = false;
+  std::array<double, 2> interval_s{1.0, 3.0};
+  std::array<double, 3> lin_vel_m_s{0.5, 0.5, 0.2};
+  std::array<double, 3> ang_vel_rad_s{0.52, 0.52, 0.78};
 };
 
 /// The root assist (DESIGN.md "Training on CPU"): a spring-damper wrench on the pelvis toward the
@@ -70,6 +92,10 @@ struct RootAssistGains {
 
 struct EnvOptions {
   DomainRandomization randomization{};
+  StartNoise start_noise{};
+  Pushes pushes{};
+  /// How an action becomes PD targets (control::ActionRule; stored in the policy file).
+  control::ActionRule action_rule = control::ActionRule::kDefaultOffset;
   double root_assist = 0;             ///< scale of RootAssistGains, 0 = off (set_root_assist changes it)
   RootAssistGains root_assist_gains{};
   control::Ablation ablation{};
@@ -81,6 +107,7 @@ struct EnvOptions {
   double contact_window_s = 0.5;       ///< a desired contact not made within this ends the episode
   double soft_limit_factor = 0.95;     ///< joint-limit penalty outside this share of the range
   double undesired_contact_n = 1.0;    ///< forces above this on links other than ankles and wrists
+                                       ///< (and the pelvis while its own label is on)
 };
 
 struct StepResult {
@@ -96,19 +123,23 @@ class TrackingEnv final {
   TrackingEnv(const std::string& scene, motion::RobotMotion reference,
               std::vector<std::array<std::uint8_t, control::kNumLabels>> labels, EnvOptions options = {});
 
-  /// Reference-state initialisation: the robot takes reference frame `frame` (pose and velocity).
+  /// Reference-state initialisation: the robot takes reference frame `frame` (pose and velocity),
+  /// with the start noise when it is on.
   void reset(int frame);
-  /// One policy step: q* = q_default + g1::action_scale * action (BeyondMimic's), 4 physics
-  /// steps, then observation, reward and termination for the new state.
+  /// One policy step: PD targets from the action by the options' rule (control::action_to_targets),
+  /// 4 physics steps, then observation, reward and termination for the new state.
   StepResult step(std::span<const float> action);
   /// Puts the robot exactly on reference frame `frame` (no physics) and scores it: for tests and
   /// for checking a reference against its scene.
   StepResult score_reference(int frame);
+  /// Puts the robot at frame `pose_frame` of another motion, at rest (no physics), and scores it
+  /// against reference frame `frame`: how the rewards judge a pose that is off the reference.
+  StepResult score_pose(int frame, const motion::RobotMotion& pose, int pose_frame);
 
   std::span<const float> observation() const { return observation_; }
   /// The critic's extra inputs (asymmetric actor-critic), kPrivilegedDim floats: root linear
-  /// velocity in the root frame (3), root height error (1), tracked-body position errors in the
-  /// root frame (13 x 3), ground-truth contacts in label order (10), floor friction (1).
+  /// velocity in the root frame (3), root height error (1), tracked-body position errors against
+  /// the anchor-aligned reference, in the robot's heading frame (13 x 3), ground-truth contacts in label order (10), floor friction (1).
   std::span<const float> privileged() const { return privileged_; }
   static constexpr std::size_t kPrivilegedDim = 54;
   /// The randomization generator's state, for checkpoints that resume exactly.
@@ -129,6 +160,8 @@ class TrackingEnv final {
 
  private:
   void set_state_from_reference(int frame);
+  void add_start_noise();
+  Eigen::Vector3d uniform_kick(const std::array<double, 3>& range);  ///< each axis uniform in +-range
   void apply_root_assist(int target_frame);
   StepResult evaluate(std::span<const float> action);
 
@@ -152,6 +185,7 @@ class TrackingEnv final {
   int pushes_ = 0;
   std::optional<ObjectAssist> assist_;
   int pelvis_ = 0;  ///< the robot's root body
+  std::vector<char> contact_allowed_;  ///< per body: may touch anything (ankles, wrists)
   std::vector<std::vector<float>> pending_actions_;
 };
 

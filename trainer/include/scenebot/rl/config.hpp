@@ -17,11 +17,12 @@
 //         entropy: 0.005, gamma: 0.99, lambda: 0.95, epochs: 5, minibatches: 4,
 //         value_coef: 1.0, max_grad_norm: 1.0, init_noise_std: 1.0, reward_scale: 0.02,
 //         torch_threads: 2}
-//   env: {randomization: false, local: false, no_labels: false, no_foot_labels: false,
+//   env: {randomization: false, start_noise: true, pushes: true, action_rule: default_offset,
+//         local: false, no_labels: false, no_foot_labels: false,
 //         fall_height_error_m: 0.25, fall_tilt: 0.8, max_root_drift_m: 0}   # 0: no drift end
 //   motions:
 //     - {motion: data:g1_lafan1_csv/walk1_subject1.csv, fps: 30, start_s: 0, end_s: 12,
-//        scene: flat, labels: "", weight: 1}
+//        scene: flat, labels: "", weight: 1, mirror: false}   # mirror: its left/right mirror too
 //     - {dir: scenes/climb}      # a `scenebot reconstruct` folder: scene.xml, motion.csv, labels.csv
 //     - {motion: data:holosoma/..., reconstruct: true}   # its scene rebuilt into OUTPUT/scenes/NAME
 //     - {name: sit_0.40, generate: sit, seat_height_m: 0.40}   # a generated sitting clip and seat
@@ -64,12 +65,16 @@ struct RootAssistSchedule {
 
 struct EnvConfig {
   bool randomization = false;
+  bool start_noise = true;  ///< reference-state starts with BeyondMimic's noise (sim::StartNoise)
+  bool pushes = true;       ///< velocity kicks every 1-3 s (sim::Pushes)
+  control::ActionRule action_rule = control::ActionRule::kDefaultOffset;
   RootAssistSchedule root_assist{};
   control::Ablation ablation{};
   double fall_height_error_m = 0.25;
   double fall_tilt = 0.8;
   double max_root_drift_m = 0;
-  /// The environment options these give (randomization seeded by the caller).
+  /// The environment options these give (randomization seeded by the caller). Evaluation
+  /// (rl::play) turns the start noise and the pushes off.
   sim::EnvOptions options() const;
 };
 
@@ -85,6 +90,9 @@ struct ClipConfig {
   bool reconstruct = false;   ///< build scene and labels from the motion first (hindsight reconstruction)
   std::string generate;       ///< "sit": a generated sitting clip (no motion file), its seat reconstructed
   double seat_height_m = 0.45;
+  /// Also train on the clip mirrored left/right (motion::mirror; name NAME_mirror). Flat clips only:
+  /// a scene would have to be mirrored too.
+  bool mirror = false;
 };
 
 struct TrainConfig {

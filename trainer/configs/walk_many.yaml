@@ -1,0 +1,45 @@
+# General walking (issue #17): one policy for eight flat LAFAN1 excerpts of subjects 1-4 (walks with
+# turns and a run, Unitree's G1 retargets) and their left/right mirrors, 16 clips, from scratch.
+# The suite's free-space excerpts (walk1_subject2 16-26 s, walk2_subject3 4-14 s) are left out;
+# walk1_subject1 0-12 s, the suite's first free sequence, is the training walk.
+#   scenebot train trainer/configs/walk_many.yaml      (resumes from trainer/policies/walk_many/checkpoint.pt)
+# Settings: BeyondMimic's PPO and rewards (KL-adaptive rate from 1e-3, body terms in the
+# anchor-aligned world frame), its start noise and pushes (env.start_noise, env.pushes: on by
+# default), observations relative to the reference only (layout 2), no root assist; an episode
+# also ends when the root drifts 0.5 m from the reference horizontally. Judged by the worst of
+# the last 4 deterministic evaluations of every clip (policy_best.safetensors).
+seed: 1
+iterations: 100000
+output: ../policies/walk_many
+checkpoint_every: 25
+eval_every: 50
+envs: 64
+threads: 2
+steps_per_env: 24
+ppo:
+  hidden: [512, 256, 128]
+  learning_rate: 1.0e-3
+  desired_kl: 0.01
+  clip: 0.2
+  entropy: 0.005
+  gamma: 0.99
+  lambda: 0.95
+  epochs: 2
+  minibatches: 2
+  init_noise_std: 0.5
+  torch_threads: 2
+env:
+  randomization: false
+  start_noise: true
+  pushes: true
+  action_rule: reference_offset
+  max_root_drift_m: 0.5
+motions:
+  - {name: walk1_subject1, motion: "data:g1_lafan1_csv/walk1_subject1.csv", fps: 30, start_s: 0, end_s: 12, mirror: true}
+  - {name: walk1_subject1_b, motion: "data:g1_lafan1_csv/walk1_subject1.csv", fps: 30, start_s: 30, end_s: 60, mirror: true}
+  - {name: walk1_subject2_b, motion: "data:g1_lafan1_csv/walk1_subject2.csv", fps: 30, start_s: 40, end_s: 70, mirror: true}
+  - {name: walk2_subject1, motion: "data:g1_lafan1_csv/walk2_subject1.csv", fps: 30, start_s: 5, end_s: 35, mirror: true}
+  - {name: walk2_subject3_b, motion: "data:g1_lafan1_csv/walk2_subject3.csv", fps: 30, start_s: 30, end_s: 60, mirror: true}
+  - {name: walk3_subject2, motion: "data:g1_lafan1_csv/walk3_subject2.csv", fps: 30, start_s: 5, end_s: 35, mirror: true}
+  - {name: walk4_subject1, motion: "data:g1_lafan1_csv/walk4_subject1.csv", fps: 30, start_s: 5, end_s: 35, mirror: true}
+  - {name: run2_subject1, motion: "data:g1_lafan1_csv/run2_subject1.csv", fps: 30, start_s: 10, end_s: 25, mirror: true}
