@@ -71,9 +71,9 @@ void fill_low_state(const mjModel* m, const mjData* d, std::uint32_t tick_ms, un
 }
 
 struct DemoOptions {
-  std::string dds = "cyclonedds";
+  std::string dds;   ///< empty: by the one rule (environment, --config's transport:, default)
   std::string peer_dds;
-  int domain = 0;
+  int domain = -1;   ///< -1: likewise
   double seconds = 10.0;
   std::string out = "demo_out";
   std::string config;
@@ -187,7 +187,7 @@ bool demo_policy(const std::string& out) {
 
 // 7. the sim-to-sim evaluation of the committed policies over the paper's four categories,
 //    and a video of its walk; 8. the deployment services over loopback DDS with the standing policy.
-bool demo_evaluate(const std::string& out, const DemoOptions& o) {
+bool demo_evaluate(const std::string& out, const st::TransportConfig& transport) {
   namespace rl = scenebot::rl;
   const fs::path root(SCENEBOT_SOURCE_DIR);
   if (!scenebot::data::shared_data_dir()) {
@@ -240,8 +240,8 @@ bool demo_evaluate(const std::string& out, const DemoOptions& o) {
   stand.sequences.push_back(s);
   const auto stand_clips = rl::prepare_suite(stand, (fs::path(out) / "eval").string());
   scenebot::cli::DdsEvalOptions d;
-  d.dds = o.dds;
-  d.domain = o.domain;
+  d.dds = std::string(st::to_string(transport.vendor));
+  d.domain = transport.domain_id;
   d.work_dir = (fs::path(out) / "dds").string();
   const auto r = scenebot::cli::evaluate_via_dds("standing policy via DDS", (root / "trainer/policies/stand/policy.safetensors").string(),
                                                  stand_clips, stand.env, d);
@@ -249,19 +249,18 @@ bool demo_evaluate(const std::string& out, const DemoOptions& o) {
   std::printf("[8/8] Deployment loop on loopback DDS (%s, domain %d): scenebot-sim, -robot, -odometry, -fusion,\n"
               "      -reference, -policy under scenebot-launch, the standing policy on the policy's fused state:\n"
               "      %.2f of %.2f s (%s), root error %.1f cm, joint error %.3f rad (logs in %s/dds)\n",
-              o.dds.c_str(), o.domain, p.survived_s, p.duration_s, p.ended_by.c_str(), 100 * p.root_error_m, p.joint_error_rad,
+              d.dds.c_str(), d.domain, p.survived_s, p.duration_s, p.ended_by.c_str(), 100 * p.root_error_m, p.joint_error_rad,
               out.c_str());
   return !p.fell;
 }
 
 int run_demo(const DemoOptions& o) {
-  st::TransportConfig transport;
-  if (!o.config.empty()) {
-    const auto yaml = scenebot::config::load_yaml_file(o.config);
-    transport = scenebot::config::transport_from_yaml(scenebot::config::yaml_section(yaml, "transport", o.config), o.config);
-  }
-  transport.vendor = st::parse_vendor(o.dds);
-  transport.domain_id = o.domain;
+  // the one rule: the flags, then SCENEBOT_DDS / SCENEBOT_DOMAIN, then --config's transport:, then the default
+  const YAML::Node section = o.config.empty() ? YAML::Node()
+                                              : scenebot::config::yaml_section(scenebot::config::load_yaml_file(o.config), "transport", o.config);
+  const scenebot::config::TransportChoice choice = scenebot::config::choose_transport(section, o.config, o.dds, o.domain);
+  const st::TransportConfig transport = choice.config;
+  std::printf("scenebot demo: transport %s\n", choice.summary().c_str());
   st::TransportConfig peer = transport;
   peer.vendor = o.peer_dds.empty()
                     ? (transport.vendor == st::Vendor::kFastDds ? st::Vendor::kCycloneDds : st::Vendor::kFastDds)
@@ -326,10 +325,10 @@ int run_demo(const DemoOptions& o) {
               o.seconds, max_dz * 1000);
   std::printf("[3/8] rt/lowstate %s -> %s on loopback, domain %d: %d of %d samples received, %d with a good CRC\n",
               std::string(st::to_string(transport.vendor)).c_str(), std::string(st::to_string(peer.vendor)).c_str(),
-              o.domain, received.load(), steps, crc_ok.load());
+              transport.domain_id, received.load(), steps, crc_ok.load());
   std::printf("\nWrote %s (pelvis height and left knee angle over time, CSV).\n",
               (fs::path(o.out) / "stand_pelvis.csv").c_str());
-  const bool retarget_ok = demo_retarget(o.out) && demo_reconstruct(o.out) && demo_policy(o.out) && demo_evaluate(o.out, o);
+  const bool retarget_ok = demo_retarget(o.out) && demo_reconstruct(o.out) && demo_policy(o.out) && demo_evaluate(o.out, transport);
   const bool ok = max_dz < 0.03 && received.load() == steps && crc_ok.load() == steps && retarget_ok;
   std::printf("demo: %s\n", ok ? "ok" : "FAILED");
   return ok ? 0 : 1;
@@ -342,14 +341,11 @@ namespace scenebot::cli {
 void add_demo_command(CLI::App& app, int& exit_code) {
   auto o = std::make_shared<DemoOptions>();
   auto* cmd = app.add_subcommand("demo", "run the whole pipeline that exists so far on loopback DDS");
-  cmd->add_option("--dds", o->dds, "DDS vendor of the robot side (env SCENEBOT_DDS)")
-      ->envname("SCENEBOT_DDS")
+  cmd->add_option("--dds", o->dds, "DDS vendor of the robot side (then $SCENEBOT_DDS, --config, cyclonedds)")
       ->check(CLI::IsMember({"fastdds", "cyclonedds"}));
   cmd->add_option("--peer-dds", o->peer_dds, "DDS vendor of the bridge side (default: the other one)")
       ->check(CLI::IsMember({"fastdds", "cyclonedds"}));
-  cmd->add_option("--domain", o->domain, "DDS domain id (env SCENEBOT_DOMAIN)")
-      ->envname("SCENEBOT_DOMAIN")
-      ->check(CLI::Range(0, 232));
+  cmd->add_option("--domain", o->domain, "DDS domain id (then $SCENEBOT_DOMAIN, --config, 0)")->check(CLI::Range(0, 232));
   cmd->add_option("--seconds", o->seconds, "simulated (and wall-clock) seconds to stand")->check(CLI::Range(0.1, 600.0));
   cmd->add_option("-o,--out", o->out, "output folder");
   cmd->add_option("--config", o->config, "YAML file with a `transport:` section")->check(CLI::ExistingFile);

@@ -1,5 +1,7 @@
 // `scenebot reconstruct MOTION -o DIR`: hindsight scene reconstruction. Human inputs are
 // retargeted to the G1 first; G1 inputs are resampled to 50 Hz.
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 
@@ -9,6 +11,7 @@
 #include "scenebot/retarget/retargeter.hpp"
 #include "scenebot/robot/g1.hpp"
 #include "scenebot/scene/scene.hpp"
+#include "scenebot/scene/truth.hpp"
 #include "scenebot/sim/mujoco.hpp"
 
 namespace {
@@ -18,6 +21,7 @@ struct ReconstructArgs {
   std::string output;
   std::string format;
   std::string config;
+  std::string truth;
   double input_fps = 0.0;
 };
 
@@ -26,7 +30,18 @@ int run_reconstruct(const ReconstructArgs& a) {
   const sc::SceneConfig config = a.config.empty() ? sc::SceneConfig{} : sc::load_scene_config(a.config);
   const auto model = scenebot::sim::load_model(scenebot::robot::g1::asset_path("g1.xml"));
   const auto in = scenebot::retarget::load_motion(a.input, a.format, a.input_fps);
-  const scenebot::motion::RobotMotion robot = scenebot::retarget::to_robot_motion(in, model.get());
+  // a human input is retargeted here (not through to_robot_motion) to know its scale: the true
+  // scene of a capture is in the human's frame, scaled with it about the origin
+  double scale = 1.0;
+  scenebot::motion::RobotMotion robot;
+  if (in.human) {
+    scenebot::retarget::Retargeter retargeter(model.get());
+    scenebot::retarget::RetargetReport report;
+    robot = retargeter.retarget(*in.human, &report);
+    scale = report.scale;
+  } else {
+    robot = scenebot::retarget::to_robot_motion(in, model.get());
+  }
   const sc::Reconstruction r = sc::reconstruct(model.get(), robot, config);
   const auto files = sc::export_scene(r, robot, a.output, config);
   const sc::Feasibility feas = sc::check_feasibility(model.get(), robot, r);
@@ -64,6 +79,38 @@ int run_reconstruct(const ReconstructArgs& a) {
               feas.worst_frame >= 0 ? (" (" + feas.worst_link + " at " + std::to_string(feas.worst_frame / r.fps) + " s)").c_str() : "");
   std::printf("  speed         %.4f s for %.2f s of motion (%.0fx real time)\n", r.seconds, (r.frames - 1) / r.fps,
               (r.frames - 1) / r.fps / std::max(r.seconds, 1e-9));
+  for (const auto& e : r.edges) {
+    if (e.pruned) {
+      std::printf("  pruned        %s x %s %.2f-%.2f s: %s\n", sc::link_name(e.link), e.scene == sc::kTerrain ? "terrain" : "object",
+                  e.begin / r.fps, e.end / r.fps, e.prune_reason.c_str());
+    }
+  }
+  if (!a.truth.empty()) {
+    // the true boxes, scaled like the motion, against the plateaus
+    const auto truth = sc::read_true_boxes(a.truth, scale);
+    std::printf("  truth         %zu box(es) of %s at scale %.3f\n", truth.size(), a.truth.c_str(), scale);
+    for (const sc::BoxScore& s : sc::score_terrain(r, truth)) {
+      if (s.rebuilt < 0) {
+        std::printf("    box top %.3f m (stood on %.1f s): not rebuilt\n", s.true_top_m, s.stood_s);
+      } else {
+        std::printf("    box top %.3f m (stood on %.1f s): plateau %d, top error %+.1f mm, %.0f%% of the plateau on the box, %.0f%% of the box covered\n",
+                    s.true_top_m, s.stood_s, s.rebuilt, 1000 * s.top_error_m, 100 * s.precision, 100 * s.coverage);
+      }
+    }
+  }
+  if (in.object && r.object) {
+    // the input's true object, at the motion's frames (scaled like the motion)
+    std::vector<Eigen::Vector3d> true_pos(static_cast<std::size_t>(r.frames));
+    for (int f = 0; f < r.frames; ++f) {
+      const long k = std::clamp<long>(std::lround(f / r.fps * in.object->fps), 0, static_cast<long>(in.object->pos_w.size()) - 1);
+      true_pos[static_cast<std::size_t>(f)] = in.object->pos_w[static_cast<std::size_t>(k)] * scale;
+    }
+    const sc::ObjectScore s = sc::score_object(*r.object, true_pos);
+    std::printf("  object truth  centre error over the grasp (%d frames): mean %.1f mm horizontal (max %.1f), %.1f mm 3D\n", s.frames,
+                1000 * s.mean_xy_m, 1000 * s.max_xy_m, 1000 * s.mean_3d_m);
+  } else if (in.object) {
+    std::printf("  object truth  the input has a true object; none was rebuilt\n");
+  }
   for (const auto& f : files) std::printf("  wrote         %s\n", f.c_str());
   return 0;
 }
@@ -82,6 +129,8 @@ void add_reconstruct_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--input-fps", a->input_fps, "input frame rate (G1 CSV: 30, holosoma npy: 120, OMOMO: 30)")
       ->check(CLI::Range(1.0, 1000.0));
   cmd->add_option("--config", a->config, "YAML file with a `scene:` section of thresholds")->check(CLI::ExistingFile);
+  cmd->add_option("--truth", a->truth, "true boxes (holosoma multi_boxes.obj, the motion's frame): print each box's top error and footprint overlap")
+      ->check(CLI::ExistingFile);
   cmd->callback([a, &exit_code] { exit_code = run_reconstruct(*a); });
 }
 

@@ -170,7 +170,9 @@ TrainConfig load_train_config(const std::string& path) {
     f.finish();
   }
   c.env = read_env(root["env"], path);
-  c.transport = config::transport_from_yaml(root["transport"], path, transport::TransportConfig::from_environment());
+  const config::TransportChoice transport = config::choose_transport(root["transport"], path, "", -1);  // env over file
+  c.transport = transport.config;
+  c.transport_summary = transport.summary();
   const YAML::Node motions = root["motions"];
   if (!motions || !motions.IsSequence() || motions.size() == 0) {
     throw ConfigError(top.where(motions ? motions : root) + ": field 'motions': expected a list of clips");

@@ -454,7 +454,10 @@ TrainSummary train(const TrainConfig& c, const TrainOptions& options) {
   }
   std::vector<std::string> rows = iteration > 0 ? metrics_rows(metrics_path, iteration) : std::vector<std::string>{};
   std::unique_ptr<RemoteRollouts> remote;
-  if (c.workers > 0) remote = std::make_unique<RemoteRollouts>(c);
+  if (c.workers > 0) {
+    spdlog::info("rollouts by {} scenebot-worker(s); transport {}", c.workers, c.transport_summary);
+    remote = std::make_unique<RemoteRollouts>(c);
+  }
   summary.first_iteration = iteration;
   const int end = options.max_iterations > 0 ? std::min(c.iterations, iteration + options.max_iterations) : c.iterations;
   core::ProgressBar bar("train", end - iteration);

@@ -36,8 +36,13 @@ struct Options {
 
 int run(const Options& o) {
   scenebot::rl::TrainConfig c = scenebot::rl::load_train_config(o.config);
-  if (!o.dds.empty()) c.transport.vendor = st::parse_vendor(o.dds);
-  if (o.domain >= 0) c.transport.domain_id = o.domain;
+  {  // the one rule: flags, then the environment, then the config's transport section
+    const auto yaml = scenebot::config::load_yaml_file(o.config);
+    const auto choice = scenebot::config::choose_transport(yaml["transport"], o.config, o.dds, o.domain);
+    c.transport = choice.config;
+    std::printf("scenebot-worker: transport %s\n", choice.summary().c_str());
+    std::fflush(stdout);
+  }
   if (!o.ablation.empty()) scenebot::rl::switch_on(c.env.ablation, o.ablation);
   const std::string name = o.name.empty() ? "worker-" + std::to_string(::getpid()) : o.name;
   const std::uint64_t seed = o.seed >= 0 ? static_cast<std::uint64_t>(o.seed) : std::hash<std::string>{}(name);

@@ -165,8 +165,35 @@ double ElevationMap::at(double x, double y) const {
   return height_m[static_cast<std::size_t>(j * nx + i)];
 }
 
+void validate(const SceneConfig& c) {
+  auto demand = [](bool ok, const std::string& rule) {
+    if (!ok) throw std::invalid_argument("scene config: " + rule);
+  };
+  const std::pair<double, const char*> positive[] = {
+      {c.contact_speed_m_s, "contact_speed_m_s"}, {c.contact_accel_m_s2, "contact_accel_m_s2"}, {c.min_contact_s, "min_contact_s"},
+      {c.support_window_s, "support_window_s"},   {c.support_tolerance_m, "support_tolerance_m"}, {c.foot_patch_m, "foot_patch_m"},
+      {c.hand_patch_m, "hand_patch_m"},           {c.seat_patch_m, "seat_patch_m"},           {c.merge_height_m, "merge_height_m"},
+      {c.resolution_m, "resolution_m"},           {c.grasp_min_s, "grasp_min_s"},             {c.grasp_separation_min_m, "grasp_separation_min_m"},
+      {c.grasp_separation_tolerance_m, "grasp_separation_tolerance_m"}, {c.friction, "friction"}, {c.object_mass_kg, "object_mass_kg"},
+      {c.object_depth_m, "object_depth_m"},       {c.object_max_height_m, "object_max_height_m"}};
+  for (const auto& [v, name] : positive) demand(std::isfinite(v) && v > 0, std::string(name) + " must be > 0 (is " + std::to_string(v) + ")");
+  const std::pair<double, const char*> non_negative[] = {
+      {c.ground_height_m, "ground_height_m"}, {c.merge_gap_m, "merge_gap_m"}, {c.carve_margin_m, "carve_margin_m"},
+      {c.approach_s, "approach_s"}, {c.approach_depth_m, "approach_depth_m"}, {c.hand_support_body_travel_m, "hand_support_body_travel_m"},
+      {c.grasp_min_travel_m, "grasp_min_travel_m"}, {c.grasp_min_lift_m, "grasp_min_lift_m"}, {c.object_min_aspect, "object_min_aspect"},
+      {c.seat_min_height_m, "seat_min_height_m"}, {c.seat_max_pelvis_over_feet_m, "seat_max_pelvis_over_feet_m"},
+      {c.seat_min_pelvis_behind_feet_m, "seat_min_pelvis_behind_feet_m"}};
+  for (const auto& [v, name] : non_negative) demand(std::isfinite(v) && v >= 0, std::string(name) + " must be >= 0 (is " + std::to_string(v) + ")");
+  demand(c.release_speed_m_s >= c.contact_speed_m_s, "release_speed_m_s must be >= contact_speed_m_s (the hysteresis)");
+  demand(c.grasp_separation_max_m > c.grasp_separation_min_m, "grasp_separation_max_m must be > grasp_separation_min_m");
+  demand(c.object_max_height_m >= 0.1, "object_max_height_m must be >= 0.1 (the shortest object rebuilt)");
+  demand(c.seat_min_height_m >= c.ground_height_m, "seat_min_height_m must be >= ground_height_m (a seat above the floor)");
+  demand(c.carve_margin_m < 0.5 * c.hand_patch_m, "carve_margin_m must be < hand_patch_m / 2 (a cut must leave a plateau)");
+}
+
 Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, const SceneConfig& c) {
   const auto wall0 = std::chrono::steady_clock::now();
+  validate(c);
   motion.validate("reconstruct");
   if (motion.num_frames() < 2) throw std::invalid_argument("reconstruct: the motion has fewer than 2 frames");
   const int n = motion.num_frames();
@@ -190,6 +217,146 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
   }
   std::vector<double> sole_z(nn);
   for (std::size_t f = 0; f < nn; ++f) sole_z[f] = std::min(p[kLeftFoot][f].z(), p[kRightFoot][f].z());
+
+  auto in_grasp = [&](int link, int f) {
+    return r.object.has_value() && (link == kLeftWrist || link == kRightWrist) && f >= r.object->grasp_begin && f < r.object->grasp_end;
+  };
+
+  // A hand point on a plateau's top: over its footprint (5 cm margin: a hand grips the edge) and
+  // from approach_depth below the top (pressing into it) to a palm radius plus ground_height above.
+  const double palm = m->geom_size[3 * sim::require_id(m, mjOBJ_GEOM, "left_hand_collision")];
+  auto plateau_under_hand = [&](const Vector3d& q) {
+    for (std::size_t b = 0; b < r.terrain.size(); ++b) {
+      const TerrainBox& box = r.terrain[b];
+      if (inside_xy(box, q.head<2>(), 0.05) && q.z() > box.top_m - c.approach_depth_m && q.z() < box.top_m + palm + c.ground_height_m) {
+        return static_cast<int>(b);
+      }
+    }
+    return -1;
+  };
+
+  // --- terrain edges: a link at rest in the world ---------------------------------------------
+  const int window = std::max(1, static_cast<int>(c.support_window_s * fps));
+  auto add_terrain_edges = [&](int l) {
+    const auto ll = static_cast<std::size_t>(l);
+    const bool foot = l == kLeftFoot || l == kRightFoot;
+    auto supported = [&](int f) {
+      if (in_grasp(l, f)) return false;
+      if (foot) {  // at its lowest height nearby: a heel-off or a held-up foot is no contact
+        double lowest = p[ll][static_cast<std::size_t>(f)].z();
+        for (int k = std::max(0, f - window); k <= std::min(n - 1, f + window); ++k) lowest = std::min(lowest, p[ll][static_cast<std::size_t>(k)].z());
+        return p[ll][static_cast<std::size_t>(f)].z() - lowest < c.support_tolerance_m;
+      }
+      if (l == kPelvisLink) {  // sitting: the pelvis low over the feet and behind them (a squat is above them)
+        const auto ff = static_cast<std::size_t>(f);
+        const Vector2d feet = 0.5 * (p[kLeftFoot][ff].head<2>() + p[kRightFoot][ff].head<2>());
+        return p[ll][ff].z() - sole_z[ff] < c.seat_max_pelvis_over_feet_m &&
+               (p[ll][ff].head<2>() - feet).norm() > c.seat_min_pelvis_behind_feet_m;
+      }
+      return true;
+    };
+    const auto spans = intervals(
+        n, min_frames,
+        [&](int f) { const auto ff = static_cast<std::size_t>(f); return speed[ll][ff] < c.contact_speed_m_s && accel[ll][ff] < c.contact_accel_m_s2 && supported(f); },
+        [&](int f) { return speed[ll][static_cast<std::size_t>(f)] < c.release_speed_m_s && supported(f); });
+    for (const auto& [b, e] : spans) {
+      Edge edge;
+      edge.link = l;
+      edge.scene = kTerrain;
+      edge.begin = b;
+      edge.end = e;
+      edge.position_w = mean_point(p[ll], b, e);
+      if (foot) {
+        // a foot rests on its lowest point (on its toes, the sole centre is higher; kneeling, the
+        // top of the foot is lowest)
+        double z = 0;
+        for (int f = b; f < e; ++f) z += t.foot_lowest[static_cast<std::size_t>(f)][l == kLeftFoot ? 0 : 1];
+        edge.position_w.z() = z / (e - b);
+      }
+      if (l == kLeftWrist || l == kRightWrist) {
+        // a still hand is a support only while the body moves relative to it (a hanging arm is not)
+        double travel = 0;
+        const Vector3d p0 = p[kPelvisLink][static_cast<std::size_t>(b)];
+        for (int f = b; f < e; ++f) travel = std::max(travel, (p[kPelvisLink][static_cast<std::size_t>(f)] - p0).norm());
+        // (a hand at rest on a plateau's top is on it, whatever the body does)
+        if (travel < c.hand_support_body_travel_m && plateau_under_hand(edge.position_w) < 0) continue;
+      }
+      if (edge.position_w.z() < (l == kPelvisLink ? c.seat_min_height_m : c.ground_height_m)) continue;  // the floor
+      edge.still_begin = b;
+      edge.still_end = e;
+      if (foot) {
+        // On its toes or heel: a foot that pivots on an edge before it lifts (or lands on its
+        // toes) still stands there while its sole centre stays over the contact's square and its
+        // highest sole corner within approach_depth of the contact's height.
+        const std::size_t side = l == kLeftFoot ? 0 : 1;
+        auto pivots = [&](int f) {
+          const auto ff = static_cast<std::size_t>(f);
+          if ((p[ll][ff] - edge.position_w).head<2>().cwiseAbs().maxCoeff() > 0.5 * c.foot_patch_m) return false;
+          double top = -1e9;
+          for (const Vector3d& k : t.sole_corners[ff][side]) top = std::max(top, k.z());
+          return std::abs(top - edge.position_w.z()) < c.approach_depth_m;
+        };
+        while (edge.end < n && pivots(edge.end)) ++edge.end;
+        while (edge.begin > 0 && pivots(edge.begin - 1)) --edge.begin;
+      }
+      r.edges.push_back(edge);
+    }
+  };
+
+  // feet and seats first: their plateaus decide whether hands press on terrain or hold an object
+  for (int l : {kLeftFoot, kRightFoot, kPelvisLink}) add_terrain_edges(l);
+
+  // --- terrain: a square plateau per terrain edge, similar neighbours merged --------------------
+  // Plateaus come from feet and seats; a hand's height depends on arm proportions the retarget
+  // cannot match, so a hand only labels a contact on a plateau the feet or pelvis built.
+  auto is_hand = [](int link) { return link == kLeftWrist || link == kRightWrist; };
+  std::vector<int> terrain_edges;
+  for (int i = 0; i < static_cast<int>(r.edges.size()); ++i) {
+    const Edge& e = r.edges[static_cast<std::size_t>(i)];
+    if (e.scene == kTerrain && !e.pruned && !is_hand(e.link)) terrain_edges.push_back(i);
+  }
+  auto patch = [&](const Edge& e) {
+    return e.link == kPelvisLink ? c.seat_patch_m : (e.link == kLeftFoot || e.link == kRightFoot ? c.foot_patch_m : c.hand_patch_m);
+  };
+  std::vector<int> parent(terrain_edges.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  std::function<int(int)> root = [&](int i) { return parent[static_cast<std::size_t>(i)] == i ? i : parent[static_cast<std::size_t>(i)] = root(parent[static_cast<std::size_t>(i)]); };
+  for (std::size_t i = 0; i < terrain_edges.size(); ++i) {
+    for (std::size_t j = i + 1; j < terrain_edges.size(); ++j) {
+      const Edge& a = r.edges[static_cast<std::size_t>(terrain_edges[i])];
+      const Edge& b = r.edges[static_cast<std::size_t>(terrain_edges[j])];
+      if ((a.link == kPelvisLink) != (b.link == kPelvisLink)) continue;  // a seat is its own box
+      const double gap = (a.position_w.head<2>() - b.position_w.head<2>()).cwiseAbs().maxCoeff() - 0.5 * (patch(a) + patch(b));
+      if (std::abs(a.position_w.z() - b.position_w.z()) < c.merge_height_m && gap < c.merge_gap_m) {
+        parent[static_cast<std::size_t>(root(static_cast<int>(i)))] = root(static_cast<int>(j));
+      }
+    }
+  }
+  std::vector<int> box_of(terrain_edges.size(), -1);
+  for (std::size_t i = 0; i < terrain_edges.size(); ++i) {
+    const int rt = root(static_cast<int>(i));
+    if (box_of[static_cast<std::size_t>(rt)] < 0) {
+      box_of[static_cast<std::size_t>(rt)] = static_cast<int>(r.terrain.size());
+      r.terrain.emplace_back();
+      r.terrain.back().min = Vector2d::Constant(1e9);
+      r.terrain.back().max = Vector2d::Constant(-1e9);
+    }
+    TerrainBox& box = r.terrain[static_cast<std::size_t>(box_of[static_cast<std::size_t>(rt)])];
+    const Edge& e = r.edges[static_cast<std::size_t>(terrain_edges[i])];
+    const double half = 0.5 * patch(e);
+    box.min = box.min.cwiseMin(e.position_w.head<2>() - Vector2d::Constant(half));
+    box.max = box.max.cwiseMax(e.position_w.head<2>() + Vector2d::Constant(half));
+    box.seat = e.link == kPelvisLink;
+    box.edges.push_back(terrain_edges[i]);
+  }
+  for (std::size_t b = 0; b < r.terrain.size(); ++b) {
+    TerrainBox& box = r.terrain[b];
+    std::vector<double> tops;
+    for (int ei : box.edges) tops.push_back(r.edges[static_cast<std::size_t>(ei)].position_w.z());
+    std::nth_element(tops.begin(), tops.begin() + static_cast<long>(tops.size() / 2), tops.end());
+    box.top_m = tops[tops.size() / 2];
+    for (int ei : box.edges) r.edges[static_cast<std::size_t>(ei)].support = static_cast<int>(b);
+  }
 
   // --- object: both hands hold their distance while the pair travels ------------------------
   std::vector<double> separation(nn);
@@ -258,6 +425,26 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
     const double support_z = std::max(0.0, sole_z[static_cast<std::size_t>(gb)]);
     const double rest_z = mid_at(gb).z();
     const bool off_floor = rest_z - support_z >= c.ground_height_m;
+    // Hands on terrain are terrain: a hand at rest on the top of a plateau the feet stand on
+    // (pressing on a box to climb it), or one still in the world while the other moves (no
+    // common rigid motion), for min_contact_s within the grasp, holds no object.
+    int on_plateau = 0, apart = 0;
+    for (int f = gb; f < ge; ++f) {
+      const auto ff = static_cast<std::size_t>(f);
+      for (int h : {kLeftWrist, kRightWrist}) {
+        const auto hh = static_cast<std::size_t>(h), other = static_cast<std::size_t>(h == kLeftWrist ? kRightWrist : kLeftWrist);
+        if (speed[hh][ff] < c.release_speed_m_s && plateau_under_hand(p[hh][ff]) >= 0) {
+          ++on_plateau;
+          break;
+        }
+        if (speed[hh][ff] < c.contact_speed_m_s && speed[other][ff] > c.release_speed_m_s) {
+          ++apart;
+          break;
+        }
+      }
+    }
+    const bool pressing = on_plateau >= min_frames;
+    const bool rigid = apart < min_frames;
     for (int h = 0; h < 2; ++h) {
       Edge e;
       e.link = h == 0 ? kLeftWrist : kRightWrist;
@@ -272,10 +459,18 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
       } else if (!off_floor) {
         e.pruned = true;
         e.prune_reason = "the hands were on the floor (pushing off it), not on an object's sides";
+      } else if (pressing) {
+        e.pruned = true;
+        e.prune_reason = "the hands rest on the top of a plateau the feet stand on (pressing on terrain, " +
+                         std::to_string(on_plateau) + " frames), not on an object's sides";
+      } else if (!rigid) {
+        e.pruned = true;
+        e.prune_reason = "one hand is still in the world while the other moves (" + std::to_string(apart) +
+                         " frames): they move no object as one rigid body";
       }
       r.edges.push_back(e);
     }
-    if (closure && off_floor) {
+    if (closure && off_floor && !pressing && rigid) {
       ObjectModel obj;
       obj.grasp_begin = gb;
       obj.grasp_end = ge;
@@ -283,7 +478,6 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
       std::vector<double> seps(separation.begin() + held, separation.begin() + ge);
       std::nth_element(seps.begin(), seps.begin() + static_cast<long>(seps.size() / 2), seps.end());
       // its side faces at the palms: the hand points are on the hands' capsule axes
-      const double palm = m->geom_size[3 * sim::require_id(m, mjOBJ_GEOM, "left_hand_collision")];
       const double width = std::max(0.05, seps[seps.size() / 2] - 2 * palm);
       // How far it extends above the hands is not seen: no less than twice the height it was
       // taken at (held no higher than its middle), nor than object_min_aspect x its width (a
@@ -336,128 +530,8 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
       r.object = obj;
     }
   }
-  auto in_grasp = [&](int link, int f) {
-    return r.object && (link == kLeftWrist || link == kRightWrist) && f >= r.object->grasp_begin && f < r.object->grasp_end;
-  };
-
-  // --- terrain edges: a link at rest in the world ---------------------------------------------
-  const int window = std::max(1, static_cast<int>(c.support_window_s * fps));
-  for (int l = 0; l < kNumLinks; ++l) {
-    const auto ll = static_cast<std::size_t>(l);
-    const bool foot = l == kLeftFoot || l == kRightFoot;
-    auto supported = [&](int f) {
-      if (in_grasp(l, f)) return false;
-      if (foot) {  // at its lowest height nearby: a heel-off or a held-up foot is no contact
-        double lowest = p[ll][static_cast<std::size_t>(f)].z();
-        for (int k = std::max(0, f - window); k <= std::min(n - 1, f + window); ++k) lowest = std::min(lowest, p[ll][static_cast<std::size_t>(k)].z());
-        return p[ll][static_cast<std::size_t>(f)].z() - lowest < c.support_tolerance_m;
-      }
-      if (l == kPelvisLink) {  // sitting: the pelvis low over the feet and behind them (a squat is above them)
-        const auto ff = static_cast<std::size_t>(f);
-        const Vector2d feet = 0.5 * (p[kLeftFoot][ff].head<2>() + p[kRightFoot][ff].head<2>());
-        return p[ll][ff].z() - sole_z[ff] < c.seat_max_pelvis_over_feet_m &&
-               (p[ll][ff].head<2>() - feet).norm() > c.seat_min_pelvis_behind_feet_m;
-      }
-      return true;
-    };
-    const auto spans = intervals(
-        n, min_frames,
-        [&](int f) { const auto ff = static_cast<std::size_t>(f); return speed[ll][ff] < c.contact_speed_m_s && accel[ll][ff] < c.contact_accel_m_s2 && supported(f); },
-        [&](int f) { return speed[ll][static_cast<std::size_t>(f)] < c.release_speed_m_s && supported(f); });
-    for (const auto& [b, e] : spans) {
-      Edge edge;
-      edge.link = l;
-      edge.scene = kTerrain;
-      edge.begin = b;
-      edge.end = e;
-      edge.position_w = mean_point(p[ll], b, e);
-      if (foot) {
-        // a foot rests on its lowest point (on its toes, the sole centre is higher; kneeling, the
-        // top of the foot is lowest)
-        double z = 0;
-        for (int f = b; f < e; ++f) z += t.foot_lowest[static_cast<std::size_t>(f)][l == kLeftFoot ? 0 : 1];
-        edge.position_w.z() = z / (e - b);
-      }
-      if (l == kLeftWrist || l == kRightWrist) {
-        // a still hand is a support only while the body moves relative to it (a hanging arm is not)
-        double travel = 0;
-        const Vector3d p0 = p[kPelvisLink][static_cast<std::size_t>(b)];
-        for (int f = b; f < e; ++f) travel = std::max(travel, (p[kPelvisLink][static_cast<std::size_t>(f)] - p0).norm());
-        if (travel < c.hand_support_body_travel_m) continue;
-      }
-      if (edge.position_w.z() < (l == kPelvisLink ? c.seat_min_height_m : c.ground_height_m)) continue;  // the floor
-      edge.still_begin = b;
-      edge.still_end = e;
-      if (foot) {
-        // On its toes or heel: a foot that pivots on an edge before it lifts (or lands on its
-        // toes) still stands there while its sole centre stays over the contact's square and its
-        // highest sole corner within approach_depth of the contact's height.
-        const std::size_t side = l == kLeftFoot ? 0 : 1;
-        auto pivots = [&](int f) {
-          const auto ff = static_cast<std::size_t>(f);
-          if ((p[ll][ff] - edge.position_w).head<2>().cwiseAbs().maxCoeff() > 0.5 * c.foot_patch_m) return false;
-          double top = -1e9;
-          for (const Vector3d& k : t.sole_corners[ff][side]) top = std::max(top, k.z());
-          return std::abs(top - edge.position_w.z()) < c.approach_depth_m;
-        };
-        while (edge.end < n && pivots(edge.end)) ++edge.end;
-        while (edge.begin > 0 && pivots(edge.begin - 1)) --edge.begin;
-      }
-      r.edges.push_back(edge);
-    }
-  }
-
-  // --- terrain: a square plateau per terrain edge, similar neighbours merged --------------------
-  // Plateaus come from feet and seats; a hand's height depends on arm proportions the retarget
-  // cannot match, so a hand only labels a contact on a plateau the feet or pelvis built.
-  auto is_hand = [](int link) { return link == kLeftWrist || link == kRightWrist; };
-  std::vector<int> terrain_edges;
-  for (int i = 0; i < static_cast<int>(r.edges.size()); ++i) {
-    const Edge& e = r.edges[static_cast<std::size_t>(i)];
-    if (e.scene == kTerrain && !e.pruned && !is_hand(e.link)) terrain_edges.push_back(i);
-  }
-  auto patch = [&](const Edge& e) {
-    return e.link == kPelvisLink ? c.seat_patch_m : (e.link == kLeftFoot || e.link == kRightFoot ? c.foot_patch_m : c.hand_patch_m);
-  };
-  std::vector<int> parent(terrain_edges.size());
-  std::iota(parent.begin(), parent.end(), 0);
-  std::function<int(int)> root = [&](int i) { return parent[static_cast<std::size_t>(i)] == i ? i : parent[static_cast<std::size_t>(i)] = root(parent[static_cast<std::size_t>(i)]); };
-  for (std::size_t i = 0; i < terrain_edges.size(); ++i) {
-    for (std::size_t j = i + 1; j < terrain_edges.size(); ++j) {
-      const Edge& a = r.edges[static_cast<std::size_t>(terrain_edges[i])];
-      const Edge& b = r.edges[static_cast<std::size_t>(terrain_edges[j])];
-      if ((a.link == kPelvisLink) != (b.link == kPelvisLink)) continue;  // a seat is its own box
-      const double gap = (a.position_w.head<2>() - b.position_w.head<2>()).cwiseAbs().maxCoeff() - 0.5 * (patch(a) + patch(b));
-      if (std::abs(a.position_w.z() - b.position_w.z()) < c.merge_height_m && gap < c.merge_gap_m) {
-        parent[static_cast<std::size_t>(root(static_cast<int>(i)))] = root(static_cast<int>(j));
-      }
-    }
-  }
-  std::vector<int> box_of(terrain_edges.size(), -1);
-  for (std::size_t i = 0; i < terrain_edges.size(); ++i) {
-    const int rt = root(static_cast<int>(i));
-    if (box_of[static_cast<std::size_t>(rt)] < 0) {
-      box_of[static_cast<std::size_t>(rt)] = static_cast<int>(r.terrain.size());
-      r.terrain.emplace_back();
-      r.terrain.back().min = Vector2d::Constant(1e9);
-      r.terrain.back().max = Vector2d::Constant(-1e9);
-    }
-    TerrainBox& box = r.terrain[static_cast<std::size_t>(box_of[static_cast<std::size_t>(rt)])];
-    const Edge& e = r.edges[static_cast<std::size_t>(terrain_edges[i])];
-    const double half = 0.5 * patch(e);
-    box.min = box.min.cwiseMin(e.position_w.head<2>() - Vector2d::Constant(half));
-    box.max = box.max.cwiseMax(e.position_w.head<2>() + Vector2d::Constant(half));
-    box.seat = e.link == kPelvisLink;
-    box.edges.push_back(terrain_edges[i]);
-  }
-  for (std::size_t b = 0; b < r.terrain.size(); ++b) {
-    TerrainBox& box = r.terrain[b];
-    std::vector<double> tops;
-    for (int ei : box.edges) tops.push_back(r.edges[static_cast<std::size_t>(ei)].position_w.z());
-    std::nth_element(tops.begin(), tops.begin() + static_cast<long>(tops.size() / 2), tops.end());
-    box.top_m = tops[tops.size() / 2];
-    for (int ei : box.edges) r.edges[static_cast<std::size_t>(ei)].support = static_cast<int>(b);
-  }
+  // hands: at rest in the world outside the grasp
+  for (int l : {kLeftWrist, kRightWrist}) add_terrain_edges(l);
 
   // --- carving: links not touching a box must not be inside it ---------------------------------
   // A link inside a plateau outside the plateau's contact interval prunes the contacts whose own
@@ -479,11 +553,50 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
     std::nth_element(tops.begin(), tops.begin() + static_cast<long>(tops.size() / 2), tops.end());
     box.top_m = tops[tops.size() / 2];
   };
+  // the hands at rest on a plateau's top touch it: the carving leaves them be
+  std::vector<std::vector<int>> hands_on(r.terrain.size());
+  for (int i = 0; i < static_cast<int>(r.edges.size()); ++i) {
+    const Edge& e = r.edges[static_cast<std::size_t>(i)];
+    if (e.scene != kTerrain || e.pruned || !is_hand(e.link)) continue;
+    const int b = plateau_under_hand(e.position_w);
+    if (b >= 0) hands_on[static_cast<std::size_t>(b)].push_back(i);
+  }
+  // Every live contact of `box` at least `inset` inside it.
+  auto holds_all = [&](const TerrainBox& box, double inset) {
+    if ((box.max - box.min).minCoeff() <= 0) return false;
+    for (int ei : box.edges) {
+      const Edge& e = r.edges[static_cast<std::size_t>(ei)];
+      if (!e.pruned && !inside_xy(box, e.position_w.head<2>(), -inset)) return false;
+    }
+    return true;
+  };
+  // A split part holds a contact when the link's point stays 3 cm inside it all the while it
+  // stands still there, and the part is no narrower than a hand's plateau.
+  auto supports_all = [&](const TerrainBox& box) {
+    if ((box.max - box.min).minCoeff() < c.hand_patch_m) return false;
+    for (int ei : box.edges) {
+      const Edge& e = r.edges[static_cast<std::size_t>(ei)];
+      if (e.pruned) continue;
+      for (int f = e.still_begin; f < e.still_end; ++f) {
+        if (!inside_xy(box, p[static_cast<std::size_t>(e.link)][static_cast<std::size_t>(f)].head<2>(), -0.03)) return false;
+      }
+    }
+    return true;
+  };
+  auto median_top = [&](TerrainBox& box) {
+    std::vector<double> tops;
+    for (int ei : box.edges) {
+      if (!r.edges[static_cast<std::size_t>(ei)].pruned) tops.push_back(r.edges[static_cast<std::size_t>(ei)].position_w.z());
+    }
+    if (tops.empty()) return;
+    std::nth_element(tops.begin(), tops.begin() + static_cast<long>(tops.size() / 2), tops.end());
+    box.top_m = tops[tops.size() / 2];
+  };
   for (std::size_t b = 0; b < r.terrain.size(); ++b) {
-    TerrainBox& box = r.terrain[b];
-    for (int pass = 0; pass < 32; ++pass) {
+    for (int pass = 0; pass < 64; ++pass) {
       bool changed = false;
-      for (std::size_t f = 0; f < nn; ++f) {
+      for (std::size_t f = 0; f < nn && !changed; ++f) {
+        TerrainBox& box = r.terrain[b];  // (a split appends to r.terrain: re-fetched every frame)
         // probes: the sole centres (a toe over a box edge while stepping down is not a collision
         // the 5 cm grid could resolve), hands, seat point, knees and elbows
         std::vector<std::pair<int, Vector3d>> probes;  // (link or -1, point)
@@ -498,50 +611,110 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
           // a link landing on or leaving its own contact (within approach_s of it) is touching
           bool touching = false, pruned_one = false;
           const int approach = static_cast<int>(c.approach_s * fps);
-          for (int ei : box.edges) {
+          auto touches = [&](int ei) {
             const Edge& e = r.edges[static_cast<std::size_t>(ei)];
-            if (e.pruned || e.link != link) continue;
+            if (e.pruned || e.link != link) return;
             const int fi = static_cast<int>(f);
             if (fi >= e.begin && fi < e.end) touching = true;
             // landing or leaving: only a shallow dip below the top is the same contact
             if (fi >= e.begin - approach && fi < e.end + approach && box.top_m - q.z() < c.approach_depth_m) touching = true;
+          };
+          for (int ei : box.edges) touches(ei);
+          // a hand pressing on the top: in its contact, or below the top all the way from it
+          // (the frames the labels add to its contact below)
+          for (int ei : hands_on[b]) {
+            const Edge& e = r.edges[static_cast<std::size_t>(ei)];
+            if (e.pruned || e.link != link) continue;
+            const int fi = static_cast<int>(f);
+            auto below_top = [&](int k) {
+              const Vector3d& h = p[static_cast<std::size_t>(link)][static_cast<std::size_t>(k)];
+              return inside_xy(box, h.head<2>()) && h.z() < box.top_m;
+            };
+            bool on = fi >= e.begin && fi < e.end;
+            if (!on && fi >= e.end && fi < e.end + approach) {
+              on = true;
+              for (int k = e.end; k <= fi && on; ++k) on = below_top(k);
+            }
+            if (!on && fi < e.begin && fi >= e.begin - approach) {
+              on = true;
+              for (int k = fi; k < e.begin && on; ++k) on = below_top(k);
+            }
+            touching = touching || on;
           }
           if (touching) continue;
-          // first try to cut the box side that loses the least area past the point, keeping every
-          // live contact at least 3 cm inside
+          // Cut the plateau before dropping a contact: first the box side that loses the least
+          // area past the point, keeping every live contact 3 cm inside (then just inside) ...
           double best_area = -1;
           TerrainBox best = box;
-          for (int side = 0; side < 4; ++side) {
-            TerrainBox trial = box;
-            if (side == 0) trial.min.x() = q.x() + c.carve_margin_m;
-            if (side == 1) trial.max.x() = q.x() - c.carve_margin_m;
-            if (side == 2) trial.min.y() = q.y() + c.carve_margin_m;
-            if (side == 3) trial.max.y() = q.y() - c.carve_margin_m;
-            bool keeps = (trial.max - trial.min).minCoeff() > 0;
-            for (int ei : box.edges) {
-              const Edge& e = r.edges[static_cast<std::size_t>(ei)];
-              if (!e.pruned && !inside_xy(trial, e.position_w.head<2>(), -0.03)) keeps = false;
+          for (double inset : {0.03}) {
+            for (int side = 0; side < 4; ++side) {
+              TerrainBox trial = box;
+              if (side == 0) trial.min.x() = q.x() + c.carve_margin_m;
+              if (side == 1) trial.max.x() = q.x() - c.carve_margin_m;
+              if (side == 2) trial.min.y() = q.y() + c.carve_margin_m;
+              if (side == 3) trial.max.y() = q.y() - c.carve_margin_m;
+              const double area = (trial.max - trial.min).cwiseMax(0.0).prod();
+              if (holds_all(trial, inset) && area > best_area) {
+                best_area = area;
+                best = trial;
+              }
             }
-            const double area = (trial.max - trial.min).cwiseMax(0.0).prod();
-            if (keeps && area > best_area) {
-              best_area = area;
-              best = trial;
-            }
+            if (best_area > 0) break;
           }
           if (best_area > 0) {
             box.min = best.min;
             box.max = best.max;
             changed = true;
-            continue;
+            break;
           }
-          // no cut keeps the contacts: the contacts whose square holds the point collide outside
-          // their interval and are pruned
+          // ... then a split: the contacts either side of a line through the point, each part cut
+          // back to clear it (two plateaus of one box, the point between them)
+          int split_axis = -1;
+          double split_area = 0;
+          for (int axis = 0; axis < 2 && !box.seat; ++axis) {  // (a seat is one sitting: not split)
+            TerrainBox lo = box, hi = box;
+            lo.edges.clear();
+            hi.edges.clear();
+            for (int ei : box.edges) {
+              const Edge& e = r.edges[static_cast<std::size_t>(ei)];
+              if (!e.pruned) (e.position_w[axis] < q[axis] ? lo : hi).edges.push_back(ei);
+            }
+            if (lo.edges.empty() || hi.edges.empty()) continue;
+            lo.max[axis] = std::min(lo.max[axis], q[axis] - c.carve_margin_m);
+            hi.min[axis] = std::max(hi.min[axis], q[axis] + c.carve_margin_m);
+            if (!supports_all(lo) || !supports_all(hi)) continue;
+            const double area = (lo.max - lo.min).prod() + (hi.max - hi.min).prod();
+            if (area > split_area) {
+              split_area = area;
+              split_axis = axis;
+            }
+          }
+          if (split_axis >= 0) {
+            TerrainBox lo = box, hi = box;
+            lo.edges.clear();
+            hi.edges.clear();
+            for (int ei : box.edges) {
+              const Edge& e = r.edges[static_cast<std::size_t>(ei)];
+              if (!e.pruned) (e.position_w[split_axis] < q[split_axis] ? lo : hi).edges.push_back(ei);
+            }
+            lo.max[split_axis] = std::min(lo.max[split_axis], q[split_axis] - c.carve_margin_m);
+            hi.min[split_axis] = std::max(hi.min[split_axis], q[split_axis] + c.carve_margin_m);
+            median_top(lo);
+            median_top(hi);
+            box = lo;
+            r.terrain.push_back(hi);
+            hands_on.push_back(hands_on[b]);
+            changed = true;
+            break;
+          }
+          // no plateau holding them clears it: the contacts whose square holds the point collide
+          // outside their interval and are dropped
           for (int ei : box.edges) {
             Edge& e = r.edges[static_cast<std::size_t>(ei)];
             if (e.pruned || (q.head<2>() - e.position_w.head<2>()).cwiseAbs().maxCoeff() > 0.5 * patch(e)) continue;
             e.pruned = true;
             e.prune_reason = std::string("its plateau would hold ") + (link >= 0 ? link_name(link) : "a knee or elbow") +
-                             " inside the terrain at frame " + std::to_string(f);
+                             " inside the terrain at frame " + std::to_string(f) + ", and no smaller or split plateau clears it";
             pruned_one = true;
           }
           if (!pruned_one) {
@@ -560,13 +733,14 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
               Edge& e = r.edges[static_cast<std::size_t>(nearest)];
               e.pruned = true;
               e.prune_reason = std::string("its merged plateau would hold ") + (link >= 0 ? link_name(link) : "a knee or elbow") +
-                               " inside the terrain at frame " + std::to_string(f);
+                               " inside the terrain at frame " + std::to_string(f) + ", and no smaller or split plateau clears it";
               pruned_one = true;
             }
           }
           if (pruned_one) {
             rebuild(box);
             changed = true;
+            break;
           }
         }
       }

@@ -114,7 +114,8 @@ struct TrainConfig {
   int steps_per_env = 24;
   int workers = 0;
   double worker_timeout_s = 30;  ///< an iteration re-requests rollouts after this long without enough
-  transport::TransportConfig transport{};
+  transport::TransportConfig transport{};  ///< by the one rule (config::choose_transport): environment over the file
+  std::string transport_summary = "default";  ///< where vendor and domain came from, for the start line
   PpoConfig ppo{};
   EnvConfig env{};
   std::vector<ClipConfig> motions;

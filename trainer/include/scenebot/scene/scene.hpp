@@ -66,6 +66,11 @@ struct SceneConfig {
   double object_min_aspect = 1.0;       ///< height >= this x width (hand separation); 0: grasped at mid-height
 };
 
+/// Checks the rules between fields (release above contact speed, grasp separations ordered, every
+/// size, duration and rate positive); throws std::invalid_argument naming the fields.
+/// reconstruct() calls it before it runs.
+void validate(const SceneConfig& config);
+
 /// Reads the `scene:` mapping of a YAML file; unknown keys and bad values name file, line, field.
 SceneConfig load_scene_config(const std::string& path);
 
