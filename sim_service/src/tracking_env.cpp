@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include "scenebot/robot/crc.hpp"
 #include "scenebot/sim/motion_kinematics.hpp"
@@ -27,6 +28,12 @@ constexpr const char* kContactLinks[] = {"left_ankle_roll_link", "right_ankle_ro
                                          "right_wrist_yaw_link"};
 
 double angle_between(const Quaterniond& a, const Quaterniond& b) { return a.angularDistance(b); }
+
+// The middle of joint j's range and the half-width of its soft share (`factor` of the range).
+std::pair<double, double> soft_range(std::size_t j, double factor) {
+  const auto& spec = g1::kJoints[j];
+  return {0.5 * (spec.lower_rad + spec.upper_rad), 0.5 * (spec.upper_rad - spec.lower_rad) * factor};
+}
 
 }  // namespace
 
@@ -199,9 +206,7 @@ void TrackingEnv::add_start_noise() {
   d->qpos[6] = q.z();
   std::uniform_real_distribution<double> joint(-n.joint_rad, n.joint_rad);
   for (std::size_t j = 0; j < g1::kNumJoints; ++j) {
-    const auto& spec = g1::kJoints[j];
-    const double mid = 0.5 * (spec.lower_rad + spec.upper_rad);
-    const double half = 0.5 * (spec.upper_rad - spec.lower_rad) * options_.soft_limit_factor;
+    const auto [mid, half] = soft_range(j, options_.soft_limit_factor);
     mjtNum& qj = d->qpos[m->jnt_qposadr[j + 1]];
     qj = std::clamp(qj + joint(rng_), mid - half, mid + half);
   }
@@ -384,9 +389,7 @@ StepResult TrackingEnv::evaluate(std::span<const float> action) {
   out.terms[kActionRate] = kRewardSpecs[kActionRate].weight * rate;
   double beyond = 0;
   for (std::size_t j = 0; j < g1::kNumJoints; ++j) {
-    const auto& spec = g1::kJoints[j];
-    const double mid = 0.5 * (spec.lower_rad + spec.upper_rad);
-    const double half = 0.5 * (spec.upper_rad - spec.lower_rad) * options_.soft_limit_factor;
+    const auto [mid, half] = soft_range(j, options_.soft_limit_factor);
     beyond += std::max(0.0, std::abs(s.q[static_cast<Eigen::Index>(j)] - mid) - half);
   }
   out.terms[kJointLimit] = kRewardSpecs[kJointLimit].weight * beyond;

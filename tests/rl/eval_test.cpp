@@ -287,3 +287,53 @@ TEST(Eval, TrainingClipsBuildTheirScenes) {
   }
   fs::remove_all(dir);
 }
+
+// The general walking recipe (trainer/configs/walk_many.yaml): 8 excerpts and their left/right
+// mirrors, none of them the suite's held-out free-space excerpts; a mirrored clip walks the
+// reflected path; a clip with a scene cannot be mirrored (the scene is not).
+TEST(Eval, WalkingRecipeMirrorsItsClipsAndLeavesTheSuiteOut) {
+  if (!scenebot::data::shared_data_dir()) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
+  const rl::TrainConfig config = rl::load_train_config(std::string(SCENEBOT_SOURCE_DIR) + "/trainer/configs/walk_many.yaml");
+  ASSERT_EQ(config.motions.size(), 8u);
+  const std::vector<rl::Clip> clips = rl::load_clips(config);
+  ASSERT_EQ(clips.size(), 16u);
+  for (std::size_t i = 0; i < clips.size(); i += 2) {
+    const rl::Clip &a = clips[i], &b = clips[i + 1];
+    EXPECT_EQ(b.name, a.name + "_mirror");
+    ASSERT_EQ(a.motion.num_frames(), b.motion.num_frames());
+    for (int f = 0; f < a.motion.num_frames(); f += 97) {
+      const auto k = static_cast<std::size_t>(f);
+      EXPECT_NEAR(b.motion.root_pos_w[k].y(), -a.motion.root_pos_w[k].y(), 1e-12);
+      EXPECT_NEAR(b.motion.joint_pos[k][3], a.motion.joint_pos[k][9], 1e-12);   // left knee <- right knee
+      EXPECT_NEAR(b.motion.joint_pos[k][1], -a.motion.joint_pos[k][7], 1e-12);  // left hip roll <- -right hip roll
+    }
+  }
+  // the suite's free-space excerpts other than the training walk are held out
+  const rl::EvalSuite suite = rl::load_eval_suite(std::string(SCENEBOT_SOURCE_DIR) + "/trainer/configs/eval_suite.yaml");
+  int free = 0;
+  for (const auto& s : suite.sequences) {
+    if (s.category != rl::Category::kFree) continue;
+    ++free;
+    for (const auto& m : config.motions) {
+      if (m.motion != s.clip.motion || (m.start_s == 0 && m.end_s == 12)) continue;  // walk1_subject1 0-12 s: the training walk
+      const bool overlap = m.start_s < s.clip.end_s && s.clip.start_s < m.end_s;
+      EXPECT_FALSE(overlap) << m.name << " overlaps the suite's " << s.clip.name;
+    }
+  }
+  EXPECT_GE(free, 10);
+  // no mirror for a clip with a scene
+  const fs::path dir = temp_dir();
+  {
+    std::ofstream out(dir / "bad.yaml");
+    out << "motions:\n  - {motion: " << clips.front().name << ".csv, scene: box.xml, mirror: true}\n";
+  }
+  std::ofstream(dir / (clips.front().name + ".csv")) << "0";
+  std::ofstream(dir / "box.xml") << "<mujoco/>";
+  try {
+    rl::load_train_config((dir / "bad.yaml").string());
+    ADD_FAILURE() << "a mirrored clip with a scene was accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("motions[0].mirror': only flat-ground clips"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
+}

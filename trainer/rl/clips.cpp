@@ -191,21 +191,19 @@ std::vector<Clip> load_clips(const TrainConfig& config, const std::string& scene
         clip.labels.push_back(raw[k]);
       }
     }
-    if (c.mirror) {
-      Clip m = clip;
-      m.name = clip.name + "_mirror";
-      m.origin = "mirrored " + clip.origin;
-      m.motion = motion::mirror(clip.motion);
-      constexpr std::array<std::size_t, control::kNumLabels> kMirrored{2, 3, 0, 1, 6, 7, 4, 5, 8, 9};  // left <-> right links
+    clips.push_back(std::move(clip));
+    if (c.mirror) {  // its left/right mirror too: the motion and the labels of the swapped links
+      Clip m = clips.back();
+      m.name += "_mirror";
+      m.origin = "mirrored " + m.origin;
+      m.motion = motion::mirror(m.motion);
+      constexpr std::array<std::size_t, control::kNumLabels> kMirrored{2, 3, 0, 1, 6, 7, 4, 5, 8, 9};
       for (auto& row : m.labels) {
         const auto original = row;
         for (std::size_t i = 0; i < control::kNumLabels; ++i) row[i] = original[kMirrored[i]];
       }
-      clips.push_back(std::move(clip));
       clips.push_back(std::move(m));
-      continue;
     }
-    clips.push_back(std::move(clip));
   }
   if (clips.empty()) throw std::invalid_argument(config.source + ": field 'motions': no clips");
   return clips;

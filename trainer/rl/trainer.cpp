@@ -466,6 +466,10 @@ TrainSummary train(const TrainConfig& c, const TrainOptions& options) {
   Evaluation best = iteration > 0 ? best_on_record(best_path) : Evaluation{};
   Evaluation last_eval{.survived_share = 0};  // carried on from the last row on record
   std::deque<Evaluation> recent;              // the last kJudgedEvaluations, from the rows on record
+  const auto remember = [&recent](const Evaluation& e) {
+    recent.push_back(e);
+    if (recent.size() > kJudgedEvaluations) recent.pop_front();
+  };
   for (const std::string& row : rows) {
     std::vector<std::string> cells;
     std::stringstream in(row);
@@ -476,10 +480,7 @@ TrainSummary train(const TrainConfig& c, const TrainOptions& options) {
     last_eval.survived_s = std::atof(cells[kEvalColumn].c_str());
     last_eval.root_error_m = std::atof(cells[kEvalColumn + 1].c_str());
     last_eval.survived_share = std::atof(cells[kEvalColumn + 2].c_str());
-    if (c.eval_every > 0 && (std::atoi(cells[0].c_str()) + 1) % c.eval_every == 0) {
-      recent.push_back(last_eval);
-      if (recent.size() > kJudgedEvaluations) recent.pop_front();
-    }
+    if (c.eval_every > 0 && (std::atoi(cells[0].c_str()) + 1) % c.eval_every == 0) remember(last_eval);
   }
   const auto flush = [&](int done) {
     if (!learner.ppo.finite()) {
@@ -534,8 +535,7 @@ TrainSummary train(const TrainConfig& c, const TrainOptions& options) {
     if (c.eval_every > 0 && (it + 1) % c.eval_every == 0) {
       control::Policy p = learner.policy(it);
       last_eval = evaluate(learner.library, p, c.env);
-      recent.push_back(last_eval);
-      if (recent.size() > kJudgedEvaluations) recent.pop_front();
+      remember(last_eval);
       const Evaluation worst = judged(recent);
       spdlog::info("iteration {}: evaluation: {:.2f} s survived (mean over {} clip(s)), share {:.3f}, root error {:.3f} m; "
                    "worst of the last {}: share {:.3f}{}", it, last_eval.survived_s, learner.library.size(),
