@@ -3,8 +3,10 @@
 #include <chrono>
 #include <cmath>
 #include <numeric>
+#include <optional>
 #include <stdexcept>
 #include <string_view>
+#include <utility>
 
 #include "scenebot/scene/scene.hpp"
 #include "scenebot/sim/motion_kinematics.hpp"
@@ -669,7 +671,7 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
           }
           // ... then a split: the contacts either side of a line through the point, each part cut
           // back to clear it (two plateaus of one box, the point between them)
-          int split_axis = -1;
+          std::optional<std::pair<TerrainBox, TerrainBox>> split;
           double split_area = 0;
           for (int axis = 0; axis < 2 && !box.seat; ++axis) {  // (a seat is one sitting: not split)
             TerrainBox lo = box, hi = box;
@@ -686,19 +688,11 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
             const double area = (lo.max - lo.min).prod() + (hi.max - hi.min).prod();
             if (area > split_area) {
               split_area = area;
-              split_axis = axis;
+              split.emplace(std::move(lo), std::move(hi));
             }
           }
-          if (split_axis >= 0) {
-            TerrainBox lo = box, hi = box;
-            lo.edges.clear();
-            hi.edges.clear();
-            for (int ei : box.edges) {
-              const Edge& e = r.edges[static_cast<std::size_t>(ei)];
-              if (!e.pruned) (e.position_w[split_axis] < q[split_axis] ? lo : hi).edges.push_back(ei);
-            }
-            lo.max[split_axis] = std::min(lo.max[split_axis], q[split_axis] - c.carve_margin_m);
-            hi.min[split_axis] = std::max(hi.min[split_axis], q[split_axis] + c.carve_margin_m);
+          if (split) {
+            auto& [lo, hi] = *split;
             median_top(lo);
             median_top(hi);
             box = lo;
