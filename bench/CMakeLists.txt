@@ -1,8 +1,31 @@
 # bench/: benchmarks (not run by ctest). See bench/README.md.
 
 # Round-trip latency of a LowState-sized sample for every vendor pair, beside ddsperf.
-add_executable(scenebot-bench-transport transport_latency.cpp)
+add_executable(scenebot-bench-transport transport_latency.cpp transport_local_hop.cpp)
 target_link_libraries(scenebot-bench-transport PRIVATE scenebot::common CLI11::CLI11 Threads::Threads)
+# transport_local_hop.cpp: one hop in one process, ours against the vendors' own API and generated types
+target_include_directories(scenebot-bench-transport PRIVATE ${CMAKE_BINARY_DIR}/idl/gen)
+if(SCENEBOT_WITH_CYCLONEDDS)
+  target_link_libraries(scenebot-bench-transport PRIVATE CycloneDDS::ddsc)
+endif()
+if(SCENEBOT_WITH_FASTDDS)
+  target_link_libraries(scenebot-bench-transport PRIVATE fastrtps fastcdr)
+endif()
+# Its like-for-like baselines, spawned by it: a bare ping-pong of the same LowState_ per vendor, on the
+# vendor's own generated type (idlc's C, fastddsgen's class; their objects come from scenebot_msgs)
+# and API, with no SceneBot transport code.
+if(SCENEBOT_WITH_CYCLONEDDS)
+  add_executable(scenebot-bench-bare-cyclonedds bare_pingpong_cyclonedds.cpp)
+  target_include_directories(scenebot-bench-bare-cyclonedds PRIVATE ${CMAKE_BINARY_DIR}/idl/gen)
+  target_link_libraries(scenebot-bench-bare-cyclonedds PRIVATE scenebot_msgs CycloneDDS::ddsc Threads::Threads)
+  add_dependencies(scenebot-bench-transport scenebot-bench-bare-cyclonedds)
+endif()
+if(SCENEBOT_WITH_FASTDDS)
+  add_executable(scenebot-bench-bare-fastdds bare_pingpong_fastdds.cpp)
+  target_include_directories(scenebot-bench-bare-fastdds PRIVATE ${CMAKE_BINARY_DIR}/idl/gen)
+  target_link_libraries(scenebot-bench-bare-fastdds PRIVATE scenebot_msgs fastrtps fastcdr Threads::Threads)
+  add_dependencies(scenebot-bench-transport scenebot-bench-bare-fastdds)
+endif()
 
 # Retargeted frames per second on one thread, beside the bare MuJoCo cost of one IK iteration.
 add_executable(scenebot-bench-retarget retarget_speed.cpp)
@@ -48,3 +71,7 @@ endif()
 add_executable(scenebot-bench-policy policy_latency.cpp)
 target_link_libraries(scenebot-bench-policy PRIVATE scenebot_policy_runner)
 target_compile_definitions(scenebot-bench-policy PRIVATE SCENEBOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+# The sampling MPC's time per replan against a bare batch of the same MuJoCo rollouts.
+add_executable(scenebot-bench-mpc mpc_speed.cpp)
+target_link_libraries(scenebot-bench-mpc PRIVATE scenebot::sim CLI11::CLI11)

@@ -18,24 +18,14 @@
 #include "scenebot/sim/tracking_env.hpp"
 #include "scenebot/sim/vector_env.hpp"
 #include "report.hpp"
+#include "scenebot/motion/standing.hpp"
 
 namespace {
 
 namespace g1 = scenebot::robot::g1;
 using Clock = std::chrono::steady_clock;
 
-scenebot::motion::RobotMotion standing(int frames) {
-  scenebot::motion::RobotMotion m;
-  m.fps = 50;
-  for (int f = 0; f < frames; ++f) {
-    scenebot::motion::JointVector q;
-    for (std::size_t j = 0; j < g1::kNumJoints; ++j) q[static_cast<Eigen::Index>(j)] = g1::kJoints[j].default_rad;
-    m.joint_pos.push_back(q);
-    m.root_pos_w.emplace_back(0.0, 0.0, 0.7842);
-    m.root_quat_w.emplace_back(Eigen::Quaterniond::Identity());
-  }
-  return m;
-}
+scenebot::motion::RobotMotion standing(int frames) { return scenebot::motion::standing_motion(frames); }
 
 constexpr int kRestartSteps = 25;  // policy steps (0.5 s); the zero-action robot falls after about 0.7 s
 

@@ -11,13 +11,16 @@
 #include <CLI/CLI.hpp>
 
 #include <sched.h>
+#include <time.h>
 
 // GCC 12 reports -Warray-bounds inside Eigen's umeyama (SSE loads of a Vector3f), instantiated by
 // PCL's registration headers: a known false positive of its middle end, in third-party code only.
 #pragma GCC diagnostic ignored "-Warray-bounds"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <numeric>
 #include <vector>
@@ -37,6 +40,17 @@ namespace od = scenebot::odometry;
 using Clock = std::chrono::steady_clock;
 
 double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+// This thread's CPU time: beside the wall clock, what a scan costs when other work shares the core.
+double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+}
+
+double mean_of(const std::vector<double>& v) {
+  return v.empty() ? 0.0 : std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+}
 
 double percentile(std::vector<double> v, double p) {
   if (v.empty()) return 0;
@@ -73,7 +87,12 @@ int main(int argc, char** argv) {
   for (int k = 0; k < scans; ++k) cloud[static_cast<std::size_t>(k)] = seq.scan(k);
 
   od::LioEstimator lio(od::LioConfig{});
-  std::vector<double> ours_ms, kd_ms, imu_us;
+  std::vector<double> ours_ms, ours_cpu_ms, kd_ms, imu_us;
+  // per stage, in LioCounters::StageTimes order
+  static constexpr std::array<const char*, 6> kStages = {"downsample", "IMU propagation", "deskew", "correspondences",
+                                                         "update (residuals + solve)", "map insert + trim"};
+  std::array<std::vector<double>, kStages.size()> stage_ms;
+  double err2_sum = 0, err_max = 0;  // position error of each scan's state against the walk's truth
   std::vector<double> kd_ratio;
   double points_sum = 0, used_sum = 0;
   int timed = 0;
@@ -90,11 +109,21 @@ int main(int argc, char** argv) {
       imu_us.push_back(1000 * ms_since(t0));
     }
     lio.add_scan(scan);
+    const double cpu0 = thread_cpu_ms();
     const auto t0 = Clock::now();
     const auto states = lio.process();
     const double ms = ms_since(t0);
+    const double cpu_ms = thread_cpu_ms() - cpu0;
     if (states.empty() || lio.counters().last_iterations == 0) continue;  // the start
     ours_ms.push_back(ms);
+    ours_cpu_ms.push_back(cpu_ms);
+    const auto& st = lio.counters().last_stage_ms;
+    const std::array<double, kStages.size()> stages = {st.downsample_ms, st.propagate_ms, st.deskew_ms,
+                                                      st.correspondences_ms, st.update_ms, st.map_ms};
+    for (std::size_t i = 0; i < stages.size(); ++i) stage_ms[i].push_back(stages[i]);
+    const double err = (states.back().position_w - seq.truth_in_odometry_world(states.back().t_s).pos_w).norm();
+    err2_sum += err * err;
+    err_max = std::max(err_max, err);
     points_sum += lio.counters().last_points;
     used_sum += lio.counters().last_downsampled;
     ++timed;
@@ -157,6 +186,8 @@ int main(int argc, char** argv) {
   std::printf("| what | mean ms | p50 ms | p95 ms | max ms |\n|---|---:|---:|---:|---:|\n");
   std::printf("| ours: one scan (deskew, downsample, update, map) | %.2f | %.2f | %.2f | %.2f |\n", mean,
               percentile(ours_ms, 0.5), percentile(ours_ms, 0.95), percentile(ours_ms, 1.0));
+  std::printf("| ours: one scan, this thread's CPU time | %.2f | %.2f | %.2f | %.2f |\n", mean_of(ours_cpu_ms),
+              percentile(ours_cpu_ms, 0.5), percentile(ours_cpu_ms, 0.95), percentile(ours_cpu_ms, 1.0));
   const double kd_mean = std::accumulate(kd_ms.begin(), kd_ms.end(), 0.0) / std::max<std::size_t>(1, kd_ms.size());
   std::printf("| (a) PCL kd-tree build over the local map + 5-NN per used point (%zu times) | %.2f | %.2f | %.2f | %.2f |\n",
               kd_ms.size(), kd_mean, percentile(kd_ms, 0.5), percentile(kd_ms, 0.95), percentile(kd_ms, 1.0));
@@ -168,11 +199,26 @@ int main(int argc, char** argv) {
     std::printf("\nours / GICP = %.3f   [%.2f ms / %.1f ms]\n", mean / g, mean, g);
     scenebot::bench::report_ratio("odometry", "ms per scan, ours vs PCL GICP", mean / g, "PCL GICP of the same scan", NAN, 1.0);
   }
+  std::printf("\nWhere a scan's time goes (wall clock per stage, ms; the stages' sum is %.2f of the %.2f ms mean):\n",
+              [&] {
+                double sum = 0;
+                for (const auto& v : stage_ms) sum += mean_of(v);
+                return sum;
+              }(),
+              mean);
+  std::printf("| stage | mean ms | p50 ms | p95 ms | max ms | share of the mean |\n|---|---:|---:|---:|---:|---:|\n");
+  for (std::size_t i = 0; i < kStages.size(); ++i) {
+    std::printf("| %s | %.2f | %.2f | %.2f | %.2f | %.0f %% |\n", kStages[i], mean_of(stage_ms[i]),
+                percentile(stage_ms[i], 0.5), percentile(stage_ms[i], 0.95), percentile(stage_ms[i], 1.0),
+                100.0 * mean_of(stage_ms[i]) / std::max(mean, 1e-9));
+  }
+  std::printf("\naccuracy on this walk: RMS position error %.4f m (max %.4f m) over %d scan states\n",
+              std::sqrt(err2_sum / std::max(1, timed)), err_max, timed);
   std::printf("ours / kd-tree baseline = %.2f (median of per-scan ratios)\n", percentile(kd_ratio, 0.5));
   scenebot::bench::report_ratio("odometry", "ms per scan, ours vs PCL kd-tree build + 5-NN", percentile(kd_ratio, 0.5), "PCL kd-tree + 5-NN over the map");
   std::printf("IMU propagation: %.1f us per sample (mean)\n",
               std::accumulate(imu_us.begin(), imu_us.end(), 0.0) / std::max<std::size_t>(1, imu_us.size()));
-  std::printf("goal: <= 20 ms per 20,000-point scan on one core: %s (p95 %.2f ms)\n",
-              percentile(ours_ms, 0.95) <= 20 ? "met" : "NOT met", percentile(ours_ms, 0.95));
+  std::printf("goal: <= 20 ms per 20,000-point scan on one core: %s (p95 %.2f ms wall, %.2f ms CPU)\n",
+              percentile(ours_ms, 0.95) <= 20 ? "met" : "NOT met", percentile(ours_ms, 0.95), percentile(ours_cpu_ms, 0.95));
   return timed > 0 ? 0 : 1;
 }

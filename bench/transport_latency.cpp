@@ -9,6 +9,12 @@
 // publish() to the start of the ping side's receive callback (where ddsperf takes its timestamp
 // too); the time until the waiting thread has woken up is reported separately ("wake p50").
 // ddsperf prints half round trips; the table shows them doubled.
+//
+// Like-for-like baselines in the same run: for each same-vendor pair, right after it, the vendor's own
+// ping-pong of the same LowState_ (scenebot-bench-bare-cyclonedds / -fastdds: idlc's C type with
+// dds_write/dds_take in a listener, fastddsgen's class with a bare DataWriter/DataReader; no SceneBot
+// code), same QoS, configuration, ping mode, counts and timing points; and one hop in one process,
+// ours and bare (transport_local_hop.cpp: no socket, no thread hand-off, so what differs is our code).
 // See bench/README.md.
 #include <CLI/CLI.hpp>
 
@@ -41,6 +47,7 @@
 #include "scenebot/msg/all_types.hpp"
 #include "scenebot/transport/transport.hpp"
 #include "report.hpp"
+#include "transport_local_hop.hpp"
 
 extern char** environ;
 
@@ -76,6 +83,11 @@ struct Options {
   std::vector<std::string> pairs;
   // ddsperf baseline
   bool no_ddsperf = false;
+  // bare baselines (scenebot-bench-bare-<vendor>, beside this binary)
+  bool no_bare = false;
+  bool no_local = false;       // the in-process hop (transport_local_hop.cpp)
+  int local_iterations = 20000;
+  std::string bare_dir;  // empty: this binary's folder
   std::string ddsperf = "ddsperf";
   int ddsperf_seconds = 6;
   int ddsperf_size = 0;  // 0: the size of LowState's Cyclone C struct
@@ -310,6 +322,7 @@ int run_pong(const Options& o) {
 
 struct PairResult {
   Vendor ping{}, pong{};
+  bool bare = false;  // the vendor's own API and generated type, no SceneBot code (ping == pong)
   int domain = 0;
   bool ok = false;
   std::string error;
@@ -322,7 +335,8 @@ struct PairResult {
   std::vector<double> rtt_wake_us;  // publish -> waiting thread awake
   Stats rtt, wake;
   std::string name() const {
-    return std::string(scenebot::transport::to_string(ping)) + "->" + std::string(scenebot::transport::to_string(pong));
+    return std::string(bare ? "bare " : "") + std::string(scenebot::transport::to_string(ping)) + "->" +
+           std::string(scenebot::transport::to_string(pong));
   }
 };
 
@@ -523,6 +537,87 @@ PairResult run_pair(const Options& o, Vendor ping, Vendor pong, int domain) {
 
 std::string fmt(double v, int precision = 1);
 
+// --- the bare baselines: the vendor's own ping-pong of the same LowState_ ---------------------------------
+
+/// The folder of this executable, where the bare baselines are built.
+std::string own_folder() {
+  char buf[4096];
+  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
+  if (n <= 0) return ".";
+  std::string path(buf, static_cast<std::size_t>(n));
+  const auto slash = path.rfind('/');
+  return slash == std::string::npos ? "." : path.substr(0, slash);
+}
+
+std::string cyclone_xml_like_ours(int domain);
+
+// scenebot-bench-bare-cyclonedds / -fastdds as ping and pong (bench/bare_pingpong_*.cpp): the same
+// sample, QoS, ping mode, counts and timing points as run_pair, with the vendor's generated type and
+// API alone. Cyclone reads the XML our backend builds from CYCLONEDDS_URI; the Fast DDS program sets
+// in code what our Fast backend sets (see its header).
+PairResult run_bare(const Options& o, Vendor vendor, int domain) {
+  PairResult r;
+  r.ping = r.pong = vendor;
+  r.bare = true;
+  r.domain = domain;
+  const auto t0 = Clock::now();
+  const std::string exe = (o.bare_dir.empty() ? own_folder() : o.bare_dir) + "/scenebot-bench-bare-" +
+                          std::string(scenebot::transport::to_string(vendor));
+  if (access(exe.c_str(), X_OK) != 0) {
+    r.error = "cannot run " + exe + " (build the target of that name)";
+    return r;
+  }
+  auto env = environment_without("CYCLONEDDS_URI");
+  if (vendor == Vendor::kCycloneDds) env.push_back("CYCLONEDDS_URI=" + cyclone_xml_like_ours(domain));
+  const double lifetime = o.match_timeout_s + o.pair_seconds + 10.0;
+  const std::vector<std::string> common = {"--domain", std::to_string(domain), "--qos", o.qos,
+                                           "--match-timeout", std::to_string(o.match_timeout_s),
+                                           "--lifetime", std::to_string(lifetime)};
+  auto pong_argv = std::vector<std::string>{exe, "pong"};
+  pong_argv.insert(pong_argv.end(), common.begin(), common.end());
+  auto ping_argv = std::vector<std::string>{exe, "ping", "--mode", o.ping_mode, "--samples", std::to_string(o.samples),
+                                            "--warmup", std::to_string(o.warmup), "--rate", fmt(o.rate_hz, 3),
+                                            "--echo-timeout-ms", std::to_string(o.echo_timeout_ms),
+                                            "--max-consecutive-losses", std::to_string(o.max_consecutive_losses)};
+  ping_argv.insert(ping_argv.end(), common.begin(), common.end());
+  Child pong, ping;
+  if (auto err = pong.spawn(pong_argv, env, false, true, false, true); !err.empty()) {
+    r.error = err;
+    return r;
+  }
+  if (auto err = ping.spawn(ping_argv, env, false, true, true, false); !err.empty()) {
+    r.error = err;
+    return r;
+  }
+  std::string out;
+  const auto deadline = t0 + std::chrono::milliseconds(static_cast<long long>((o.match_timeout_s + o.pair_seconds + 2) * 1000));
+  const bool eof = ping.read_stdout(out, deadline);
+  ping.stop(eof ? 3000ms : 0ms);
+  pong.stop(2000ms);
+  if (!eof) r.error = "the bare ping did not finish in time (killed)";
+  std::istringstream in(out);
+  for (std::string l; std::getline(in, l);) {
+    std::istringstream f(l);
+    std::string key;
+    f >> key;
+    if (key == "lost") f >> r.lost;
+    if (key == "late") f >> r.late;
+    auto& v = key == "rtt_us" ? r.rtt_us : r.rtt_wake_us;
+    if (key == "rtt_us" || key == "wake_us") {
+      for (double x; f >> x;) v.push_back(x);
+    }
+  }
+  r.sent = static_cast<int>(r.rtt_us.size()) + r.lost;
+  int st = ping.status();
+  if (r.error.empty() && !(WIFEXITED(st) && WEXITSTATUS(st) == 0)) r.error = "the bare ping ended with " + describe_status(st);
+  r.ok = r.error.empty() && !r.rtt_us.empty();
+  if (r.error.empty() && !r.ok) r.error = "no echo measured";
+  r.setup_s = seconds_since(t0);
+  r.rtt = stats_of(r.rtt_us);
+  r.wake = stats_of(r.rtt_wake_us);
+  return r;
+}
+
 // --- the ddsperf baseline -----------------------------------------------------------------------------
 
 struct DdsperfResult {
@@ -664,19 +759,40 @@ std::string json_stats(const Stats& s) {
 }
 
 struct Verdict {
-  double ratio_p50 = NAN, ratio_p99 = NAN;
+  double ratio_p50 = NAN, ratio_p99 = NAN;  // ours cyclonedds->cyclonedds / ddsperf
+  // ours / bare, same vendor both ends: [0] Cyclone, [1] Fast DDS
+  double bare_p50[2] = {NAN, NAN}, bare_p99[2] = {NAN, NAN};
+  double bare_cyclone_over_ddsperf_p50 = NAN;  // what the type costs Cyclone itself
   std::optional<bool> within_goal;  // empty: not measurable
   bool all_p99_under = false;
 };
 
 constexpr double kRatioGoal = 1.3;
+constexpr double kBareRatioGoal = 1.1;
 constexpr double kP99GoalUs = 200.0;
+
+/// The result of `vendor`->`vendor`, ours or bare; nullptr when it did not run.
+const PairResult* same_vendor(const std::vector<PairResult>& pairs, Vendor vendor, bool bare) {
+  for (const auto& p : pairs) {
+    if (p.ping == vendor && p.pong == vendor && p.bare == bare) return &p;
+  }
+  return nullptr;
+}
 
 Verdict judge(const std::vector<PairResult>& pairs, const DdsperfResult& d) {
   Verdict v;
-  const PairResult* cc = nullptr;
-  for (const auto& p : pairs) {
-    if (p.ping == Vendor::kCycloneDds && p.pong == Vendor::kCycloneDds) cc = &p;
+  const PairResult* cc = same_vendor(pairs, Vendor::kCycloneDds, false);
+  const Vendor vendors[2] = {Vendor::kCycloneDds, Vendor::kFastDds};
+  for (int i = 0; i < 2; ++i) {
+    const PairResult* ours = same_vendor(pairs, vendors[i], false);
+    const PairResult* bare = same_vendor(pairs, vendors[i], true);
+    if (ours && bare && ours->ok && bare->ok) {
+      v.bare_p50[i] = ours->rtt.p50 / bare->rtt.p50;
+      v.bare_p99[i] = ours->rtt.p99 / bare->rtt.p99;
+    }
+  }
+  if (const PairResult* bc = same_vendor(pairs, Vendor::kCycloneDds, true); bc && bc->ok && d.ok) {
+    v.bare_cyclone_over_ddsperf_p50 = bc->rtt.p50 / d.rtt.p50;
   }
   if (cc != nullptr && cc->ok && d.ok) {
     v.ratio_p50 = cc->rtt.p50 / d.rtt.p50;
@@ -685,7 +801,7 @@ Verdict judge(const std::vector<PairResult>& pairs, const DdsperfResult& d) {
   }
   v.all_p99_under = !pairs.empty();
   for (const auto& p : pairs) {
-    if (!p.ok || !(p.rtt.p99 < kP99GoalUs)) v.all_p99_under = false;
+    if (!p.bare && (!p.ok || !(p.rtt.p99 < kP99GoalUs))) v.all_p99_under = false;
   }
   return v;
 }
@@ -696,22 +812,22 @@ void print_report(const Options& o, std::size_t payload, const std::vector<PairR
             << (o.qos == "sensor" ? " (best effort, keep last 1)" : " (reliable, keep last 1)") << ", "
             << (o.rate_hz > 0 ? fmt(o.rate_hz, 0) + " Hz" : std::string("back to back")) << ", " << o.warmup
             << " warm-up + " << o.samples << " samples per pair, one outstanding, loopback\n\n";
-  std::cout << "| pair                       | samples | lost |  p50 us |  p90 us |  p99 us |  max us | wake p50 us |\n";
-  std::cout << "|----------------------------|--------:|-----:|--------:|--------:|--------:|--------:|------------:|\n";
+  std::cout << "| pair                         | samples | lost |  p50 us |  p90 us |  p99 us |  max us | wake p50 us |\n";
+  std::cout << "|------------------------------|--------:|-----:|--------:|--------:|--------:|--------:|------------:|\n";
   auto cell = [](const std::string& s, int w) {
     std::ostringstream c;
     c << std::setw(w) << s;
     return c.str();
   };
   for (const auto& p : pairs) {
-    std::cout << "| " << std::left << std::setw(26) << p.name() << std::right << " | " << cell(std::to_string(p.rtt.n), 7)
+    std::cout << "| " << std::left << std::setw(28) << p.name() << std::right << " | " << cell(std::to_string(p.rtt.n), 7)
               << " | " << cell(p.ok || p.sent ? std::to_string(p.lost) : "-", 4) << " | " << cell(fmt(p.rtt.p50), 7)
               << " | " << cell(fmt(p.rtt.p90), 7) << " | " << cell(fmt(p.rtt.p99), 7) << " | "
               << cell(fmt(p.rtt.max), 7) << " | " << cell(fmt(p.wake.p50), 11) << " |\n";
   }
   if (d.ran) {
     const std::string name = std::string("ddsperf KS ") + std::to_string(d.size) + " B" + (o.qos == "sensor" ? " -u" : "") + " (2x)";
-    std::cout << "| " << std::left << std::setw(26) << name << std::right << " | "
+    std::cout << "| " << std::left << std::setw(28) << name << std::right << " | "
               << cell(d.ok ? std::to_string(d.roundtrips) : "0", 7) << " | " << cell("-", 4) << " | "
               << cell(fmt(d.rtt.p50), 7) << " | " << cell(fmt(d.rtt.p90), 7) << " | " << cell(fmt(d.rtt.p99), 7)
               << " | " << cell(fmt(d.rtt.max), 7) << " | " << cell("-", 11) << " |\n";
@@ -732,10 +848,8 @@ void print_report(const Options& o, std::size_t payload, const std::vector<PairR
               << d.intervals_total << ", first dropped as warm-up), max = largest\n";
   }
   std::cout << "rtt = publish() to the ping side's receive callback; wake = to the waiting thread awake\n\n";
-  const PairResult* cc = nullptr;
-  for (const auto& p : pairs) {
-    if (p.ping == Vendor::kCycloneDds && p.pong == Vendor::kCycloneDds && p.ok) cc = &p;
-  }
+  const PairResult* cc = same_vendor(pairs, Vendor::kCycloneDds, false);
+  if (cc && !cc->ok) cc = nullptr;
   auto ratio_line = [&](const char* what, double ratio, double ours, double theirs) {
     std::cout << "cyclonedds->cyclonedds " << what << " / ddsperf " << what << " = "
               << (std::isnan(ratio) ? std::string("n/a") : fmt(ratio, 2)) << " (goal <= " << fmt(kRatioGoal, 1)
@@ -745,6 +859,34 @@ void print_report(const Options& o, std::size_t payload, const std::vector<PairR
   scenebot::bench::report_ratio("transport", "Cyclone round trip p50 vs ddsperf", v.ratio_p50, "ddsperf ping/pong", NAN, kRatioGoal);
   scenebot::bench::report_ratio("transport", "Cyclone round trip p99 vs ddsperf", v.ratio_p99, "ddsperf ping/pong", NAN, kRatioGoal);
   ratio_line("p99", v.ratio_p99, cc ? cc->rtt.p99 : NAN, d.rtt.p99);
+  // ours / bare: the same type, QoS, configuration and timing points; the difference is our code
+  const Vendor vendors[2] = {Vendor::kCycloneDds, Vendor::kFastDds};
+  const char* vendor_names[2] = {"Cyclone", "Fast DDS"};
+  for (int i = 0; i < 2; ++i) {
+    const PairResult* ours = same_vendor(pairs, vendors[i], false);
+    const PairResult* bare = same_vendor(pairs, vendors[i], true);
+    if (!ours || !bare) continue;
+    const std::string n = std::string(scenebot::transport::to_string(vendors[i]));
+    auto line = [&](const char* what, double ratio, double a, double b) {
+      std::cout << n << "->" << n << " " << what << " / bare " << what << " = "
+                << (std::isnan(ratio) ? std::string("n/a") : fmt(ratio, 2)) << " (goal <= " << fmt(kBareRatioGoal, 1)
+                << ")   [" << fmt(a) << " us / " << fmt(b) << " us]\n";
+    };
+    line("p50", v.bare_p50[i], ours->rtt.p50, bare->rtt.p50);
+    line("p99", v.bare_p99[i], ours->rtt.p99, bare->rtt.p99);
+    const std::string vn = vendor_names[i];
+    scenebot::bench::report_ratio("transport", vn + " round trip p50 vs bare " + vn, v.bare_p50[i],
+                                  "bare " + vn + " ping-pong of LowState_", NAN, kBareRatioGoal);
+    scenebot::bench::report_ratio("transport", vn + " round trip p99 vs bare " + vn, v.bare_p99[i],
+                                  "bare " + vn + " ping-pong of LowState_", NAN, kBareRatioGoal);
+  }
+  if (same_vendor(pairs, Vendor::kCycloneDds, true) && d.ran) {
+    std::cout << "bare cyclonedds p50 / ddsperf p50 = "
+              << (std::isnan(v.bare_cyclone_over_ddsperf_p50) ? std::string("n/a") : fmt(v.bare_cyclone_over_ddsperf_p50, 2))
+              << " (what LowState_ costs Cyclone itself against ddsperf's octet sequence)\n";
+    scenebot::bench::report_ratio("transport", "bare Cyclone LowState_ round trip p50 vs ddsperf",
+                                  v.bare_cyclone_over_ddsperf_p50, "ddsperf ping/pong");
+  }
   std::cout << "every pair p99 < " << fmt(kP99GoalUs, 0) << " us: " << (v.all_p99_under ? "yes" : "no") << "\n";
 }
 
@@ -763,7 +905,8 @@ bool write_json(const std::string& path, const Options& o, std::size_t payload, 
     const auto& p = pairs[i];
     j << (i ? ",\n" : "\n") << "    {\"name\": " << json_string(p.name()) << ", \"ping\": "
       << json_string(std::string(scenebot::transport::to_string(p.ping))) << ", \"pong\": "
-      << json_string(std::string(scenebot::transport::to_string(p.pong))) << ", \"domain\": " << p.domain
+      << json_string(std::string(scenebot::transport::to_string(p.pong))) << ", \"bare\": " << (p.bare ? "true" : "false")
+      << ", \"domain\": " << p.domain
       << ", \"ok\": " << (p.ok ? "true" : "false") << ", \"error\": " << json_string(p.error)
       << ", \"setup_s\": " << json_number(p.setup_s) << ", \"sent\": " << p.sent << ", \"lost\": " << p.lost
       << ", \"late\": " << p.late << ", \"truncated\": " << (p.truncated ? "true" : "false")
@@ -779,10 +922,15 @@ bool write_json(const std::string& path, const Options& o, std::size_t payload, 
       << ", \"rtt\": " << json_stats(d.rtt) << ", \"printed_half_rtt\": " << json_stats(d.printed) << "}";
   }
   j << ",\n  \"ratios\": {\"cyclonedds_p50_over_ddsperf\": " << json_number(v.ratio_p50)
-    << ", \"cyclonedds_p99_over_ddsperf\": " << json_number(v.ratio_p99) << "},\n"
+    << ", \"cyclonedds_p99_over_ddsperf\": " << json_number(v.ratio_p99)
+    << ", \"cyclonedds_p50_over_bare\": " << json_number(v.bare_p50[0])
+    << ", \"cyclonedds_p99_over_bare\": " << json_number(v.bare_p99[0])
+    << ", \"fastdds_p50_over_bare\": " << json_number(v.bare_p50[1])
+    << ", \"fastdds_p99_over_bare\": " << json_number(v.bare_p99[1])
+    << ", \"bare_cyclonedds_p50_over_ddsperf\": " << json_number(v.bare_cyclone_over_ddsperf_p50) << "},\n"
     << "  \"goals\": {\"ratio_max\": " << fmt(kRatioGoal, 1) << ", \"cyclonedds_within_ratio\": "
     << (v.within_goal ? (*v.within_goal ? "true" : "false") : "null") << ", \"p99_max_us\": " << fmt(kP99GoalUs, 0)
-    << ", \"every_pair_p99_under\": " << (v.all_p99_under ? "true" : "false") << "}\n}\n";
+    << ", \"bare_ratio_max\": " << fmt(kBareRatioGoal, 1) << ", \"every_pair_p99_under\": " << (v.all_p99_under ? "true" : "false") << "}\n}\n";
   std::ofstream f(path);
   f << j.str();
   return static_cast<bool>(f);
@@ -821,6 +969,15 @@ int run_bench(const Options& o) {
   const int ddsperf_size = o.ddsperf_size > 0 ? o.ddsperf_size : static_cast<int>(payload);
   const auto t0 = Clock::now();
   std::vector<PairResult> results;
+  // One hop in one process, ours and bare (no socket, no hand-off): our code's own cost per hop.
+  std::vector<scenebot::bench::LocalHopResult> local;
+  if (!o.no_local) {
+    for (const Vendor v : scenebot::transport::available_vendors()) {
+      std::cerr << "[" << fmt(seconds_since(t0), 1) << " s] one hop in one process, " << scenebot::transport::to_string(v)
+                << ", ours and bare, on domain " << o.domain_base + 7 << " ..." << std::endl;
+      local.push_back(scenebot::bench::measure_local_hop(v, o.domain_base + 7, o.local_iterations));
+    }
+  }
   // Pairs take domains base+0.., ddsperf the next one, so that nothing here meets anything else.
   for (std::size_t i = 0; i < pairs_to_run.size(); ++i) {
     const auto [ping, pong] = pairs_to_run[i];
@@ -828,7 +985,8 @@ int run_bench(const Options& o) {
     std::cerr << "[" << fmt(seconds_since(t0), 1) << " s] " << scenebot::transport::to_string(ping) << "->"
               << scenebot::transport::to_string(pong) << " on domain " << domain << " ..." << std::endl;
     // The run's time budget: what ddsperf needs is kept back; a pair gets at most what is left.
-    const double left = o.max_seconds - seconds_since(t0) - (o.no_ddsperf ? 0.0 : o.ddsperf_seconds + 8.0) - 5.0;
+    const double left = o.max_seconds - seconds_since(t0) - (o.no_ddsperf ? 0.0 : o.ddsperf_seconds + 8.0) -
+                        (o.no_bare ? 0.0 : 2 * 4.0) - 5.0;
     if (left < 1.0) {
       PairResult skipped;
       skipped.ping = ping;
@@ -842,6 +1000,13 @@ int run_bench(const Options& o) {
     budgeted.match_timeout_s = std::min(o.match_timeout_s, left);
     budgeted.pair_seconds = std::min(o.pair_seconds, std::max(0.5, left - 1.0));
     results.push_back(run_pair(budgeted, ping, pong, domain));
+    // the bare baseline of a same-vendor pair right after it, so that both see the same machine
+    if (!o.no_bare && ping == pong) {
+      const int bare_domain = o.domain_base + (ping == Vendor::kCycloneDds ? 5 : 6);
+      std::cerr << "[" << fmt(seconds_since(t0), 1) << " s] bare " << scenebot::transport::to_string(ping) << "->"
+                << scenebot::transport::to_string(pong) << " on domain " << bare_domain << " ..." << std::endl;
+      results.push_back(run_bare(budgeted, ping, bare_domain));
+    }
   }
   DdsperfResult d;
   if (!o.no_ddsperf) {
@@ -853,6 +1018,25 @@ int run_bench(const Options& o) {
   std::cerr << "[" << fmt(seconds_since(t0), 1) << " s] done" << std::endl;
   const Verdict v = judge(results, d);
   print_report(o, payload, results, d, v);
+  if (!local.empty()) {
+    std::cout << "\nOne hop in one process (write -> serialize -> local delivery -> listener -> take -> callback; no\n"
+                 "socket, no thread hand-off), median of " << o.local_iterations << " each, ours and bare alternating:\n\n"
+              << "| vendor     | ours ns | bare ns | ours - bare ns | ours / bare |\n"
+              << "|------------|--------:|--------:|---------------:|------------:|\n";
+    for (const auto& h : local) {
+      const std::string n(scenebot::transport::to_string(h.vendor));
+      if (!h.ok) {
+        std::cout << "| " << std::left << std::setw(10) << n << std::right << " | error: " << h.error << " |\n";
+        continue;
+      }
+      std::cout << "| " << std::left << std::setw(10) << n << std::right << " | " << std::setw(7) << fmt(h.ours_ns, 0)
+                << " | " << std::setw(7) << fmt(h.bare_ns, 0) << " | " << std::setw(14) << fmt(h.ours_ns - h.bare_ns, 0)
+                << " | " << std::setw(11) << fmt(h.ours_ns / h.bare_ns, 2) << " |\n";
+      scenebot::bench::report_ratio("transport", (h.vendor == Vendor::kCycloneDds ? "Cyclone" : "Fast DDS") +
+                                                     std::string(" one in-process hop vs bare"),
+                                    h.ours_ns / h.bare_ns, "bare vendor write -> listener take, same process");
+    }
+  }
   if (!o.json.empty() && !write_json(o.json, o, payload, results, d, v)) {
     std::cerr << "scenebot-bench-transport: cannot write " << o.json << "\n";
     return 1;
@@ -869,8 +1053,10 @@ int main(int argc, char** argv) {
       "scenebot-bench-transport: round-trip latency (p50/p90/p99/max) of a LowState-sized sample through the\n"
       "SceneBot transport for each vendor pair (ping->pong: fastdds->fastdds, cyclonedds->cyclonedds,\n"
       "fastdds->cyclonedds, cyclonedds->fastdds), each against a spawned echo process on loopback, beside\n"
-      "Cyclone's ddsperf ping/pong measured in the same run. Prints a table and the goal checks\n"
-      "(cyclonedds->cyclonedds within 1.3x of ddsperf; every pair's p99 under 200 us).\n"
+      "Cyclone's ddsperf ping/pong and each vendor's bare ping-pong of the same LowState_ (its own generated\n"
+      "type and API, scenebot-bench-bare-<vendor>), measured in the same run; and one hop in one process, ours\n"
+      "and bare. Prints a table and the goal checks (cyclonedds->cyclonedds within 1.3x of ddsperf; ours within\n"
+      "1.1x of bare per vendor; every pair's p99 under 200 us).\n"
       "Exit status: 0 measured (goals are reported, not enforced), 1 a pair or ddsperf failed, other: bad flags."};
   Options o;
   app.add_option("-n,--samples", o.samples, "measured round trips per pair")->check(CLI::Range(1, 1000000))->capture_default_str();
@@ -887,8 +1073,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(5.0, 3600.0))->capture_default_str();
   app.add_option("--max-consecutive-losses", o.max_consecutive_losses, "give a pair up after this many lost echoes in a row")
       ->check(CLI::Range(1, 1000000))->capture_default_str();
-  app.add_option("--domain-base", o.domain_base, "DDS domain of the first pair; pairs use base..base+3, ddsperf base+4")
-      ->check(CLI::Range(0, 228))->capture_default_str();
+  app.add_option("--domain-base", o.domain_base,
+                 "DDS domain of the first pair; pairs use base..base+3, ddsperf base+4, the bare baselines base+5 "
+                 "(Cyclone) and base+6 (Fast DDS), the in-process hop base+7")
+      ->check(CLI::Range(0, 225))->capture_default_str();
   app.add_option("--qos", o.qos, "sensor: best effort keep-last-1, like rt/lowstate; command: reliable keep-last-1 (ddsperf then reliable too)")
       ->check(CLI::IsMember({"sensor", "command"}))->capture_default_str();
   app.add_option("--ping-mode", o.ping_mode,
@@ -897,6 +1085,11 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"thread", "listener"}))->capture_default_str();
   app.add_option("--pairs", o.pairs, "only these pairs, e.g. cyclonedds->cyclonedds (default: all four)")->delimiter(',');
   app.add_flag("--no-ddsperf", o.no_ddsperf, "skip the ddsperf baseline");
+  app.add_flag("--no-bare", o.no_bare, "skip the bare vendor ping-pong baselines (scenebot-bench-bare-<vendor>)");
+  app.add_flag("--no-local", o.no_local, "skip the in-process hop (ours and bare, no socket)");
+  app.add_option("--local-iterations", o.local_iterations, "hops of each, ours and bare, in the in-process measurement")
+      ->check(CLI::Range(500, 10000000))->capture_default_str();
+  app.add_option("--bare-dir", o.bare_dir, "folder of scenebot-bench-bare-cyclonedds/-fastdds (default: this binary's)");
   app.add_option("--ddsperf", o.ddsperf, "ddsperf executable (from cyclonedds-tools)")->capture_default_str();
   app.add_option("--ddsperf-seconds", o.ddsperf_seconds, "ddsperf ping duration (-D) [s]")->check(CLI::Range(2, 120))->capture_default_str();
   app.add_option("--ddsperf-size", o.ddsperf_size, "ddsperf KS payload bytes; 0: LowState's C size")->check(CLI::Range(0, 1 << 20))->capture_default_str();

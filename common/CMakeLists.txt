@@ -23,7 +23,9 @@ set(sources
   src/motion/motion_npz.cpp
   src/motion/holosoma.cpp
   src/motion/omomo.cpp
-  src/motion/resample.cpp)
+  src/motion/resample.cpp
+  src/motion/label_track.cpp
+  src/motion/reference_file.cpp)
 if(SCENEBOT_WITH_FASTDDS)
   list(APPEND sources src/transport/fastdds_backend.cpp)
 endif()

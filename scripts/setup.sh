@@ -14,6 +14,8 @@ packages=(
   nlohmann-json3-dev libzip-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
+  # two hosts in network namespaces (e2e.TwoHosts.*): ip netns and veth links; loss on a link by nft
+  iproute2 nftables
   # libtorch is 11x slower on the reference BLAS (DESIGN.md): OpenBLAS must be the provider
   libopenblas-dev
   # the trainer's PPO (trainer/rl/ppo.cpp): libtorch 1.13, CPU

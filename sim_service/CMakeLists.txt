@@ -3,7 +3,7 @@
 add_library(scenebot_sim STATIC src/stand_controller.cpp src/mujoco.cpp src/motion_kinematics.cpp src/sim_robot.cpp
                              src/render.cpp src/tracking_env.cpp src/vector_env.cpp
                              src/ray_caster.cpp src/lidar.cpp src/object_assist.cpp
-                             src/start_sampler.cpp)
+                             src/start_sampler.cpp src/tracking_mpc.cpp)
 add_library(scenebot::sim ALIAS scenebot_sim)
 target_include_directories(scenebot_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(scenebot_sim PUBLIC scenebot::common mujoco::mujoco)

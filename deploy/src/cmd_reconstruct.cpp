@@ -3,15 +3,18 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 
 #include "commands.hpp"
+#include "scenebot/motion/reference_file.hpp"
 #include "scenebot/motion/resample.hpp"
 #include "scenebot/retarget/motion_io.hpp"
 #include "scenebot/retarget/retargeter.hpp"
 #include "scenebot/robot/g1.hpp"
 #include "scenebot/scene/scene.hpp"
 #include "scenebot/scene/truth.hpp"
+#include "scenebot/sim/motion_kinematics.hpp"
 #include "scenebot/sim/mujoco.hpp"
 
 namespace {
@@ -43,7 +46,17 @@ int run_reconstruct(const ReconstructArgs& a) {
     robot = scenebot::retarget::to_robot_motion(in, model.get());
   }
   const sc::Reconstruction r = sc::reconstruct(model.get(), robot, config);
-  const auto files = sc::export_scene(r, robot, a.output, config);
+  auto files = sc::export_scene(r, robot, a.output, config);
+  {  // the folder's reference for scenebot-reference (which computes no kinematics): motion.csv + labels.csv
+    namespace mo = scenebot::motion;
+    mo::ReferenceClip reference;
+    reference.clip = std::filesystem::path(a.input).stem().string();
+    reference.source = {"motion.csv", r.fps, 0, 0, "labels.csv"};
+    const auto bodies = scenebot::sim::forward_kinematics(model.get(), robot);
+    reference.frames = scenebot::sim::reference_frames(robot, bodies, r.labels);
+    files.push_back(mo::reference_file_beside((std::filesystem::path(a.output) / "motion.csv").string()));
+    mo::write_reference_file(reference, files.back());
+  }
   const sc::Feasibility feas = sc::check_feasibility(model.get(), robot, r);
 
   std::printf("%s -> %s/\n", a.input.c_str(), a.output.c_str());
@@ -123,7 +136,9 @@ void add_reconstruct_command(CLI::App& app, int& exit_code) {
   auto a = std::make_shared<ReconstructArgs>();
   auto* cmd = app.add_subcommand("reconstruct", "infer the terrain and objects a motion touched (hindsight scene reconstruction)");
   cmd->add_option("motion", a->input, "BVH, holosoma joint .npy, OMOMO .pt, G1 .csv or .npz")->required()->check(CLI::ExistingFile);
-  cmd->add_option("-o,--output", a->output, "output folder (scene.xml, labels.csv, graph.json, pictures)")->required();
+  cmd->add_option("-o,--output", a->output,
+                  "output folder (scene.xml, motion.csv, labels.csv, motion.reference.csv, graph.json, pictures)")
+      ->required();
   cmd->add_option("--format", a->format, "input format, when the extension does not tell")
       ->check(CLI::IsMember({"bvh", "csv", "npz", "npy", "pt"}));
   cmd->add_option("--input-fps", a->input_fps, "input frame rate (G1 CSV: 30, holosoma npy: 120, OMOMO: 30)")

@@ -14,10 +14,11 @@
 #include <optional>
 #include <thread>
 
+#include "scenebot/motion/reference_file.hpp"
 #include "scenebot/msg/scenebot.hpp"
 #include "scenebot/msg/unitree_hg.hpp"
-#include "scenebot/retarget/motion_io.hpp"
 #include "scenebot/robot/g1.hpp"
+#include "scenebot/sim/motion_kinematics.hpp"
 #include "scenebot/sim/mujoco.hpp"
 #include "scenebot/sim/object_assist.hpp"
 #include "scenebot/transport/topics.hpp"
@@ -29,6 +30,8 @@ namespace {
 namespace fs = std::filesystem;
 namespace st = transport;
 using Clock = std::chrono::steady_clock;
+// the pelvis on terrain: a seat reached
+constexpr std::size_t kSeatLabel = control::contact::label_index(control::contact::kPelvis, control::contact::kTerrain);
 
 std::string self_dir() {
   std::error_code ec;
@@ -87,28 +90,18 @@ struct Listener {
   }
 };
 
-void write_labels(const rl::LabelTrack& labels, int frames, const std::string& path) {
-  std::ofstream out(path);
-  out << "# frame,time_s,labels (2 * link + scene)\n";
-  for (int f = 0; f < frames; ++f) {
-    out << f << "," << f / control::kPolicyHz;
-    for (std::size_t i = 0; i < control::kNumLabels; ++i) {
-      out << "," << (labels.empty() ? 0 : static_cast<int>(labels[static_cast<std::size_t>(f)][i]));
-    }
-    out << "\n";
-  }
-  if (!out) throw std::runtime_error(path + ": cannot write");
-}
-
 rl::PlayResult run_sequence(const rl::EvalClip& c, const std::string& policy_path, const rl::EnvConfig& env,
                             const DdsEvalOptions& o, int domain, const std::string& dir) {
   fs::create_directories(dir);
   const auto& clip = c.clip;
   const auto model = sim::load_model(robot::g1::asset_path("g1.xml"));
-  const std::string motion_csv = (fs::path(dir) / "motion.csv").string();
-  const std::string labels_csv = (fs::path(dir) / "labels.csv").string();
-  retarget::save_robot_motion(clip.motion, motion_csv, model.get());
-  write_labels(clip.labels, clip.motion.num_frames(), labels_csv);
+  // the reference the service streams, computed here: the service links no kinematics
+  motion::ReferenceClip reference;
+  reference.clip = clip.name;
+  reference.source.fps = control::kPolicyHz;
+  reference.frames = sim::reference_frames(clip.motion, sim::forward_kinematics(model.get(), clip.motion), clip.labels);
+  const std::string reference_csv = (fs::path(dir) / "reference.csv").string();
+  motion::write_reference_file(reference, reference_csv);
   const Eigen::Vector3d p0 = clip.motion.root_pos_w.front();
   const Eigen::Vector3d heading = clip.motion.root_quat_w.front() * Eigen::Vector3d::UnitX();
   const double yaw0 = std::atan2(heading.y(), heading.x());
@@ -124,8 +117,8 @@ rl::PlayResult run_sequence(const rl::EvalClip& c, const std::string& policy_pat
       << "  - {name: odometry, restart: false, command: [scenebot-odometry, --config, '" << SCENEBOT_SOURCE_DIR
       << "/services/odometry/config/odometry_sim.yaml']}\n"
       << "  - {name: fusion, restart: false, command: [scenebot-fusion]}\n"
-      << "  - {name: reference, restart: false, command: [scenebot-reference, '" << motion_csv << "', --fps, '50', --labels, '"
-      << labels_csv << "', --wait-start]}\n"
+      << "  - {name: reference, restart: false, command: [scenebot-reference, '" << reference_csv
+      << "', --wait-start]}\n"
       << "  - {name: policy, restart: false, command: [scenebot-policy, '" << fs::absolute(policy_path).string() << "']}\n";
   }
 
@@ -244,7 +237,7 @@ rl::PlayResult run_sequence(const rl::EvalClip& c, const std::string& policy_pat
           if (!want[i]) continue;
           ++labelled;
           matched += t.contacts[i] != 0;
-          if (i == 8 && t.contacts[i]) r.seat_touched = true;
+          if (i == kSeatLabel && t.contacts[i]) r.seat_touched = true;
         }
       }
       if (r.has_object && f >= grasp_begin && f <= grasp_end && grasp_begin >= 0) {

@@ -22,13 +22,28 @@ std::string expand(const std::string& word, const fs::path& launch_dir, const st
       out += word[i++];
       continue;
     }
-    const std::size_t end = word.find('}', i);
-    if (end == std::string::npos) throw ConfigError(where_text + ": unterminated ${ in '" + word + "'");
-    const std::string name = word.substr(i + 2, end - i - 2);
+    // the matching '}': a default may hold ${...} itself
+    std::size_t end = i + 2;
+    for (int depth = 1; end < word.size(); ++end) {
+      if (word.compare(end, 2, "${") == 0) {
+        ++depth;
+        ++end;
+      } else if (word[end] == '}' && --depth == 0) {
+        break;
+      }
+    }
+    if (end >= word.size()) throw ConfigError(where_text + ": unterminated ${ in '" + word + "'");
+    const std::string inner = word.substr(i + 2, end - i - 2);
+    // ${VAR:-default}: the default (expanded in turn) where VAR is unset or empty
+    const std::size_t dash = inner.find(":-");
+    const std::string name = inner.substr(0, dash);
+    const char* v = std::getenv(name.c_str());
     if (name == "LAUNCH_DIR") {
       out += launch_dir.string();
-    } else if (const char* v = std::getenv(name.c_str())) {
+    } else if (v != nullptr && (*v != '\0' || dash == std::string::npos)) {
       out += v;
+    } else if (dash != std::string::npos) {
+      out += expand(inner.substr(dash + 2), launch_dir, where_text);
     } else {
       throw ConfigError(where_text + ": ${" + name + "} is not set in the environment");
     }

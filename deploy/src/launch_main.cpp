@@ -78,6 +78,16 @@ pid_t spawn(const ServiceSpec& s, const fs::path& self_dir, const fs::path& log,
   }
   ::setenv("SCENEBOT_DOMAIN", std::to_string(t.domain_id).c_str(), 1);
   ::setenv("SCENEBOT_DDS", std::string(st::to_string(t.vendor)).c_str(), 1);
+  // the network (a laptop on the robot's Ethernet: transport.interface, peers, multicast)
+  ::setenv("SCENEBOT_INTERFACE", t.interface_address.c_str(), 1);
+  std::string peers;
+  for (const auto& p : t.peers) peers += (peers.empty() ? "" : ",") + p;
+  if (peers.empty()) {
+    ::unsetenv("SCENEBOT_PEERS");
+  } else {
+    ::setenv("SCENEBOT_PEERS", peers.c_str(), 1);
+  }
+  ::setenv("SCENEBOT_MULTICAST", t.multicast ? "1" : "0", 1);
   // DDS-Security (docs/SECURITY.md): one directory for all, each service its own identity in it (its
   // default, or the service's env), never a launcher-wide SCENEBOT_SECURITY_IDENTITY.
   ::unsetenv("SCENEBOT_SECURITY_IDENTITY");

@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string_view>
 
+#include "scenebot/control/contact_labels.hpp"
 #include "scenebot/robot/crc.hpp"
 
 namespace scenebot::sim {
@@ -13,6 +14,7 @@ namespace {
 
 namespace fs = std::filesystem;
 namespace g1 = robot::g1;
+namespace contact = control::contact;
 
 std::string name_of(const mjModel* m, mjtObj type, int id) {
   const char* n = mj_id2name(m, type, id);
@@ -156,10 +158,11 @@ void SimRobot::check_model() {
   torso_imu_ = {sensor_adr(m, path, "imu_torso_quat", mjSENS_FRAMEQUAT, 4),
                 sensor_adr(m, path, "imu_torso_gyro", mjSENS_GYRO, 3),
                 sensor_adr(m, path, "imu_torso_acc", mjSENS_ACCELEROMETER, 3)};
-  const std::string_view links[5] = {g1::kLeftWrist, g1::kRightWrist, g1::kLeftFoot, g1::kRightFoot, g1::kPelvis};
-  for (std::size_t k = 0; k < 5; ++k) {
-    key_link_body_[k] = mj_name2id(m, mjOBJ_BODY, std::string(links[k]).c_str());
-    if (key_link_body_[k] < 0) not_g1(path, "no body '" + std::string(links[k]) + "'");
+  static_assert(std::tuple_size_v<decltype(key_link_body_)> == contact::kNumLinks);
+  for (int k = 0; k < contact::kNumLinks; ++k) {
+    const std::string body(contact::body_name(static_cast<contact::Link>(k)));
+    key_link_body_[static_cast<std::size_t>(k)] = mj_name2id(m, mjOBJ_BODY, body.c_str());
+    if (key_link_body_[static_cast<std::size_t>(k)] < 0) not_g1(path, "no body '" + body + "'");
   }
   object_body_ = mj_name2id(m, mjOBJ_BODY, "object");
   if (std::fabs(m->opt.timestep - kTimestep_s) > 1e-12) {
@@ -229,12 +232,34 @@ void SimRobot::refresh() {
   update_contacts();
 }
 
+void SimRobot::copy_state_from(const SimRobot& other) {
+  if (this == &other) return;
+  const mjModel* a = model_.get();
+  const mjModel* b = other.model_.get();
+  if (a->nq != b->nq || a->nv != b->nv || a->nu != b->nu || a->na != b->na || a->nbody != b->nbody || a->ngeom != b->ngeom ||
+      a->nmocap != b->nmocap || a->nsensordata != b->nsensordata) {
+    throw std::invalid_argument("SimRobot::copy_state_from: " + other.scene_path_ + " is not the same model as " + scene_path_);
+  }
+  mj_copyData(data_.get(), a, other.data_.get());
+  targets_ = other.targets_;
+  motor_mode_ = other.motor_mode_;
+  imu_bias_ = other.imu_bias_;
+  imu_rng_ = other.imu_rng_;
+  band_engaged_ = other.band_engaged_;
+  band_anchor_w_ = other.band_anchor_w_;
+  band_anchor_quat_ = other.band_anchor_quat_;
+  contacts_ = other.contacts_;
+  contact_force_n_ = other.contact_force_n_;
+  // the free joint's damping is part of the model (the band sets it while engaged)
+  for (int i = 0; i < 6; ++i) model_->dof_damping[i] = other.model_->dof_damping[i];
+}
+
 void SimRobot::update_contacts() {
   const mjModel* m = model_.get();
   const mjData* d = data_.get();
   contacts_ = {};
   contact_force_n_ = {};
-  // contact labels: index 2 * link + scene, scene 0 = terrain (welded to the world), 1 = object
+  // contact labels (contact_labels.hpp): terrain is what is welded to the world, anything else the object
   for (int c = 0; c < d->ncon; ++c) {
     const mjContact& con = d->contact[c];
     const int b1 = m->geom_bodyid[con.geom1];
@@ -246,8 +271,8 @@ void SimRobot::update_contacts() {
     const int scene_body = robot1 ? b2 : b1;
     const auto it = std::find(key_link_body_.begin(), key_link_body_.end(), link_body);
     if (it == key_link_body_.end()) continue;
-    const auto index =
-        2 * static_cast<std::size_t>(it - key_link_body_.begin()) + (m->body_weldid[scene_body] == 0 ? 0 : 1);
+    const auto index = contact::label_index(static_cast<contact::Link>(it - key_link_body_.begin()),
+                                            m->body_weldid[scene_body] == 0 ? contact::kTerrain : contact::kObject);
     double force[6];
     mj_contactForce(m, d, c, force);
     contacts_[index] = 1;

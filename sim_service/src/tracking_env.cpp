@@ -213,6 +213,29 @@ void TrackingEnv::add_start_noise() {
   robot_.refresh();
 }
 
+void TrackingEnv::copy_state_from(const TrackingEnv& other) {
+  if (this == &other) return;
+  if (other.robot_.scene_path() != robot_.scene_path() || other.num_frames() != num_frames()) {
+    throw std::invalid_argument("TrackingEnv::copy_state_from: " + other.robot_.scene_path() + " with " + std::to_string(other.num_frames()) +
+                                " frames is not this environment's scene and reference (" + robot_.scene_path() + ", " +
+                                std::to_string(num_frames()) + " frames)");
+  }
+  robot_.copy_state_from(other.robot_);
+  frame_ = other.frame_;
+  observation_ = other.observation_;
+  privileged_ = other.privileged_;
+  action_ = other.action_;
+  previous_action_ = other.previous_action_;
+  contact_time_s_ = other.contact_time_s_;
+  missing_time_s_ = other.missing_time_s_;
+  rng_ = other.rng_;
+  next_push_s_ = other.next_push_s_;
+  action_delay_ = other.action_delay_;
+  pushes_ = other.pushes_;
+  if (assist_ && other.assist_) *assist_ = *other.assist_;
+  pending_actions_ = other.pending_actions_;
+}
+
 void TrackingEnv::reset(int frame) {
   frame_ = std::clamp(frame, 0, num_frames() - 1);
   set_state_from_reference(frame_);
@@ -274,8 +297,10 @@ StepResult TrackingEnv::step(std::span<const float> action) {
       const auto gt = robot_.ground_truth();
       // the trajectory runs on the reference's clock (episodes restart anywhere in the clip)
       const double t_ref = (frame_ + static_cast<double>(k) / control::kDecimation) / reference_.fps;
-      assist_->apply(robot_.model(), robot_.mutable_data(), t_ref, gt.contacts[1] != 0, gt.contacts[3] != 0,
-                     SimRobot::kTimestep_s);
+      namespace contact = control::contact;
+      const bool left_on = gt.contacts[contact::label_index(contact::kLeftWrist, contact::kObject)] != 0;
+      const bool right_on = gt.contacts[contact::label_index(contact::kRightWrist, contact::kObject)] != 0;
+      assist_->apply(robot_.model(), robot_.mutable_data(), t_ref, left_on, right_on, SimRobot::kTimestep_s);
     }
     robot_.step();
   }

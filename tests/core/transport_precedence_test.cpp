@@ -9,6 +9,7 @@
 
 #include "scenebot/core/config.hpp"
 #include "scenebot/deploy/launch_file.hpp"
+#include "scenebot/transport/transport.hpp"
 
 namespace fs = std::filesystem;
 namespace sc = scenebot::config;
@@ -19,14 +20,16 @@ namespace {
 class TransportPrecedence : public testing::Test {
  protected:
   void SetUp() override {
-    for (const char* v : {"SCENEBOT_DDS", "SCENEBOT_DOMAIN", "SCENEBOT_SECURITY_DIR", "SCENEBOT_SECURITY_IDENTITY"}) unsetenv(v);
+    for (const char* v : {"SCENEBOT_DDS", "SCENEBOT_DOMAIN", "SCENEBOT_SECURITY_DIR", "SCENEBOT_SECURITY_IDENTITY",
+                         "SCENEBOT_INTERFACE", "SCENEBOT_PEERS", "SCENEBOT_MULTICAST"}) unsetenv(v);
     char tmpl[] = "/tmp/scenebot_precedence_XXXXXX";
     dir_ = mkdtemp(tmpl);
     file_ = (dir_ / "service.yaml").string();
     std::ofstream(file_) << "transport: {vendor: fastdds, domain_id: 7}\n";
   }
   void TearDown() override {
-    for (const char* v : {"SCENEBOT_DDS", "SCENEBOT_DOMAIN", "SCENEBOT_SECURITY_DIR", "SCENEBOT_SECURITY_IDENTITY"}) unsetenv(v);
+    for (const char* v : {"SCENEBOT_DDS", "SCENEBOT_DOMAIN", "SCENEBOT_SECURITY_DIR", "SCENEBOT_SECURITY_IDENTITY",
+                         "SCENEBOT_INTERFACE", "SCENEBOT_PEERS", "SCENEBOT_MULTICAST"}) unsetenv(v);
     fs::remove_all(dir_);
   }
   fs::path dir_;
@@ -118,4 +121,96 @@ TEST_F(TransportPrecedence, LaunchFileTheSameRuleWithTheLaunchersFlags) {
   EXPECT_EQ(f.transport.domain_id, 43);
   EXPECT_EQ(f.transport.vendor, st::Vendor::kFastDds);
   EXPECT_EQ(f.transport_summary, "dds fastdds (--dds), domain 43 (--domain), security off");
+}
+
+// The network (issue #24): SCENEBOT_INTERFACE, SCENEBOT_PEERS, SCENEBOT_MULTICAST over the file's
+// transport.interface, peers, multicast; multicast alone drops the default loopback peer.
+TEST_F(TransportPrecedence, NetworkFromTheFileThenTheEnvironment) {
+  std::ofstream(file_) << "transport: {interface: 10.0.0.1, peers: [10.0.0.2, 10.0.0.3]}\n";
+  sc::TransportChoice c = sc::service_transport_choice(file_, "", -1);
+  EXPECT_EQ(c.config.interface_address, "10.0.0.1");
+  EXPECT_EQ(c.config.peers, (std::vector<std::string>{"10.0.0.2", "10.0.0.3"}));
+  EXPECT_FALSE(c.config.multicast);
+  setenv("SCENEBOT_INTERFACE", "169.254.24.2", 1);
+  setenv("SCENEBOT_PEERS", "169.254.24.1,169.254.24.3", 1);
+  c = sc::service_transport_choice(file_, "", -1);
+  EXPECT_EQ(c.config.interface_address, "169.254.24.2");
+  EXPECT_EQ(c.config.peers, (std::vector<std::string>{"169.254.24.1", "169.254.24.3"}));
+  unsetenv("SCENEBOT_PEERS");
+  unsetenv("SCENEBOT_INTERFACE");
+
+  // the launch files' way: multicast in the file, the address from the environment
+  std::ofstream(file_) << "transport: {domain_id: 0, multicast: true}\n";
+  c = sc::service_transport_choice(file_, "", -1);
+  EXPECT_TRUE(c.config.multicast);
+  EXPECT_TRUE(c.config.peers.empty()) << "multicast without peers: no loopback peer";
+  setenv("SCENEBOT_INTERFACE", "192.168.123.222", 1);
+  c = sc::service_transport_choice(file_, "", -1);
+  EXPECT_EQ(c.config.interface_address, "192.168.123.222");
+  EXPECT_NE(st::cyclone_config_xml(c.config).find("<AllowMulticast>default</AllowMulticast>"), std::string::npos);
+  EXPECT_EQ(st::cyclone_config_xml(c.config).find("<Peers>"), std::string::npos);
+  EXPECT_NE(st::cyclone_config_xml(st::TransportConfig{}).find("<AllowMulticast>false</AllowMulticast>"), std::string::npos);
+
+  std::ofstream(file_) << "transport: {peers: [], multicast: true}\n";  // peers first: still fine
+  EXPECT_TRUE(sc::service_transport_choice(file_, "", -1).config.peers.empty());
+  unsetenv("SCENEBOT_INTERFACE");
+  setenv("SCENEBOT_MULTICAST", "1", 1);  // the variable alone: the same
+  c = sc::service_transport_choice("", "", -1);
+  EXPECT_TRUE(c.config.multicast);
+  EXPECT_TRUE(c.config.peers.empty());
+}
+
+TEST_F(TransportPrecedence, BadNetworkSettingsAreErrorsNamingThem) {
+  setenv("SCENEBOT_MULTICAST", "yes", 1);
+  EXPECT_THROW(
+      {
+        try {
+          sc::service_transport_choice("", "", -1);
+        } catch (const std::invalid_argument& e) {
+          EXPECT_STREQ(e.what(), "SCENEBOT_MULTICAST: 'yes' is not 0 or 1");
+          throw;
+        }
+      },
+      std::invalid_argument);
+  unsetenv("SCENEBOT_MULTICAST");
+  setenv("SCENEBOT_PEERS", "10.0.0.1,,10.0.0.2", 1);
+  EXPECT_THROW(sc::service_transport_choice("", "", -1), std::invalid_argument);
+  unsetenv("SCENEBOT_PEERS");
+  std::ofstream(file_) << "transport:\n  peers: []\n";  // no peers and no multicast: nothing to discover
+  try {
+    sc::service_transport_choice(file_, "", -1);
+    ADD_FAILURE() << "no error";
+  } catch (const sc::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("service.yaml:2: field 'transport.peers': transport config: peers is empty and multicast is off"),
+              std::string::npos) << e.what();
+  }
+  std::ofstream(file_) << "transport: {multicast: maybe}\n";
+  EXPECT_THROW(sc::service_transport_choice(file_, "", -1), sc::ConfigError);
+  // multicast on loopback: refused when the participant is made, naming the variable to set
+  st::TransportConfig t;
+  t.multicast = true;
+  t.peers.clear();
+  try {
+    st::Participant::create(t);
+    ADD_FAILURE() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("multicast on 127.0.0.1 (lo has no multicast): set transport.interface or SCENEBOT_INTERFACE"),
+              std::string::npos) << e.what();
+  }
+}
+
+// ${VAR:-DEFAULT} in a launch file's words (laptop.yaml's odometry config, issue #24).
+TEST_F(TransportPrecedence, LaunchFileWordsTakeADefaultWhereTheVariableIsUnset) {
+  const std::string launch = (dir_ / "l.yaml").string();
+  std::ofstream(launch) << "name: l\nservices:\n  - {name: a, command: [x, \"${SB_TEST_CFG:-${LAUNCH_DIR}/d.yaml}\", \"${SB_TEST_CFG:-}z\"]}\n";
+  unsetenv("SB_TEST_CFG");
+  auto f = scenebot::deploy::load_launch_file(launch, "", -1);
+  EXPECT_EQ(f.services.at(0).command.at(1), (dir_ / "d.yaml").string());
+  EXPECT_EQ(f.services.at(0).command.at(2), "z");
+  setenv("SB_TEST_CFG", "/etc/c.yaml", 1);
+  f = scenebot::deploy::load_launch_file(launch, "", -1);
+  EXPECT_EQ(f.services.at(0).command.at(1), "/etc/c.yaml");
+  unsetenv("SB_TEST_CFG");
+  std::ofstream(launch) << "name: l\nservices:\n  - {name: a, command: [x, \"${SB_TEST_CFG:-${LAUNCH_DIR}\"]}\n";
+  EXPECT_THROW(scenebot::deploy::load_launch_file(launch, "", -1), sc::ConfigError);
 }

@@ -39,19 +39,10 @@ using scenebot::testing::Process;
 
 namespace {
 
-int test_domain() {
-  const char* d = std::getenv("SCENEBOT_TEST_DOMAIN");
-  return d ? std::atoi(d) : 140;
-}
-std::string test_vendor() {
-  const char* v = std::getenv("SCENEBOT_TEST_DDS");
-  return v && *v ? v : "cyclonedds";
-}
-bool test_security() {
-  const char* s = std::getenv("SCENEBOT_TEST_SECURITY");
-  return s && std::string(s) == "1";
-}
-std::string bin(const std::string& name) { return scenebot::testing::bin_dir() + "/../" + name; }
+int test_domain() { return scenebot::testing::test_domain(140); }
+using scenebot::testing::test_security;
+using scenebot::testing::test_vendor;
+std::string bin(const std::string& name) { return scenebot::testing::service_bin(name); }
 double ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); }
 
 // Every rt/lowcmd: the first damping command after `since`.

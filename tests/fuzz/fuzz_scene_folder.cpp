@@ -1,6 +1,6 @@
 // libFuzzer target for a scene folder as `scenebot reconstruct` writes it and the simulator and the
 // trainer read it back: scene.xml (MJCF including g1.xml; sim::SimRobot loads it and checks it is our
-// G1), labels.csv (rl::read_labels_csv) and object_trajectory.csv (sim::ObjectTrajectory::read_csv,
+// G1), labels.csv (motion::read_labels_csv) and object_trajectory.csv (sim::ObjectTrajectory::read_csv,
 // the magic force's reference). Input: the three files, separated by "\n====\n"
 // (fuzz_support.hpp); g1.xml is the repository's, without its keyframe (as scene_export.cpp writes it).
 //
@@ -17,6 +17,7 @@
 #include <string_view>
 
 #include "fuzz_support.hpp"
+#include "scenebot/motion/label_track.hpp"
 #include "scenebot/rl/rollout.hpp"
 #include "scenebot/robot/g1.hpp"
 #include "scenebot/sim/object_assist.hpp"
@@ -70,7 +71,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     expect_named_error_only(dir, [&] { scenebot::sim::SimRobot robot(dir); });
   }
   expect_named_error_only(labels, [&] {
-    for (const auto& row : scenebot::rl::read_labels_csv(labels)) {
+    for (const auto& row : scenebot::motion::read_labels_csv(labels)) {
       for (const std::uint8_t v : row) {
         if (v > 1) finding("read_labels_csv returned a label " + std::to_string(v));
       }

@@ -64,18 +64,7 @@ std::string write_stand_clip(const fs::path& dir, const std::string& walk) {
 }
 
 using Table = std::vector<std::vector<std::string>>;
-Table read_csv(const fs::path& path) {
-  Table rows;
-  std::ifstream in(path);
-  std::string line;
-  while (std::getline(in, line)) {
-    std::vector<std::string> cells;
-    std::stringstream row(line);
-    for (std::string c; std::getline(row, c, ',');) cells.push_back(c);
-    rows.push_back(cells);
-  }
-  return rows;
-}
+Table read_csv(const fs::path& path) { return scenebot::testing::read_csv_cells(path.string()); }
 
 int column(const Table& t, const std::string& name) {
   for (std::size_t i = 0; i < t.at(0).size(); ++i) {

@@ -458,16 +458,28 @@ TEST_F(Scene, OmomoBoxCentreFollowsTheTrueObject) {
 
 // The same clip from the human capture: retargeted by us first, the world scaled by the retarget's
 // factor (its object pose with it), then rebuilt.
-TEST_F(Scene, OmomoHumanClipIsRetargetedThenRebuilt) {
+namespace {
+
+// OMOMO's box carry from the human capture, the person's body (and the box, which keeps its
+// place between the hands) scaled by `body_scale` before the retarget: people of other sizes.
+// Returns the rebuilt object's mean centre error (3D, m) against the true box over the grasp.
+double omomo_centre_error(mjModel* model, double body_scale) {
   const auto pt = scenebot::data::shared_data_file("holosoma/omomo/sub3_largebox_003.pt");
-  if (!pt) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
+  if (!pt) return -1;
   scenebot::motion::ObjectTrack human_box;
-  const auto human = scenebot::motion::read_omomo_pt(*pt, &human_box);
-  scenebot::retarget::Retargeter retargeter(model_.get());
+  auto human = scenebot::motion::read_omomo_pt(*pt, &human_box);
+  for (auto& frame : human.positions) {
+    for (auto& p : frame) p *= body_scale;
+  }
+  for (auto& p : human_box.pos_w) p *= body_scale;
+  scenebot::retarget::Retargeter retargeter(model);
   scenebot::retarget::RetargetReport report;
   const RobotMotion motion = retargeter.retarget(human, &report);
-  const sc::Reconstruction r = sc::reconstruct(model_.get(), motion);
-  ASSERT_TRUE(r.object.has_value());
+  const sc::Reconstruction r = sc::reconstruct(model, motion);
+  if (!r.object.has_value()) {
+    ADD_FAILURE() << "body scale " << body_scale << ": no object rebuilt (retarget scale " << report.scale << ")";
+    return 1e9;
+  }
   const double true_height = 2 * human_box.pos_w[0].z() * report.scale;  // it rests on the floor at first
   double xy = 0, full = 0;
   int n = 0;
@@ -479,17 +491,40 @@ TEST_F(Scene, OmomoHumanClipIsRetargetedThenRebuilt) {
     full += (r.object->pos_w[static_cast<std::size_t>(f)] - truth).norm();
     ++n;
   }
-  std::printf("OMOMO sub3 from the human capture: grasp %.2f-%.2f s, box %.2f x %.2f x %.2f m (true height %.3f); centre error %.1f mm horizontal, %.1f mm 3D\n",
-              r.object->grasp_begin / r.fps, r.object->grasp_end / r.fps, r.object->size_m.x(), r.object->size_m.y(), r.object->size_m.z(),
-              true_height, 1000 * xy / n, 1000 * full / n);
-  EXPECT_GT(n, 150);
+  std::printf("OMOMO sub3 from the human capture, body x%.2f (retarget scale %.3f): grasp %.2f-%.2f s, box %.2f x %.2f x %.2f m "
+              "(true height %.3f); centre error %.1f mm horizontal, %.1f mm 3D\n",
+              body_scale, report.scale, r.object->grasp_begin / r.fps, r.object->grasp_end / r.fps, r.object->size_m.x(),
+              r.object->size_m.y(), r.object->size_m.z(), true_height, 1000 * xy / n, 1000 * full / n);
+  EXPECT_GT(n, 150) << "body scale " << body_scale;
   // Our retarget brings the G1's hands closer than the scaled human's wrists (0.22 against 0.27 m
   // during the carry) and squeezes them in while the arms rise, so they keep their span only from
   // mid-lift (1.32 s) and the box comes out narrow (0.16 m). The grasp begins where the hands
   // reached down for it (0.80 s), and the box rested there: 2 x 0.21 m tall, the hands' midpoint
   // then (0.71 m when taken from the hands at 1.32 s).
-  EXPECT_NEAR(r.object->size_m.z(), true_height, 0.2);
-  EXPECT_LT(full / n, 0.10);
+  EXPECT_NEAR(r.object->size_m.z(), true_height, 0.2) << "body scale " << body_scale;
+  return full / n;
+}
+
+}  // namespace
+
+TEST_F(Scene, OmomoHumanClipIsRetargetedThenRebuilt) {
+  const double error = omomo_centre_error(model_.get(), 1.0);
+  if (error < 0) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
+  EXPECT_LT(error, 0.10);
+}
+
+// The grasp's thresholds are in the robot's own dimensions: they apply after the retarget, whose
+// scale absorbs the person's size. So a smaller person carrying the box (0.85 and 0.72 of the
+// capture's size: a short adult, a child) rebuilds it as the capture itself does (retarget scale
+// 0.719, 0.846, 0.999; the same box and centre error within 0.1 mm here).
+TEST_F(Scene, OmomoCarryRebuildsForPeopleOfOtherSizes) {
+  const double original = omomo_centre_error(model_.get(), 1.0);
+  if (original < 0) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
+  for (const double body_scale : {0.85, 0.72}) {
+    const double error = omomo_centre_error(model_.get(), body_scale);
+    EXPECT_LT(error, 0.10) << "body scale " << body_scale;
+    EXPECT_NEAR(error, original, 0.01) << "body scale " << body_scale;
+  }
 }
 
 // Flat ground stays flat: Unitree's G1 clips of walking, running and dancing on the studio floor

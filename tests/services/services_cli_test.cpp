@@ -1,6 +1,7 @@
 // The services refuse bad input before they command anything: a corrupted policy file or one of
-// another observation layout stops scenebot-policy with the file named and exit code 2; a bad
-// launch file stops scenebot-launch with the file, line and field named.
+// another observation layout stops scenebot-policy with the file named and exit code 2; so does a
+// missing, stale or corrupted reference file scenebot-reference; a bad launch file stops
+// scenebot-launch with the file, line and field named.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -38,6 +39,62 @@ TEST(PolicyCli, RefusesACorruptedFileAndAnotherLayout) {
   scenebot::testing::Process other({bin("scenebot-policy"), (dir / "v1.safetensors").string(), "--domain", "201"});
   EXPECT_EQ(other.wait(30s), 2);
   EXPECT_NE(other.output().find("observation layout version 1, this build uses 2"), std::string::npos) << other.output();
+  fs::remove_all(dir);
+}
+
+// scenebot-reference streams reference files (it computes no kinematics): a motion without one
+// beside it, a reference file computed with other options, options given with a reference file,
+// and a corrupted reference file each stop it with exit code 2 before it joins DDS, the remedy named.
+TEST(ReferenceCli, AMotionWithoutItsReferenceFileNamesTheCommandThatWritesIt) {
+  const fs::path dir = temp_dir();
+  fs::copy_file(fs::path(SCENEBOT_SOURCE_DIR) / "deploy/motions/stand.csv", dir / "stand.csv");
+  scenebot::testing::Process p(
+      {bin("scenebot-reference"), (dir / "stand.csv").string(), "--fps", "30", "--domain", "201"});
+  EXPECT_EQ(p.wait(30s), 2);
+  EXPECT_NE(
+      p.output().find("stand.csv is a motion, and this service computes no kinematics: write its reference file with "
+                      "`scenebot reference-file " +
+                      (dir / "stand.csv").string() + " --fps 30 -o " + (dir / "stand.reference.csv").string() + "`"),
+      std::string::npos)
+      << p.output();
+  EXPECT_EQ(p.output().find("transport"), std::string::npos) << "it must not have started\n" << p.output();
+  fs::remove_all(dir);
+}
+
+TEST(ReferenceCli, OptionsOtherThanTheReferenceFileWasComputedWithAreRefused) {
+  const fs::path stand = fs::path(SCENEBOT_SOURCE_DIR) / "deploy/motions/stand.csv";
+  scenebot::testing::Process fps({bin("scenebot-reference"), stand.string(), "--fps", "50", "--domain", "201"});
+  EXPECT_EQ(fps.wait(30s), 2);
+  EXPECT_NE(
+      fps.output().find("stand.reference.csv was computed from stand.csv at 30 fps, start_s 0, end_s 0, no labels, "
+                        "not stand.csv at 50 fps"),
+      std::string::npos)
+      << fps.output();
+  scenebot::testing::Process cut({bin("scenebot-reference"), stand.string(), "--start-s", "1", "--domain", "201"});
+  EXPECT_EQ(cut.wait(30s), 2);
+  EXPECT_NE(cut.output().find("not stand.csv at 30 fps, start_s 1"), std::string::npos) << cut.output();
+  const fs::path reference = fs::path(SCENEBOT_SOURCE_DIR) / "deploy/motions/stand.reference.csv";
+  scenebot::testing::Process both({bin("scenebot-reference"), reference.string(), "--fps", "30", "--domain", "201"});
+  EXPECT_EQ(both.wait(30s), 2);
+  EXPECT_NE(
+      both.output().find("stand.reference.csv is a reference file: --fps, --start-s, --end-s and --labels were fixed"),
+      std::string::npos)
+      << both.output();
+}
+
+TEST(ReferenceCli, ACorruptedReferenceFileIsNamedWithLineAndColumn) {
+  const fs::path dir = temp_dir();
+  std::ifstream in(fs::path(SCENEBOT_SOURCE_DIR) / "deploy/motions/stand.reference.csv");
+  std::ofstream out(dir / "bad.reference.csv");
+  int number = 0;
+  for (std::string line; std::getline(in, line);) {
+    if (++number == 10) line.replace(line.find(','), 1, ",x");  // joint_pos.left_hip_pitch of frame 0
+    out << line << "\n";
+  }
+  out.close();
+  scenebot::testing::Process p({bin("scenebot-reference"), (dir / "bad.reference.csv").string(), "--domain", "201"});
+  EXPECT_EQ(p.wait(30s), 2);
+  EXPECT_NE(p.output().find("bad.reference.csv:10: joint_pos.left_hip_pitch: 'x"), std::string::npos) << p.output();
   fs::remove_all(dir);
 }
 

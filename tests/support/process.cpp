@@ -8,6 +8,9 @@
 #include <unistd.h>
 
 #include <climits>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 extern char** environ;
@@ -113,6 +116,34 @@ std::string bin_dir() {
   if (n <= 0) throw std::runtime_error("cannot read /proc/self/exe");
   std::string exe(path, static_cast<std::size_t>(n));
   return exe.substr(0, exe.rfind('/'));
+}
+
+int test_domain(int fallback) {
+  const char* d = std::getenv("SCENEBOT_TEST_DOMAIN");
+  return d ? std::atoi(d) : fallback;
+}
+
+std::string test_vendor() {
+  const char* v = std::getenv("SCENEBOT_TEST_DDS");
+  return v && *v ? v : "cyclonedds";
+}
+
+bool test_security() {
+  const char* s = std::getenv("SCENEBOT_TEST_SECURITY");
+  return s && std::string(s) == "1";
+}
+
+std::vector<std::vector<std::string>> read_csv_cells(const std::string& path) {
+  std::vector<std::vector<std::string>> rows;
+  std::ifstream in(path);
+  std::string line;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::stringstream row(line);
+    for (std::string c; std::getline(row, c, ',');) cells.push_back(c);
+    rows.push_back(cells);
+  }
+  return rows;
 }
 
 }  // namespace scenebot::testing

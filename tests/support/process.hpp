@@ -42,5 +42,16 @@ class Process {
 
 /// Directory holding the build's executables (the test binary's own directory).
 std::string bin_dir();
+/// A service executable of the build (build/bin/NAME; test binaries live in build/bin/tests).
+inline std::string service_bin(const std::string& name) { return bin_dir() + "/../" + name; }
+
+/// What ctest's ENVIRONMENT gives a cross-process test: its own domain id, the vendor, whether
+/// DDS-Security is on (tests/CMakeLists.txt sets SCENEBOT_TEST_DOMAIN/DDS/SECURITY).
+int test_domain(int fallback);
+std::string test_vendor();  ///< "cyclonedds" when unset
+bool test_security();
+
+/// A comma-separated file as rows of cells (metrics.csv and the like; no quoting).
+std::vector<std::vector<std::string>> read_csv_cells(const std::string& path);
 
 }  // namespace scenebot::testing

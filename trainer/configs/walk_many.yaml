@@ -6,8 +6,10 @@
 # Settings: BeyondMimic's PPO and rewards (KL-adaptive rate from 1e-3, body terms in the
 # anchor-aligned world frame), its start noise and pushes (env.start_noise, env.pushes: on by
 # default), observations relative to the reference only (layout 2), no root assist; an episode
-# also ends when the root drifts 0.5 m from the reference horizontally. Judged by the worst of
-# the last 4 deterministic evaluations of every clip (policy_best.safetensors).
+# also ends when the root drifts from the reference horizontally: 0.5 m for iterations 0-7952, then
+# 0.3 m (the first phase walked every walk to its end with a root error of 0.27-0.35 m, 0.89 m at
+# worst: the weight-0.5 root-position term alone did not keep it on the path). Judged by the worst
+# of the last 4 deterministic evaluations of every clip (policy_best.safetensors).
 seed: 1
 iterations: 100000
 output: ../policies/walk_many
@@ -33,7 +35,7 @@ env:
   start_noise: true
   pushes: true
   action_rule: reference_offset
-  max_root_drift_m: 0.5
+  max_root_drift_m: 0.3
 motions:
   - {name: walk1_subject1, motion: "data:g1_lafan1_csv/walk1_subject1.csv", fps: 30, start_s: 0, end_s: 12, mirror: true}
   - {name: walk1_subject1_b, motion: "data:g1_lafan1_csv/walk1_subject1.csv", fps: 30, start_s: 30, end_s: 60, mirror: true}

@@ -6,8 +6,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
 
 #include "scenebot/retarget/motion_io.hpp"
@@ -118,32 +116,6 @@ motion::RobotMotion generate_sit_motion(double seat_height_m) {
   return m;
 }
 
-LabelTrack read_labels_csv(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open the label track");
-  LabelTrack out;
-  std::string line;
-  for (int number = 1; std::getline(in, line); ++number) {
-    if (line.empty() || line[0] == '#') continue;
-    std::stringstream row(line);
-    std::vector<std::string> cells;
-    for (std::string cell; std::getline(row, cell, ',');) cells.push_back(cell);
-    if (cells.size() != 2 + control::kNumLabels) {
-      throw std::runtime_error(path + ":" + std::to_string(number) + ": " + std::to_string(cells.size()) +
-                               " columns, expected frame, time_s and 10 labels");
-    }
-    std::array<std::uint8_t, control::kNumLabels> labels{};
-    for (std::size_t i = 0; i < control::kNumLabels; ++i) {
-      const std::string& c = cells[2 + i];
-      if (c != "0" && c != "1") throw std::runtime_error(path + ":" + std::to_string(number) + ": label " + std::to_string(i) + " is '" + c + "', not 0 or 1");
-      labels[i] = c == "1";
-    }
-    out.push_back(labels);
-  }
-  if (out.empty()) throw std::runtime_error(path + ": no label rows");
-  return out;
-}
-
 std::vector<Clip> load_clips(const TrainConfig& config, const std::string& scene_dir) {
   const auto model = sim::load_model(robot::g1::asset_path("g1.xml"));
   std::vector<Clip> clips;
@@ -178,7 +150,7 @@ std::vector<Clip> load_clips(const TrainConfig& config, const std::string& scene
     clip.motion = cut(full, c.start_s, c.end_s, where);
     const int first = static_cast<int>(std::lround(c.start_s * control::kPolicyHz));
     if (!c.labels.empty()) {
-      const LabelTrack raw = read_labels_csv(c.labels);
+      const LabelTrack raw = motion::read_labels_csv(c.labels);
       const double raw_fps = loaded.robot ? loaded.robot->fps : loaded.human ? loaded.human->fps : control::kPolicyHz;
       const int raw_frames = loaded.robot ? loaded.robot->num_frames() : static_cast<int>(raw.size());
       if (static_cast<int>(raw.size()) != raw_frames) {
@@ -197,11 +169,7 @@ std::vector<Clip> load_clips(const TrainConfig& config, const std::string& scene
       m.name += "_mirror";
       m.origin = "mirrored " + m.origin;
       m.motion = motion::mirror(m.motion);
-      constexpr std::array<std::size_t, control::kNumLabels> kMirrored{2, 3, 0, 1, 6, 7, 4, 5, 8, 9};
-      for (auto& row : m.labels) {
-        const auto original = row;
-        for (std::size_t i = 0; i < control::kNumLabels; ++i) row[i] = original[kMirrored[i]];
-      }
+      for (auto& row : m.labels) row = control::contact::mirrored(row);
       clips.push_back(std::move(m));
     }
   }

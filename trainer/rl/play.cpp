@@ -1,22 +1,55 @@
 #include "scenebot/rl/play.hpp"
 
 #include <cmath>
+#include <memory>
 #include <stdexcept>
 
 namespace scenebot::rl {
+namespace {
 
-PlayResult play(const Clip& clip, const control::Policy& policy, const EnvConfig& env, int start_frame,
-                const StepObserver& observer) {
+// the pelvis on terrain: a seat reached
+constexpr std::size_t kSeatLabel = control::contact::label_index(control::contact::kPelvis, control::contact::kTerrain);
+
+}  // namespace
+
+sim::EnvOptions play_options(const EnvConfig& env, control::ActionRule rule) {
   sim::EnvOptions o = env.options();
   o.max_root_drift_m = 0;  // a drift is measured here (root error), not a reason to stop
   o.start_noise.enabled = false;  // deterministic: the clip's own first frame, no kicks
   o.pushes.enabled = false;
-  o.action_rule = policy.action_rule();
-  sim::TrackingEnv e(clip.scene, clip.motion, clip.labels, o);
-  if (policy.obs_dim() != static_cast<int>(e.layout().dim())) {
+  o.action_rule = rule;
+  return o;
+}
+
+PlayResult play(const Clip& clip, const control::Policy& policy, const EnvConfig& env, int start_frame,
+                const StepObserver& observer) {
+  const int obs_dim = static_cast<int>(control::Layout(env.ablation).dim());
+  if (policy.obs_dim() != obs_dim) {
     throw std::invalid_argument("policy takes " + std::to_string(policy.obs_dim()) + " observations, the environment gives " +
-                                std::to_string(e.layout().dim()) + " (an ablation mismatch?)");
+                                std::to_string(obs_dim) + " (an ablation mismatch?)");
   }
+  const Controller act = [&policy](const sim::TrackingEnv& e, std::span<float> action) { policy.act(e.observation(), action); };
+  return play(clip, act, policy.action_rule(), env, start_frame, observer);
+}
+
+PlayResult play_mpc(const Clip& clip, const sim::MpcOptions& mpc, const EnvConfig& env, int start_frame,
+                    const StepObserver& observer, const std::function<void(int, int)>& progress, sim::MpcStats* stats) {
+  const sim::EnvOptions o = play_options(env, control::ActionRule::kReferenceOffset);
+  sim::TrackingMpc planner([&] { return std::make_unique<sim::TrackingEnv>(clip.scene, clip.motion, clip.labels, o); }, mpc);
+  const int total = clip.motion.num_frames() - 1 - start_frame;
+  int done = 0;
+  const Controller act = [&](const sim::TrackingEnv& e, std::span<float> action) {
+    planner.plan(e, action);
+    if (progress) progress(++done, total);
+  };
+  PlayResult r = play(clip, act, control::ActionRule::kReferenceOffset, env, start_frame, observer);
+  if (stats) *stats = planner.stats();
+  return r;
+}
+
+PlayResult play(const Clip& clip, const Controller& controller, control::ActionRule rule, const EnvConfig& env,
+                int start_frame, const StepObserver& observer) {
+  sim::TrackingEnv e(clip.scene, clip.motion, clip.labels, play_options(env, rule));
   e.reset(start_frame);
   PlayResult r;
   r.clip = clip.name;
@@ -35,7 +68,7 @@ PlayResult play(const Clip& clip, const control::Policy& policy, const EnvConfig
   }
   bool object_ok = true;
   while (true) {
-    policy.act(e.observation(), action);
+    controller(e, action);
     const sim::StepResult s = e.step(action);
     ++steps;
     const mjData* d = e.robot().data();
@@ -63,7 +96,7 @@ PlayResult play(const Clip& clip, const control::Policy& policy, const EnvConfig
         if (!want[i]) continue;
         ++labelled;
         matched += truth.contacts[i] != 0;
-        if (i == 8 && truth.contacts[i]) r.seat_touched = true;
+        if (i == kSeatLabel && truth.contacts[i]) r.seat_touched = true;
       }
     }
     if (assist) {

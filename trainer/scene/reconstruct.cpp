@@ -155,11 +155,6 @@ bool inside_xy(const TerrainBox& box, const Vector2d& p, double margin = 0.0) {
 
 }  // namespace
 
-const char* link_name(int link) {
-  static const char* const kNames[kNumLinks] = {"left_wrist", "right_wrist", "left_foot", "right_foot", "pelvis"};
-  return link >= 0 && link < kNumLinks ? kNames[link] : "?";
-}
-
 double ElevationMap::at(double x, double y) const {
   const int i = static_cast<int>(std::floor((x - origin.x()) / resolution_m));
   const int j = static_cast<int>(std::floor((y - origin.y()) / resolution_m));
@@ -785,7 +780,8 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
   r.labels.assign(nn, {});
   for (const Edge& e : r.edges) {
     if (e.pruned) continue;
-    for (int f = e.begin; f < e.end; ++f) r.labels[static_cast<std::size_t>(f)][static_cast<std::size_t>(2 * e.link + e.scene)] = 1;
+    const std::size_t label = control::contact::label_index(static_cast<Link>(e.link), static_cast<Scene>(e.scene));
+    for (int f = e.begin; f < e.end; ++f) r.labels[static_cast<std::size_t>(f)][label] = 1;
   }
 
   // --- elevation map (from the boxes) ------------------------------------------------------------
@@ -842,7 +838,7 @@ Feasibility check_feasibility(const mjModel* m, const motion::RobotMotion& motio
   }
   for (std::size_t f = 0; f < t.point.size(); ++f) {
     auto probe = [&](int link, const Vector3d& q) {
-      if (link >= 0 && scene.labels[f][static_cast<std::size_t>(2 * link + kTerrain)]) return;
+      if (link >= 0 && scene.labels[f][control::contact::label_index(static_cast<Link>(link), kTerrain)]) return;
       for (const auto& box : scene.terrain) {
         if (inside_xy(box, q.head<2>()) && box.top_m - q.z() > out.max_penetration_m) {
           out.max_penetration_m = box.top_m - q.z();

@@ -15,6 +15,7 @@
 #include "scenebot/sim/mujoco.hpp"
 #include "scenebot/sim/render.hpp"
 #include "scenebot/motion/formats.hpp"
+#include "scenebot/motion/label_track.hpp"
 #include "scenebot/robot/g1.hpp"
 #include "scenebot/scene/scene.hpp"
 
@@ -95,19 +96,6 @@ std::string scene_xml(const Reconstruction& r, const motion::RobotMotion& m) {
   return x.str();
 }
 
-std::string labels_csv(const Reconstruction& r) {
-  std::ostringstream x;
-  x << "# frame,time_s";
-  for (int l = 0; l < kNumLinks; ++l) x << "," << link_name(l) << "_terrain," << link_name(l) << "_object";
-  x << "\n";
-  for (std::size_t f = 0; f < r.labels.size(); ++f) {
-    x << f << "," << num(static_cast<double>(f) / r.fps);
-    for (auto v : r.labels[f]) x << "," << static_cast<int>(v);
-    x << "\n";
-  }
-  return x.str();
-}
-
 std::string graph_json(const Reconstruction& r) {
   nlohmann::json j;
   j["fps"] = r.fps;
@@ -184,9 +172,9 @@ std::vector<std::string> write_pictures(const Reconstruction& r, const motion::R
   for (int l = 0; l < kNumLinks; ++l) {
     rows.emplace_back(link_name(l));
     for (std::size_t f = 0; f < r.labels.size(); ++f) {
-      if (r.labels[f][static_cast<std::size_t>(2 * l + kObject)]) {
+      if (r.labels[f][control::contact::label_index(static_cast<Link>(l), kObject)]) {
         timeline[static_cast<std::size_t>(l)][f] = 2;
-      } else if (r.labels[f][static_cast<std::size_t>(2 * l + kTerrain)]) {
+      } else if (r.labels[f][control::contact::label_index(static_cast<Link>(l), kTerrain)]) {
         timeline[static_cast<std::size_t>(l)][f] = 1;
       }
     }
@@ -212,10 +200,12 @@ std::vector<std::string> write_pictures(const Reconstruction& r, const motion::R
     std::vector<sim::Marker> spheres;
     for (int l = 0; l < kNumLinks; ++l) {
       const auto& lab = r.labels[static_cast<std::size_t>(f)];
-      if (!lab[static_cast<std::size_t>(2 * l)] && !lab[static_cast<std::size_t>(2 * l + 1)]) continue;
+      const std::size_t on_terrain = control::contact::label_index(static_cast<Link>(l), kTerrain),
+                        on_object = control::contact::label_index(static_cast<Link>(l), kObject);
+      if (!lab[on_terrain] && !lab[on_object]) continue;
       const Eigen::Vector3d& q = r.link_points[static_cast<std::size_t>(f)][static_cast<std::size_t>(l)];
       spheres.push_back({{q.x(), q.y(), q.z()}, 0.035,
-                         lab[static_cast<std::size_t>(2 * l + 1)] ? std::array<float, 4>{0.15f, 0.45f, 0.9f, 1.0f}
+                         lab[on_object] ? std::array<float, 4>{0.15f, 0.45f, 0.9f, 1.0f}
                                                                   : std::array<float, 4>{0.95f, 0.5f, 0.1f, 1.0f}});
     }
     sim::OffscreenRenderer renderer(scene.get(), 800, 600);
@@ -245,7 +235,7 @@ std::vector<std::string> export_scene(const Reconstruction& r, const motion::Rob
   };
   put("g1.xml", g1_without_keyframe());
   put("scene.xml", scene_xml(r, m));
-  put("labels.csv", labels_csv(r));
+  put("labels.csv", motion::format_labels_csv(r.labels, r.fps));
   put("graph.json", graph_json(r));
   if (r.object) put("object_trajectory.csv", object_csv(r));
   const std::string motion_path = (fs::path(dir) / "motion.csv").string();

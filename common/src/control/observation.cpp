@@ -68,7 +68,7 @@ bool build_observation(const Layout& layout, const Ablation& ablation, const Rob
 
   // contact labels
   for (std::size_t i = 0; i < kNumLabels; ++i) {
-    const bool foot = i >= 4 && i < 8;
+    const bool foot = contact::is_foot(contact::link_of(i));
     const bool zero = ablation.no_labels || (ablation.no_foot_labels && foot);
     w.put(zero ? 0.0 : (ref.contact_labels[i] ? 1.0 : 0.0));
   }

@@ -255,6 +255,28 @@ Eigen::MatrixXf Mlp::forward(const Eigen::Ref<const Eigen::MatrixXf>& x) const {
   return h;
 }
 
+void Mlp::reserve(Workspace& w) const {
+  Eigen::Index widest = input_dim();
+  for (const Layer& l : layers_) widest = std::max(widest, l.weight.rows());
+  if (w.a.size() < widest) w.a.resize(widest);
+  if (w.b.size() < widest) w.b.resize(widest);
+}
+
+void Mlp::forward(const float* x, float* out, Workspace& w) const noexcept {
+  Eigen::Index n = input_dim();
+  w.a.head(n) = Eigen::Map<const Eigen::VectorXf>(x, n);
+  for (std::size_t i = 0; i < layers_.size(); ++i) {
+    const Layer& l = layers_[i];
+    const Eigen::Index m = l.weight.rows();
+    w.b.head(m).noalias() = l.weight * w.a.head(n);
+    w.b.head(m) += l.bias;
+    if (i + 1 < layers_.size()) w.b.head(m) = w.b.head(m).unaryExpr([](float v) { return v > 0.0f ? v : std::expm1(v); });
+    w.a.swap(w.b);
+    n = m;
+  }
+  Eigen::Map<Eigen::VectorXf>(out, n) = w.a.head(n);
+}
+
 // --- policy ----------------------------------------------------------------------------------------
 
 namespace {
@@ -376,10 +398,22 @@ Eigen::MatrixXf Policy::act(const Eigen::Ref<const Eigen::MatrixXf>& raw) const 
 }
 
 void Policy::act(std::span<const float> observation, std::span<float> action) const {
+  if (static_cast<int>(observation.size()) != obs_dim()) {
+    throw std::invalid_argument("policy: observation of " + std::to_string(observation.size()) + " values, expected " + std::to_string(obs_dim()));
+  }
   if (static_cast<int>(action.size()) != act_dim()) throw std::invalid_argument("policy: action buffer of wrong size");
-  const Eigen::Map<const Eigen::VectorXf> x(observation.data(), static_cast<Eigen::Index>(observation.size()));
-  const Eigen::MatrixXf a = act(x);
-  std::copy(a.data(), a.data() + a.size(), action.begin());
+  thread_local Mlp::Workspace workspace;
+  actor_.reserve(workspace);
+  act(observation.data(), action.data(), workspace);
+}
+
+void Policy::act(const float* observation, float* action, Mlp::Workspace& w) const noexcept {
+  // the normalized input goes straight into the first buffer, then the layers run in place
+  const auto n = static_cast<std::size_t>(obs_dim());
+  for (std::size_t i = 0; i < n; ++i) {
+    w.b[static_cast<Eigen::Index>(i)] = std::clamp((observation[i] - mean_[i]) / std_[i], -kNormClip, kNormClip);
+  }
+  actor_.forward(w.b.data(), action, w);
 }
 
 float gaussian_log_prob(std::span<const float> action, std::span<const float> mean, std::span<const float> log_std) {

@@ -90,8 +90,11 @@ transport::TransportConfig transport_from_yaml(const YAML::Node& node, const std
                                                transport::TransportConfig c) {
   if (!node || node.IsNull()) return c;
   if (!node.IsMap()) throw ConfigError(where(path, node) + ": field 'transport': expected a mapping");
-  static const std::set<std::string> known{"vendor", "domain_id", "interface", "peers", "socket_buffer_bytes",
-                                           "max_participants", "announce_period_ms", "security"};
+  static const std::set<std::string> known{"vendor", "domain_id", "interface", "peers", "multicast",
+                                           "socket_buffer_bytes", "max_participants", "announce_period_ms", "security"};
+  // multicast without peers: the default loopback peer means nothing on another interface
+  bool peers_given = false;
+  bool multicast_given = false;
   for (const auto& kv : node) {
     const auto key = yaml_key(kv.first, path, "transport");
     const std::string field = "transport." + key;
@@ -108,6 +111,10 @@ transport::TransportConfig transport_from_yaml(const YAML::Node& node, const std
         if (!v.IsSequence()) throw ConfigError(where(path, v) + ": field '" + field + "': expected a list");
         c.peers.clear();
         for (const auto& p : v) c.peers.push_back(scalar<std::string>(p, path, field));
+        peers_given = true;
+      } else if (key == "multicast") {
+        c.multicast = scalar<bool>(v, path, field);
+        multicast_given = c.multicast;
       } else if (key == "socket_buffer_bytes") {
         c.socket_buffer_bytes = scalar<int>(v, path, field);
       } else if (key == "max_participants") {
@@ -120,11 +127,15 @@ transport::TransportConfig transport_from_yaml(const YAML::Node& node, const std
       // The security files are checked once the identity is known (service_transport, Participant::create).
       transport::TransportConfig rest = c;
       rest.security = {};
+      if (rest.peers.empty() && node["multicast"] && node["multicast"].IsScalar() && node["multicast"].as<std::string>() == "true") {
+        rest.multicast = true;  // `peers: []` before `multicast: true`
+      }
       rest.validate();
     } catch (const std::invalid_argument& e) {
       throw ConfigError(where(path, v) + ": field '" + field + "': " + e.what());
     }
   }
+  if (multicast_given && !peers_given && c.peers == transport::TransportConfig{}.peers) c.peers.clear();
   return c;
 }
 

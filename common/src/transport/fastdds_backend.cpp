@@ -173,7 +173,17 @@ class FastParticipant final : public ParticipantImpl {
     frtps::IPLocator::setIPv4(unicast, config.interface_address);
     builtin.metatrafficUnicastLocatorList.push_back(unicast);
     pqos.wire_protocol().default_unicast_locator_list.push_back(unicast);
-    builtin.avoid_builtin_multicast = true;
+    builtin.avoid_builtin_multicast = true;  // multicast, when on, for participant discovery only
+    if (config.multicast) {
+      // the RTPS default discovery group and port (239.255.0.1, 7400 + 250 d): where Cyclone's
+      // default discovery, and so a G1's firmware, announces and listens
+      frtps::Locator_t group;
+      group.kind = LOCATOR_KIND_UDPv4;
+      frtps::IPLocator::setIPv4(group, "239.255.0.1");
+      group.port = static_cast<uint32_t>(7400 + 250 * config.domain_id);
+      builtin.metatrafficMulticastLocatorList.push_back(group);
+      builtin.initialPeersList.push_back(group);
+    }
     // Announce often: the default 3 s period is what makes Fast<->Fast discovery take seconds.
     builtin.discovery_config.leaseDuration_announcementperiod = to_duration(config.announce_period);
     builtin.discovery_config.leaseDuration = to_duration(config.announce_period * 20);

@@ -42,6 +42,30 @@ TransportConfig TransportConfig::from_environment(TransportConfig config) {
     }
     config.domain_id = static_cast<int>(value);
   }
+  // the network: what differs between loopback and a laptop on the robot's Ethernet
+  if (const char* address = std::getenv("SCENEBOT_INTERFACE"); address != nullptr && *address != '\0') {
+    config.interface_address = address;
+  }
+  const char* peers = std::getenv("SCENEBOT_PEERS");
+  if (peers != nullptr && *peers != '\0') {
+    config.peers.clear();
+    std::string list(peers);
+    for (std::size_t start = 0; start <= list.size();) {
+      const std::size_t end = std::min(list.find(',', start), list.size());
+      if (end == start) throw std::invalid_argument("SCENEBOT_PEERS: '" + list + "' has an empty entry");
+      config.peers.push_back(list.substr(start, end - start));
+      start = end + 1;
+    }
+  }
+  if (const char* multicast = std::getenv("SCENEBOT_MULTICAST"); multicast != nullptr && *multicast != '\0') {
+    const std::string m(multicast);
+    if (m != "0" && m != "1") throw std::invalid_argument("SCENEBOT_MULTICAST: '" + m + "' is not 0 or 1");
+    config.multicast = m == "1";
+    // multicast alone: the default loopback peer means nothing on another interface
+    if (config.multicast && (peers == nullptr || *peers == '\0') && config.peers == TransportConfig{}.peers) {
+      config.peers.clear();
+    }
+  }
   // each variable on its own: SCENEBOT_SECURITY_DIR alone keeps a file's identity
   const SecurityConfig env = SecurityConfig::from_environment();
   if (!env.directory.empty()) config.security.directory = env.directory;
@@ -54,7 +78,9 @@ void TransportConfig::validate() const {
   // RTPS maps domain d to UDP ports 7400 + 250 d + ...; above 232 they leave the 16-bit range.
   if (domain_id < 0 || domain_id > 232) fail("domain_id " + std::to_string(domain_id) + " is outside 0..232");
   if (interface_address.empty()) fail("interface_address is empty");
-  if (peers.empty()) fail("peers is empty (loopback has no multicast: name at least one unicast peer)");
+  if (peers.empty() && !multicast) {
+    fail("peers is empty and multicast is off (loopback has no multicast: name at least one unicast peer)");
+  }
   for (const auto& peer : peers) {
     if (peer.empty()) fail("peers has an empty entry");
   }
@@ -70,10 +96,13 @@ std::string cyclone_config_xml(const TransportConfig& c) {
   const std::string buffer = std::to_string(c.socket_buffer_bytes) + "B";
   return "<CycloneDDS><Domain id=\"" + std::to_string(c.domain_id) + "\">"
          "<General><Interfaces><NetworkInterface address=\"" + c.interface_address +
-         "\"/></Interfaces><AllowMulticast>false</AllowMulticast></General>"
-         "<Discovery><ParticipantIndex>auto</ParticipantIndex>"
-         "<MaxAutoParticipantIndex>" + std::to_string(c.max_participants - 1) + "</MaxAutoParticipantIndex>"
-         "<Peers>" + peers + "</Peers>"
+         "\"/></Interfaces><AllowMulticast>" + (c.multicast ? "default" : "false") + "</AllowMulticast></General>"
+         // multicast: Cyclone's default discovery (SPDP to 239.255.0.1, ports chosen freely), as
+         // Unitree's SDK; unicast: fixed participant indices, so that peers can be probed by port
+         + (c.multicast ? std::string("<Discovery>")
+                        : "<Discovery><ParticipantIndex>auto</ParticipantIndex>"
+                          "<MaxAutoParticipantIndex>" + std::to_string(c.max_participants - 1) + "</MaxAutoParticipantIndex>") +
+         (peers.empty() ? std::string() : "<Peers>" + peers + "</Peers>") +
          "<SPDPInterval>" + std::to_string(c.announce_period.count()) + "ms</SPDPInterval></Discovery>"
          "<Internal><SocketReceiveBufferSize min=\"" + buffer + "\"/>"
          "<SocketSendBufferSize min=\"" + buffer + "\"/></Internal></Domain></CycloneDDS>";
@@ -117,6 +146,12 @@ std::unique_ptr<Participant> Participant::create(const TransportConfig& config) 
 
 std::unique_ptr<Participant> Participant::create(const TransportConfig& config, FaultPlan faults) {
   config.validate();
+  // checked here, not in validate(): a file may say multicast and leave the address to SCENEBOT_INTERFACE
+  if (config.multicast && config.interface_address.rfind("127.", 0) == 0) {
+    throw std::invalid_argument("transport config: multicast on " + config.interface_address +
+                                " (lo has no multicast): set transport.interface or SCENEBOT_INTERFACE to this "
+                                "machine's address on the robot's network");
+  }
   std::unique_ptr<detail::ParticipantImpl> impl;
   switch (config.vendor) {
     case Vendor::kFastDds:

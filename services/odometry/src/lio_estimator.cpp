@@ -6,6 +6,8 @@
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
+#include <array>
+#include <chrono>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -21,6 +23,11 @@ using Eigen::Vector3d;
 }
 
 bool positive(double v) { return std::isfinite(v) && v > 0; }
+
+using StageClock = std::chrono::steady_clock;
+double ms_between(StageClock::time_point a, StageClock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
 
 Matrix3d skew(const Vector3d& w) {
   Matrix3d m;
@@ -512,7 +519,16 @@ void LioEstimator::downsample(const LidarScan& scan) {
     const std::uint64_t key = (index(p.x) << 48) | (index(p.y) << 36) | (index(p.z) << 24);
     keys_.push_back(key | (static_cast<std::uint64_t>(i) & 0xffffff));
   }
-  std::sort(keys_.begin(), keys_.end());
+  // sorted by voxel, each voxel's points in index order: what std::sort of the whole keys gives,
+  // by three stable counting passes over the 36 voxel bits (a fifth of std::sort's time at 20k points)
+  keys_tmp_.resize(keys_.size());
+  for (int shift = 24; shift < 60; shift += 12) {
+    std::array<std::uint32_t, 4097> start{};
+    for (const std::uint64_t key : keys_) ++start[((key >> shift) & 0xfff) + 1];
+    for (std::size_t d = 1; d < start.size(); ++d) start[d] += start[d - 1];
+    for (const std::uint64_t key : keys_) keys_tmp_[start[(key >> shift) & 0xfff]++] = key;
+    keys_.swap(keys_tmp_);
+  }
   kept_.clear();
   const std::uint64_t voxel_mask = ~std::uint64_t{0xffffff};
   for (std::size_t a = 0; a < keys_.size();) {
@@ -616,6 +632,8 @@ int LioEstimator::update(NavState& s, bool still) {
   Cov info = prior_info;
   int matched = 0;
   int iterations = 0;
+  double search_ms = 0;
+  const auto t_update = StageClock::now();
   for (int it = 0; it < config_.max_iterations; ++it) {
     ++iterations;
     // new correspondences when the pose moved since the last search (always at the start)
@@ -625,14 +643,12 @@ int LioEstimator::update(NavState& s, bool still) {
       searched_rot = s.rot;
       searched_pos = s.pos;
     }
-    Eigen::Matrix<double, 6, 6> hth = Eigen::Matrix<double, 6, 6>::Zero();
-    Eigen::Matrix<double, 6, 1> htz = Eigen::Matrix<double, 6, 1>::Zero();
-    matched = 0;
-    const Matrix3d rt = s.rot.transpose();
-    for (std::size_t i = 0; i < body_.size(); ++i) {
-      const Vector3d p_w = s.rot * body_[i] + s.pos;
-      Plane& plane = planes_[i];
-      if (search) {
+    // correspondences: a plane through the k nearest map points of each point
+    if (search) {
+      const auto t0 = StageClock::now();
+      for (std::size_t i = 0; i < body_.size(); ++i) {
+        const Vector3d p_w = s.rot * body_[i] + s.pos;
+        Plane& plane = planes_[i];
         plane.valid = false;
         const int found = map_.nearest(p_w.cast<float>(), k, max_nd, nn, nn_d2);
         if (found == k) {
@@ -640,7 +656,16 @@ int LioEstimator::update(NavState& s, bool still) {
           if (fit.max_residual <= config_.plane_max_residual_m) plane = {fit.normal, fit.offset, true};
         }
       }
+      search_ms += ms_between(t0, StageClock::now());
+    }
+    Eigen::Matrix<double, 6, 6> hth = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> htz = Eigen::Matrix<double, 6, 1>::Zero();
+    matched = 0;
+    const Matrix3d rt = s.rot.transpose();
+    for (std::size_t i = 0; i < body_.size(); ++i) {
+      const Plane& plane = planes_[i];
       if (!plane.valid) continue;
+      const Vector3d p_w = s.rot * body_[i] + s.pos;
       const double z = plane.normal.dot(p_w) + plane.offset;
       // FAST-LIO's gate: farther points may sit farther from their plane
       if (std::abs(z) > 0.111 * std::sqrt(std::max(range_[i], 1e-3f))) continue;
@@ -682,6 +707,8 @@ int LioEstimator::update(NavState& s, bool still) {
     if (delta.segment<3>(0).norm() < 1e-4 && delta.segment<3>(3).norm() < 1e-4) break;
   }
   counters_.last_iterations = iterations;
+  counters_.last_stage_ms.correspondences_ms = search_ms;
+  counters_.last_stage_ms.update_ms = ms_between(t_update, StageClock::now()) - search_ms;
   if (matched < config_.min_matches && !still) {
     s = prior;
     return matched;
@@ -697,14 +724,22 @@ void LioEstimator::insert_scan(const NavState& s) {
 }
 
 void LioEstimator::register_scan(const LidarScan& scan, double t_end) {
+  auto& stage = counters_.last_stage_ms;
+  const auto t0 = StageClock::now();
   downsample(scan);
+  const auto t1 = StageClock::now();
   NavState s = filter_;
   std::vector<PoseAt> trace;
   trace.reserve(64);
   const bool still = imu_still(filter_, t_end);
   propagate_to(s, t_end, &trace, true);
+  const auto t2 = StageClock::now();
   deskew(trace, s);
-  const int matched = update(s, still);
+  const auto t3 = StageClock::now();
+  stage.downsample_ms = ms_between(t0, t1);
+  stage.propagate_ms = ms_between(t1, t2);
+  stage.deskew_ms = ms_between(t2, t3);
+  const int matched = update(s, still);  // sets the correspondences and update stages
   counters_.last_downsampled = static_cast<int>(body_.size());
   counters_.last_matched = matched;
   if (matched >= config_.min_matches) {
@@ -713,11 +748,13 @@ void LioEstimator::register_scan(const LidarScan& scan, double t_end) {
     ++counters_.scans_unmatched;
   }
   // the map grows with every scan, matched or not (a new area has nothing to match yet)
+  const auto t4 = StageClock::now();
   insert_scan(s);
   if ((s.pos - last_trim_pos_).norm() > 1.0) {
     map_.trim(s.pos);
     last_trim_pos_ = s.pos;
   }
+  stage.map_ms = ms_between(t4, StageClock::now());
   filter_ = s;
 }
 

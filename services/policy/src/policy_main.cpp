@@ -7,7 +7,6 @@
 // publishes nothing while the root state or the reference is missing or older than 100 ms.
 #include <CLI/CLI.hpp>
 
-#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -15,9 +14,9 @@
 #include <mutex>
 #include <optional>
 #include <thread>
-#include <vector>
 
 #include "scenebot/core/config.hpp"
+#include "scenebot/core/latency_histogram.hpp"
 #include "scenebot/services/policy_runner.hpp"
 #include "scenebot/transport/heartbeat.hpp"
 #include "scenebot/transport/topics.hpp"
@@ -47,12 +46,6 @@ struct Latest {
   Clock::time_point reference_at{};
 };
 
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[static_cast<std::size_t>(p * static_cast<double>(v.size() - 1))];
-}
-
 int run(const Options& o) {
   // the transport is only chosen and printed here; the policy is loaded before any participant
   // exists: a bad file commands no motion (nothing is published)
@@ -81,7 +74,10 @@ int run(const Options& o) {
   const auto stale = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o.stale_ms / 1000));
   std::mutex step_mutex;
   Clock::time_point last_step{};
-  std::vector<double> latency_us;
+  // fixed-size histograms (the service runs for days): all steps; this second's; the last whole
+  // second's, which the heartbeat shows
+  scenebot::core::LatencyHistogram latency_us, recent_us, last_second_us;
+  int heartbeats_since_clear = 0;
   std::atomic<long> steps{0}, skipped{0};
   std::string waiting = "waiting for root state and reference";
   msg::JointTargets out;
@@ -110,7 +106,9 @@ int run(const Options& o) {
       return;
     }
     targets.publish(out);
-    latency_us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t_in).count());
+    const double us = std::chrono::duration<double, std::micro>(Clock::now() - t_in).count();
+    latency_us.add(us);
+    recent_us.add(us);
     ++steps;
     waiting.clear();
   });
@@ -123,7 +121,12 @@ int run(const Options& o) {
     double p99 = 0;
     {
       std::lock_guard lock(step_mutex);
-      p99 = percentile(latency_us.size() > 1000 ? std::vector<double>(latency_us.end() - 1000, latency_us.end()) : latency_us, 0.99);
+      if (++heartbeats_since_clear == 20) {  // 20 x 50 ms
+        last_second_us = recent_us;
+        recent_us.clear();
+        heartbeats_since_clear = 0;
+      }
+      p99 = last_second_us.percentile(0.99);
       detail = waiting.empty() ? "steps " + std::to_string(steps.load()) + ", input-to-publish p99 " + std::to_string(static_cast<int>(p99)) + " us"
                                : waiting;
     }
@@ -133,7 +136,7 @@ int run(const Options& o) {
   heartbeat.finish();
   std::lock_guard lock(step_mutex);
   std::printf("scenebot-policy: %ld steps, %ld skipped; input-to-publish p50 %.0f us, p99 %.0f us\n", steps.load(), skipped.load(),
-              percentile(latency_us, 0.5), percentile(latency_us, 0.99));
+              latency_us.percentile(0.5), latency_us.percentile(0.99));
   return 0;
 }
 

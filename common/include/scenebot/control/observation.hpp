@@ -8,8 +8,9 @@
 //   command               57   lower-body (legs + waist, motor order 0-14) reference angles (15) and
 //                              velocities (15); head pose in the root frame (position 3 + 6D rotation 6);
 //                              left and right wrist poses likewise (2 x 9)
-//   contact_labels        10   index 2*link + scene, links [l wrist, r wrist, l foot, r foot, pelvis],
-//                              scenes [terrain, object]; all zeros = free-space tracking
+//   contact_labels        10   the table of contact_labels.hpp: index 2*link + scene, links [l wrist,
+//                              r wrist, l foot, r foot, pelvis], scenes [terrain, object]; all zeros =
+//                              free-space tracking
 //   proprioception        64   joint angles relative to the default pose (29), joint velocities (29),
 //                              projected gravity in the root frame (3), root angular velocity _b (3)
 //   root_state            12   the global information, only relative to the reference: where the
@@ -32,6 +33,7 @@
 #include <span>
 #include <string_view>
 
+#include "scenebot/control/contact_labels.hpp"
 #include "scenebot/msg/scenebot.hpp"
 #include "scenebot/robot/g1.hpp"
 
@@ -41,12 +43,11 @@ inline constexpr double kPolicyHz = 50.0;
 inline constexpr double kPhysicsDt = 0.005;
 inline constexpr int kDecimation = 4;
 inline constexpr std::size_t kNumLowerBody = 15;  ///< legs (12) + waist (3), motor order 0-14
-inline constexpr std::size_t kNumLabels = 10;
 
 /// Training and test-time switches of the paper's ablations.
 struct Ablation {
   bool no_labels = false;       ///< contact labels zeroed
-  bool no_foot_labels = false;  ///< foot labels (indices 4-7) zeroed
+  bool no_foot_labels = false;  ///< the feet's labels (contact::kFeet, both scenes) zeroed
   bool local = false;           ///< no global information (the root_state segment is absent)
 };
 

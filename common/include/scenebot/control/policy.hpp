@@ -88,6 +88,15 @@ class Mlp final {
   const std::vector<Layer>& layers() const { return layers_; }
   /// `x` is in x batch (one sample per column); returns out x batch.
   Eigen::MatrixXf forward(const Eigen::Ref<const Eigen::MatrixXf>& x) const;
+  /// Two buffers as wide as the widest layer: one sample's forward pass runs in them.
+  struct Workspace {
+    Eigen::VectorXf a, b;
+  };
+  /// Sizes `w` for this network (allocates only when it is too small).
+  void reserve(Workspace& w) const;
+  /// One sample (`x`: input_dim() floats) to `out` (output_dim() floats) in a workspace sized by
+  /// reserve(): no allocation, no exception.
+  void forward(const float* x, float* out, Workspace& w) const noexcept;
 
  private:
   std::vector<Layer> layers_;
@@ -123,8 +132,12 @@ class Policy final {
   Eigen::MatrixXf normalize(const Eigen::Ref<const Eigen::MatrixXf>& raw) const;
   /// Deterministic actions (the mean), act x batch, from raw observations (obs x batch).
   Eigen::MatrixXf act(const Eigen::Ref<const Eigen::MatrixXf>& raw) const;
-  /// One observation to one action (the deployment path); `action` has act_dim() floats.
+  /// One observation to one action; throws when a size is wrong. Runs in a workspace of the
+  /// calling thread's own, sized on its first call (rollout threads step many environments).
   void act(std::span<const float> observation, std::span<float> action) const;
+  /// The deployment path: `observation` has obs_dim() floats, `action` act_dim(), `w` was sized by
+  /// actor().reserve(). No allocation, no exception: for a 50 Hz loop.
+  void act(const float* observation, float* action, Mlp::Workspace& w) const noexcept;
 
  private:
   Ablation ablation_{};

@@ -83,14 +83,20 @@ struct TransportConfig {
   int domain_id = 0;                                ///< 0..232 (RTPS port mapping)
   std::string interface_address = "127.0.0.1";      ///< the only interface used
   std::vector<std::string> peers{"127.0.0.1"};      ///< unicast discovery peers (lo has no multicast)
+  /// Discovery also by multicast on `interface_address` (the RTPS default group 239.255.0.1, as
+  /// Unitree's SDK and a G1's firmware use it: Cyclone's default discovery). `peers` may then be
+  /// empty; unicast peers still given are contacted as well. Off on loopback (lo has no multicast).
+  bool multicast = false;
   int socket_buffer_bytes = 4 << 20;                ///< send and receive, both vendors
   int max_participants = 32;                        ///< per domain and host: ports probed per peer
   std::chrono::milliseconds announce_period{500};   ///< participant announcements (SPDP)
   SecurityConfig security;                          ///< DDS-Security; off by default
 
   /// `base` (the defaults, or what a config file set) overridden by the variables that are set and
-  /// not empty: SCENEBOT_DDS (fastdds|cyclonedds), SCENEBOT_DOMAIN (integer), SCENEBOT_SECURITY_DIR,
-  /// SCENEBOT_SECURITY_IDENTITY. The environment wins over a file, a command-line flag over both
+  /// not empty: SCENEBOT_DDS (fastdds|cyclonedds), SCENEBOT_DOMAIN (integer), SCENEBOT_INTERFACE
+  /// (an IPv4 address), SCENEBOT_PEERS (comma-separated addresses), SCENEBOT_MULTICAST (0|1; 1 with
+  /// no SCENEBOT_PEERS and no peers in `base` other than the default: no unicast peers),
+  /// SCENEBOT_SECURITY_DIR, SCENEBOT_SECURITY_IDENTITY. The environment wins over a file, a command-line flag over both
   /// (config::choose_transport, the one rule every binary follows). Throws std::invalid_argument
   /// naming the variable and its bad value.
   static TransportConfig from_environment(TransportConfig base);

@@ -13,7 +13,8 @@
 //       env: {OMP_NUM_THREADS: "1"}
 //
 // Words may use ${LAUNCH_DIR} (the launch file's folder) and ${VAR} for any environment variable;
-// an unset variable is an error naming the file and line.
+// an unset variable is an error naming the file and line. ${VAR:-DEFAULT}: DEFAULT (which may use
+// ${...} itself) where VAR is unset or empty.
 
 #include <map>
 #include <string>

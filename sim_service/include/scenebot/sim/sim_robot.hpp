@@ -143,6 +143,11 @@ class SimRobot final {
   mjData* mutable_data() { return data_.get(); }
   /// After the state was set by hand: mj_forward and the key-link contacts of ground_truth().
   void refresh();
+  /// Takes `other`'s whole simulation state (MuJoCo data, motor targets, band, contacts, IMU
+  /// errors; not the counts) without allocating: a planner's rollouts start from the plant's state.
+  /// Both must have loaded the same scene unrandomized; throws std::invalid_argument when their
+  /// models differ in size.
+  void copy_state_from(const SimRobot& other);
 
  private:
   struct MotorTarget {

@@ -157,6 +157,11 @@ class TrackingEnv final {
   int action_delay() const { return action_delay_; }
   /// Scales the root assist from the next step on (training anneals it; 0 = off).
   void set_root_assist(double scale);
+  /// Takes `other`'s episode state (simulation, frame, last actions, contact timers, random
+  /// generator, object assist) so that the next step() gives what other.step() would. `other` is
+  /// an environment built from the same scene, reference and options (a planner's rollout copy of
+  /// its plant); throws std::invalid_argument when scene or reference length differ.
+  void copy_state_from(const TrackingEnv& other);
 
  private:
   void set_state_from_reference(int frame);

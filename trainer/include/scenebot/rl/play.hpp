@@ -4,11 +4,13 @@
 // tracks. `scenebot play POLICY CONFIG` prints this; the demo runs it on the committed policy.
 
 #include <functional>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "scenebot/control/policy.hpp"
 #include "scenebot/rl/rollout.hpp"
+#include "scenebot/sim/tracking_mpc.hpp"
 
 namespace scenebot::rl {
 
@@ -47,5 +49,21 @@ using StepObserver = std::function<void(const sim::TrackingEnv& env)>;
 /// Throws std::invalid_argument when the policy's layout does not fit the environment config.
 PlayResult play(const Clip& clip, const control::Policy& policy, const EnvConfig& env, int start_frame = 0,
                 const StepObserver& observer = {});
+
+/// Anything that turns the environment's state into the next action (29 floats).
+using Controller = std::function<void(const sim::TrackingEnv& env, std::span<float> action)>;
+/// The same run and scores with any controller whose actions follow `rule`.
+PlayResult play(const Clip& clip, const Controller& controller, control::ActionRule rule, const EnvConfig& env,
+                int start_frame = 0, const StepObserver& observer = {});
+/// The environment options play() runs under: `env`'s, deterministic (no start noise, no pushes,
+/// no drift termination), with the controller's action rule.
+sim::EnvOptions play_options(const EnvConfig& env, control::ActionRule rule);
+
+/// The clip under the sampling MPC (sim::TrackingMpc; reference-offset actions, no training),
+/// scored as play() scores a policy. `progress` (if set) is called after each step with the
+/// steps done and the steps the clip has.
+PlayResult play_mpc(const Clip& clip, const sim::MpcOptions& mpc, const EnvConfig& env, int start_frame = 0,
+                    const StepObserver& observer = {}, const std::function<void(int, int)>& progress = {},
+                    sim::MpcStats* stats = nullptr);
 
 }  // namespace scenebot::rl

@@ -13,6 +13,7 @@
 
 #include "scenebot/control/policy.hpp"
 #include "scenebot/core/thread_pool.hpp"
+#include "scenebot/motion/label_track.hpp"
 #include "scenebot/motion/motion.hpp"
 #include "scenebot/rl/config.hpp"
 #include "scenebot/sim/start_sampler.hpp"
@@ -21,7 +22,7 @@
 namespace scenebot::rl {
 
 using control::RunningNormalizer;
-using LabelTrack = std::vector<std::array<std::uint8_t, control::kNumLabels>>;
+using motion::LabelTrack;
 
 struct Clip {
   std::string name;
@@ -42,9 +43,6 @@ std::vector<Clip> load_clips(const TrainConfig& config, const std::string& scene
 /// root follows from forward kinematics). Throws std::invalid_argument for a seat out of
 /// 0.3..0.6 m.
 motion::RobotMotion generate_sit_motion(double seat_height_m);
-
-/// Reads scenebot reconstruct's labels.csv; throws naming the file and line.
-LabelTrack read_labels_csv(const std::string& path);
 
 /// Chooses clips (by weight and recent failure rate) and start frames (StartSampler per clip).
 class MotionLibrary final {

@@ -18,17 +18,21 @@
 #include <string>
 #include <vector>
 
+#include "scenebot/control/contact_labels.hpp"
 #include "scenebot/motion/motion.hpp"
 
 namespace scenebot::scene {
 
-/// The five robot nodes, in contact-label order (label index = 2 * link + scene).
-enum Link : int { kLeftWrist = 0, kRightWrist, kLeftFoot, kRightFoot, kPelvisLink, kNumLinks };
-/// The two scene nodes.
-enum SceneNode : int { kTerrain = 0, kObject = 1 };
-inline constexpr int kNumLabels = 2 * kNumLinks;
+/// The five robot nodes and the two scene nodes are the contact-label table's
+/// (control/contact_labels.hpp): label index = 2 * link + scene.
+using control::contact::Link;
+using control::contact::Scene;
+using enum control::contact::Link;
+using enum control::contact::Scene;
+inline constexpr Link kPelvisLink = kPelvis;  ///< the pelvis as the reconstruction names it
 
-const char* link_name(int link);
+/// contact::link_name() as a C string (its names are literals).
+inline const char* link_name(int link) { return control::contact::link_name(static_cast<Link>(link)).data(); }
 
 /// Thresholds, with units. Loaded from YAML (`scene:` section) where a file is given.
 struct SceneConfig {
@@ -119,7 +123,7 @@ struct Reconstruction {
   std::vector<TerrainBox> terrain;
   std::optional<ObjectModel> object;
   ElevationMap elevation;
-  std::vector<std::array<std::uint8_t, kNumLabels>> labels;  ///< per frame
+  std::vector<control::contact::Labels> labels;  ///< per frame
   /// key-link points per frame (world), for pictures and checks
   std::vector<std::array<Eigen::Vector3d, kNumLinks>> link_points;
   double seconds = 0;                  ///< wall time of reconstruct()

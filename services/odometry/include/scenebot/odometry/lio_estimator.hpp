@@ -141,6 +141,15 @@ struct LioCounters {
   int last_downsampled = 0;  ///< used in the update
   int last_matched = 0;
   int last_iterations = 0;
+  /// Where the last registered scan's time went (steady clock, ms), stage by stage in pipeline order.
+  struct StageTimes {
+    double downsample_ms = 0;       ///< range filter and one point per voxel
+    double propagate_ms = 0;        ///< IMU propagation through the scan (the deskew's poses)
+    double deskew_ms = 0;           ///< every kept point moved to the IMU frame at the scan's end
+    double correspondences_ms = 0;  ///< nearest map points and plane fits, every search of the update
+    double update_ms = 0;           ///< residuals, Jacobians and the iterated solve
+    double map_ms = 0;              ///< map insert and trim
+  } last_stage_ms;
 };
 
 class LioEstimator final {
@@ -223,7 +232,7 @@ class LioEstimator final {
   Eigen::Vector3d last_trim_pos_ = Eigen::Vector3d::Zero();
   // per-scan scratch (kept to avoid reallocating every scan)
   std::vector<int> kept_;                 // indices of the downsampled points
-  std::vector<std::uint64_t> keys_;
+  std::vector<std::uint64_t> keys_, keys_tmp_;
   std::vector<Eigen::Vector3d> body_;     // the kept points in the IMU frame at the scan's end
   std::vector<float> range_;              // their range from the LiDAR
   std::vector<double> point_t_;           // their time

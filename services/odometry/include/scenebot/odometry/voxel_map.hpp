@@ -4,13 +4,20 @@
 // searched in the query's voxel and its neighbours, so a search costs the same whatever the map's
 // size; the map stays bounded by trimming voxels beyond a radius around the robot.
 //
+// Storage, for the search's sake (7 voxel lookups per query, ~80k per scan): an open-addressing table
+// of voxel records (key, point count, block) with linear probing, and one pool in which every voxel
+// owns a block of max_points_per_voxel points. A lookup is one hashed probe into a flat array and the
+// points are one contiguous run; std::unordered_map<key, std::vector> cost a bucket walk and two
+// pointer hops per lookup (half of a scan's time went there).
+//
 // Copyable and movable (a plain value).
 
 #include <Eigen/Core>
 
+#include <array>
+
 #include <cstddef>
 #include <cstdint>
-#include <unordered_map>
 #include <vector>
 
 namespace scenebot::odometry {
@@ -46,7 +53,7 @@ class VoxelMap final {
   std::vector<Eigen::Vector3f> points() const;
 
   std::size_t num_points() const { return num_points_; }
-  std::size_t num_voxels() const { return voxels_.size(); }
+  std::size_t num_voxels() const { return num_voxels_; }
   const VoxelMapConfig& config() const { return config_; }
   void clear();
 
@@ -65,11 +72,29 @@ class VoxelMap final {
   std::uint64_t key_of(const Eigen::Vector3f& p) const;
   static std::uint64_t pack(std::int64_t ix, std::int64_t iy, std::int64_t iz);
 
+  // packed keys use 63 bits: this one is never a voxel's
+  static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
+  struct Voxel {
+    std::uint64_t key = kEmpty;
+    std::uint32_t count = 0;  // points in its block
+    std::uint32_t block = 0;  // its points: pool_[block * max_points_per_voxel ...]
+  };
+  /// The slot holding `key`, or the empty slot where it would go.
+  std::size_t probe(std::uint64_t key) const;
+  /// Re-inserts every live voxel into a table of `capacity` slots (a power of two).
+  void rehash(std::size_t capacity);
+
   VoxelMapConfig config_;
   float inv_voxel_;
   float min_spacing2_;
+  std::size_t block_size_;             // = max_points_per_voxel
   std::vector<std::int64_t> offsets_;  // packed-key deltas of the searched voxels
-  std::unordered_map<std::uint64_t, std::vector<Eigen::Vector3f>, KeyHash> voxels_;
+  std::vector<std::array<int, 3>> deltas_;  // the same as voxel index steps (dx, dy, dz)
+  std::vector<Voxel> slots_;           // power-of-two size, at most half full
+  std::size_t mask_ = 0;               // slots_.size() - 1
+  std::vector<Eigen::Vector3f> pool_;  // block_size_ points per block
+  std::vector<std::uint32_t> free_blocks_;  // blocks of trimmed voxels, reused first
+  std::size_t num_voxels_ = 0;
   std::size_t num_points_ = 0;
 };
 

@@ -20,8 +20,8 @@ class PolicyRunner final {
  public:
   explicit PolicyRunner(control::Policy policy);
   /// One 50 Hz step. Returns false, leaving `out` as it was, when the observation or the action
-  /// is not finite.
-  bool step(const control::RobotState& state, const msg::ReferenceFrame& reference, msg::JointTargets& out);
+  /// is not finite. Allocates nothing and throws nothing (the buffers are sized here at start-up).
+  bool step(const control::RobotState& state, const msg::ReferenceFrame& reference, msg::JointTargets& out) noexcept;
   /// Forgets the previous action (a new episode: after re-arming).
   void reset();
   const control::Policy& policy() const { return policy_; }
@@ -30,6 +30,7 @@ class PolicyRunner final {
   control::Policy policy_;
   control::Layout layout_;
   std::vector<float> observation_, action_, previous_;
+  control::Mlp::Workspace workspace_;
 };
 
 }  // namespace scenebot::services

@@ -1,0 +1,83 @@
+#pragma once
+// Tracking without training: predictive sampling (MJPC's simplest planner, Howell et al. 2022) over
+// the same environment the policy trains in. Every 50 Hz step it tries `rollouts` action plans
+// from the plant's exact state, each on a copy of the environment (same scene, reference, labels
+// and rewards), and executes the first action of the plan with the highest return over the
+// horizon. A plan is a piecewise-linear spline of `knots` actions over the horizon, in the policy's
+// action space (with the reference-offset rule a zero plan is PD tracking of the reference); the
+// candidates are the last best plan shifted to now, the zero plan, and the last best plus Gaussian
+// noise on its knots. No DDS: the same controller interface (an action per step) as the policy.
+//
+// Deterministic for a seed whatever the thread count: the noise is drawn in candidate order
+// before the rollouts, and each rollout starts from a full copy of the plant's state.
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <random>
+#include <span>
+#include <vector>
+
+#include "scenebot/core/thread_pool.hpp"
+#include "scenebot/sim/tracking_env.hpp"
+
+namespace scenebot::sim {
+
+struct MpcOptions {
+  int rollouts = 32;           ///< candidate plans per replan (>= 2: the nominal and the zero plan)
+  double horizon_s = 0.5;      ///< lookahead (MJPC's humanoid tasks: 0.35-0.5 s)
+  int knots = 4;               ///< spline knots over the horizon (>= 2)
+  double noise = 0.2;          ///< std of the knots' perturbations, in action units
+  double fall_penalty = 50.0;  ///< subtracted from a rollout's return when it ends in a fall
+  int threads = 2;
+  std::uint64_t seed = 1;
+};
+
+/// What the last replan saw (for logs and the benchmark).
+struct MpcStats {
+  long replans = 0;
+  long rollout_steps = 0;        ///< environment steps simulated by all replans
+  double best_return = 0;        ///< of the last replan
+  double nominal_return = 0;     ///< the shifted previous plan's, last replan
+  int best_candidate = 0;        ///< 0 nominal, 1 zero plan, 2.. noisy
+  long best_counts[3] = {0, 0, 0};  ///< how often the nominal, the zero plan, a noisy plan won
+};
+
+class TrackingMpc final {
+ public:
+  /// `make` builds one rollout environment: the same scene, reference, labels and options as the
+  /// plant the planner will be asked about (one per thread is built here). Throws
+  /// std::invalid_argument on options out of range.
+  TrackingMpc(const std::function<std::unique_ptr<TrackingEnv>()>& make, MpcOptions options);
+
+  /// Plans from `plant`'s current state and writes the action to apply now (29 floats).
+  void plan(const TrackingEnv& plant, std::span<float> action);
+  /// Forgets the plan (a new episode).
+  void reset();
+  const MpcStats& stats() const { return stats_; }
+  const MpcOptions& options() const { return options_; }
+  int horizon_steps() const { return horizon_steps_; }
+
+ private:
+  using Plan = std::vector<float>;  ///< knots x 29, knot-major
+  /// The plan's action at `t_s` after its first knot (linear between knots, the last one held).
+  void action_at(const Plan& plan, double t_s, float* out) const;
+  /// The plan re-timed so that its first knot is `shift_s` later (the previous plan shifted to now).
+  Plan shifted(const Plan& plan, double shift_s) const;
+  double rollout(TrackingEnv& env, const TrackingEnv& plant, const Plan& plan, long& steps) const;
+
+  MpcOptions options_;
+  int horizon_steps_ = 0;
+  double knot_spacing_s_ = 0;
+  std::vector<std::unique_ptr<TrackingEnv>> workers_;  ///< one per thread
+  core::ThreadPool pool_;
+  std::mt19937_64 rng_;
+  Plan nominal_;
+  bool has_nominal_ = false;
+  std::vector<Plan> candidates_;
+  std::vector<double> returns_;
+  std::vector<long> steps_;
+  MpcStats stats_;
+};
+
+}  // namespace scenebot::sim

@@ -1,0 +1,106 @@
+#include "scenebot/sim/tracking_mpc.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "scenebot/control/observation.hpp"
+#include "scenebot/robot/g1.hpp"
+
+namespace scenebot::sim {
+
+namespace {
+constexpr int kJoints = static_cast<int>(robot::g1::kNumJoints);
+constexpr double kStep_s = 1.0 / control::kPolicyHz;
+}  // namespace
+
+TrackingMpc::TrackingMpc(const std::function<std::unique_ptr<TrackingEnv>()>& make, MpcOptions options)
+    : options_(options), pool_(std::max(1, options.threads)), rng_(options.seed) {
+  if (options_.rollouts < 2) throw std::invalid_argument("mpc: rollouts " + std::to_string(options_.rollouts) + " (at least 2)");
+  if (options_.knots < 2) throw std::invalid_argument("mpc: knots " + std::to_string(options_.knots) + " (at least 2)");
+  if (options_.threads < 1) throw std::invalid_argument("mpc: threads " + std::to_string(options_.threads) + " (at least 1)");
+  if (!(options_.horizon_s >= kStep_s) || !std::isfinite(options_.horizon_s)) {
+    throw std::invalid_argument("mpc: horizon " + std::to_string(options_.horizon_s) + " s (at least one 0.02 s step)");
+  }
+  if (!(options_.noise >= 0) || !std::isfinite(options_.noise)) throw std::invalid_argument("mpc: noise must be >= 0");
+  if (!std::isfinite(options_.fall_penalty)) throw std::invalid_argument("mpc: fall_penalty must be finite");
+  horizon_steps_ = static_cast<int>(std::lround(options_.horizon_s / kStep_s));
+  knot_spacing_s_ = horizon_steps_ * kStep_s / (options_.knots - 1);
+  for (int t = 0; t < options_.threads; ++t) workers_.push_back(make());
+  const std::size_t plan_size = static_cast<std::size_t>(options_.knots) * kJoints;
+  nominal_.assign(plan_size, 0.0f);
+  candidates_.assign(static_cast<std::size_t>(options_.rollouts), Plan(plan_size, 0.0f));
+  returns_.assign(candidates_.size(), 0.0);
+  steps_.assign(candidates_.size(), 0);
+}
+
+void TrackingMpc::reset() {
+  std::fill(nominal_.begin(), nominal_.end(), 0.0f);
+  has_nominal_ = false;
+}
+
+void TrackingMpc::action_at(const Plan& plan, double t_s, float* out) const {
+  const double u = std::clamp(t_s / knot_spacing_s_, 0.0, static_cast<double>(options_.knots - 1));
+  const int k = std::min(static_cast<int>(u), options_.knots - 2);
+  const auto w = static_cast<float>(u - k);
+  const float* a = plan.data() + static_cast<std::ptrdiff_t>(k) * kJoints;
+  const float* b = a + kJoints;
+  for (int j = 0; j < kJoints; ++j) out[j] = (1.0f - w) * a[j] + w * b[j];
+}
+
+TrackingMpc::Plan TrackingMpc::shifted(const Plan& plan, double shift_s) const {
+  Plan out(plan.size());
+  for (int k = 0; k < options_.knots; ++k) action_at(plan, k * knot_spacing_s_ + shift_s, out.data() + static_cast<std::ptrdiff_t>(k) * kJoints);
+  return out;
+}
+
+double TrackingMpc::rollout(TrackingEnv& env, const TrackingEnv& plant, const Plan& plan, long& steps) const {
+  env.copy_state_from(plant);
+  float action[kJoints];
+  double ret = 0;
+  steps = 0;
+  for (int s = 0; s < horizon_steps_; ++s) {
+    action_at(plan, s * kStep_s, action);
+    const StepResult r = env.step(std::span<const float>(action, kJoints));
+    ++steps;
+    ret += r.reward;
+    if (r.termination == Termination::kTimeOut) break;  // the clip's end: nothing left to track
+    if (r.termination != Termination::kNone) {
+      ret -= options_.fall_penalty;
+      break;
+    }
+  }
+  return ret;
+}
+
+void TrackingMpc::plan(const TrackingEnv& plant, std::span<float> action) {
+  if (action.size() != static_cast<std::size_t>(kJoints)) throw std::invalid_argument("mpc: the action buffer needs 29 floats");
+  // candidates: 0 the last best plan shifted to now, 1 the zero plan (PD on the reference), then noise
+  candidates_[0] = has_nominal_ ? shifted(nominal_, kStep_s) : nominal_;
+  std::fill(candidates_[1].begin(), candidates_[1].end(), 0.0f);
+  std::normal_distribution<float> noise(0.0f, static_cast<float>(options_.noise));
+  for (std::size_t c = 2; c < candidates_.size(); ++c) {
+    for (std::size_t i = 0; i < candidates_[c].size(); ++i) candidates_[c][i] = candidates_[0][i] + noise(rng_);
+  }
+  const int threads = pool_.threads();
+  pool_.parallel_for(options_.rollouts, [&](int c) {
+    TrackingEnv& env = *workers_[static_cast<std::size_t>(c % threads)];  // index c runs on worker c % threads
+    returns_[static_cast<std::size_t>(c)] = rollout(env, plant, candidates_[static_cast<std::size_t>(c)], steps_[static_cast<std::size_t>(c)]);
+  });
+  std::size_t best = 0;
+  for (std::size_t c = 1; c < returns_.size(); ++c) {
+    if (returns_[c] > returns_[best]) best = c;
+  }
+  nominal_ = candidates_[best];
+  has_nominal_ = true;
+  action_at(nominal_, 0.0, action.data());
+  ++stats_.replans;
+  for (const long s : steps_) stats_.rollout_steps += s;
+  stats_.best_return = returns_[best];
+  stats_.nominal_return = returns_[0];
+  stats_.best_candidate = static_cast<int>(best);
+  ++stats_.best_counts[std::min<std::size_t>(best, 2)];
+}
+
+}  // namespace scenebot::sim
