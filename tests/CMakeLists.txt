@@ -346,13 +346,6 @@ foreach(variant cyclonedds fastdds cyclonedds_security)
   set_tests_properties(e2e.TwoHosts.LaptopAndRobot.${variant} PROPERTIES
     ENVIRONMENT "SCENEBOT_TEST_DOMAIN=${domain};SCENEBOT_TEST_DDS=${vendor};SCENEBOT_TEST_SECURITY=${security}"
     LABELS "e2e;dds;root" TIMEOUT 300 RUN_SERIAL TRUE)
-  # Not yet shown: the secured split damped within 1-11 s in each of 3 runs (target gaps up to 87 ms,
-  # a training run and other tests beside it). By hand: SCENEBOT_TEST_DDS=cyclonedds
-  # SCENEBOT_TEST_SECURITY=1 SCENEBOT_TEST_DOMAIN=200 build/bin/tests/two_hosts_test
-  # --gtest_filter=TwoHosts.LaptopAndRobotStandTenSeconds
-  if(security)
-    set_tests_properties(e2e.TwoHosts.LaptopAndRobot.${variant} PROPERTIES DISABLED TRUE)
-  endif()
 endforeach()
 # e2e.TwoHosts.LinkFaults: loss (nftables), outages (ip link down) on the laptop's link; README "Faults".
 scenebot_next_domain(domain)
