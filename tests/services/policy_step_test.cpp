@@ -1,5 +1,6 @@
 // The deployed policy's 50 Hz step allocates nothing and gives the batch path's actions; the
-// latency histogram's percentiles stay within half a bin of the true sample. This binary counts
+// latency histogram's percentiles stay within half a bin of the true sample; the step grid keeps
+// 50 Hz under jittered inputs. This binary counts
 // every operator new (replaced below), so it holds only these tests.
 #include <gtest/gtest.h>
 
@@ -11,6 +12,7 @@
 #include <vector>
 
 #include "scenebot/core/latency_histogram.hpp"
+#include "scenebot/core/rate_grid.hpp"
 #include "scenebot/services/policy_runner.hpp"
 
 namespace {
@@ -93,6 +95,49 @@ TEST(LatencyHistogram, PercentilesWithinHalfABinOfTheSortedSamples) {
   EXPECT_EQ(h.count(), 20002u);
   h.clear();
   EXPECT_EQ(h.count(), 0u);
+}
+
+// 500 Hz inputs (the bridge's joint states), each delivered late by 0-8 ms (a loaded machine, the
+// callbacks in bursts): the grid steps 50 times a second, never closer than the inputs allow; a
+// 100 ms stall costs those steps without a burst of catch-up steps after it.
+TEST(RateGrid, FiftyHertzOnJitteredFiveHundredHertzInputs) {
+  using Clock = std::chrono::steady_clock;
+  using std::chrono::microseconds;
+  std::mt19937 rng(3);
+  std::uniform_int_distribution<int> late_us(0, 8000);
+  const Clock::time_point t0{};
+  std::vector<Clock::time_point> arrivals;
+  for (int i = 0; i < 5000; ++i) arrivals.push_back(t0 + microseconds(2000 * i + late_us(rng)));  // 10 s
+  std::sort(arrivals.begin(), arrivals.end());  // delivered in order
+  auto steps_of = [&](const std::vector<Clock::time_point>& in) {
+    scenebot::core::RateGrid<Clock> g(microseconds(20000));
+    std::vector<Clock::time_point> steps;
+    for (const auto t : in) {
+      if (!g.due(t)) continue;
+      g.stepped(t);
+      steps.push_back(t);
+    }
+    return steps;
+  };
+  const auto steps = steps_of(arrivals);
+  EXPECT_NEAR(static_cast<double>(steps.size()), 500.0, 1.0);
+  // the old rule (a step one period after the last) under the same jitter: fewer steps
+  int old_rule = 0;
+  Clock::time_point last{};
+  for (const auto t : arrivals) {
+    if (old_rule > 0 && t - last < microseconds(19600)) continue;
+    last = t;
+    ++old_rule;
+  }
+  EXPECT_LT(old_rule, 480);
+  // a stall: no inputs from 4.0 to 4.1 s, then the queued ones at once
+  std::vector<Clock::time_point> stalled;
+  for (const auto t : arrivals) stalled.push_back(t > t0 + microseconds(4000000) && t < t0 + microseconds(4100000) ? t0 + microseconds(4100000) : t);
+  const auto after_stall = steps_of(stalled);
+  int at_release = 0;
+  for (const auto t : after_stall) at_release += t == t0 + microseconds(4100000);
+  EXPECT_EQ(at_release, 1);  // one step when the inputs come back, not five
+  EXPECT_NEAR(static_cast<double>(after_stall.size()), 495.0, 2.0);
 }
 
 }  // namespace

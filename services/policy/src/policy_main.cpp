@@ -17,6 +17,7 @@
 
 #include "scenebot/core/config.hpp"
 #include "scenebot/core/latency_histogram.hpp"
+#include "scenebot/core/rate_grid.hpp"
 #include "scenebot/services/policy_runner.hpp"
 #include "scenebot/transport/heartbeat.hpp"
 #include "scenebot/transport/topics.hpp"
@@ -70,10 +71,9 @@ int run(const Options& o) {
                                                   latest.reference = r;
                                                   latest.reference_at = Clock::now();
                                                 });
-  const auto period = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(0.98 / o.rate_hz));
+  scenebot::core::RateGrid<Clock> grid(std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / o.rate_hz)));
   const auto stale = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o.stale_ms / 1000));
   std::mutex step_mutex;
-  Clock::time_point last_step{};
   // fixed-size histograms (the service runs for days): all steps; this second's; the last whole
   // second's, which the heartbeat shows
   scenebot::core::LatencyHistogram latency_us, recent_us, last_second_us;
@@ -84,7 +84,7 @@ int run(const Options& o) {
   st::Subscriber<msg::JointState> joints(*participant, scenebot::topics::kJointState, st::Qos::sensor(), [&](const msg::JointState& js) {
     const auto t_in = Clock::now();
     std::lock_guard step_lock(step_mutex);
-    if (t_in - last_step < period) return;
+    if (!grid.due(t_in)) return;
     msg::RootState r;
     msg::ReferenceFrame ref;
     {
@@ -97,7 +97,7 @@ int run(const Options& o) {
       r = *latest.root;
       ref = *latest.reference;
     }
-    last_step = t_in;
+    grid.stepped(t_in);
     out.stamp_ns = js.stamp_ns;  // the state it answers
     out.seq = static_cast<std::uint64_t>(steps.load() + 1);
     if (!runner.step(scenebot::services::robot_state(js, r), ref, out)) {
