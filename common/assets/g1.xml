@@ -33,7 +33,9 @@
 <mujoco model="scenebot_g1_29dof">
   <compiler angle="radian" inertiafromgeom="false"/>
   <option timestep="0.005" gravity="0 0 -9.81" integrator="Euler" cone="pyramidal"/>
-  <size njmax="500" nconmax="200"/>
+  <!-- nstack: MuJoCo sizes the stack for njmax 500 at 1.4 M numbers (11.5 MB per environment); a
+       robot lying on the floor uses 4,400 and the box carry 5,700 (SimRobot.AFallenRobotUsesAFractionOfTheStack) -->
+  <size njmax="500" nconmax="200" nstack="200000"/>
 
   <default>
     <default class="g1">

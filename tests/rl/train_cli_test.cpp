@@ -9,6 +9,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <thread>
 
@@ -37,7 +38,8 @@ int test_domain() {
 
 struct Tiny {
   int envs = 6, steps = 16, checkpoint_every = 4, iterations = 20;
-  std::string extra;  ///< more top-level YAML
+  std::string extra = "";         ///< more top-level YAML
+  std::string more_motions = "";  ///< more entries of 'motions' after the first
 };
 
 /// A tiny training config in `dir` on `clip` (a G1 CSV at 30 Hz, its first 3 s); returns its path.
@@ -48,7 +50,7 @@ std::string write_config(const fs::path& dir, const std::string& clip, const Tin
       << "\nenvs: " << t.envs << "\nthreads: 2\nsteps_per_env: " << t.steps << "\nworker_timeout_s: 4\n"
       << "ppo: {hidden: [32, 32], epochs: 3, minibatches: 2, init_noise_std: 0.5, torch_threads: 1}\n"
       << "transport: {domain_id: " << test_domain() << "}\n"
-      << t.extra << "motions:\n  - {motion: " << clip << ", fps: 30, end_s: 3}\n";
+      << t.extra << "motions:\n  - {motion: " << clip << ", fps: 30, end_s: 3}\n" << t.more_motions;
   return path.string();
 }
 
@@ -166,6 +168,63 @@ TEST(TrainCli, ResumesExactlyAfterSigkill) {
   for (std::size_t it = 0; it < 8; ++it) EXPECT_NEAR(std::stod(ta[it + 1][assist]), expected[it], 1e-6) << "iteration " << it;
   fs::remove_all(a);
   fs::remove_all(b);
+}
+
+// A run judged on its training clips, resumed with a clip added to 'motions' and held-out
+// 'validation' clips: the added clip starts fresh, the evaluations play the validation clips
+// (eval_set 1), the judging window restarts (no judgement until 4 of them), and the first
+// judgement replaces the policy_best that was judged on the training clips. Clips reordered
+// since the checkpoint are refused by name.
+TEST(TrainCli, ValidationClipsJudgeTheRunAndClipsAddedLaterStartFresh) {
+  const auto clip = walk_clip();
+  if (!clip) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
+  const fs::path dir = temp_dir();
+  Tiny tiny{.checkpoint_every = 2, .extra = "eval_every: 2\n"};
+  const std::string cfg = write_config(dir, *clip, tiny);
+  Process first({scenebot_exe(), "train", cfg, "--iterations", "8"});
+  ASSERT_EQ(first.wait(300s), 0) << first.output();
+  const fs::path best = dir / "out" / "policy_best.safetensors";
+  ASSERT_TRUE(fs::exists(best));
+  EXPECT_EQ(scenebot::control::Policy::load(best.string()).metadata().count("eval_set"), 1u);
+  EXPECT_EQ(scenebot::control::Policy::load(best.string()).metadata().at("eval_set"), "training");
+
+  tiny.more_motions = "  - {name: later, motion: " + *clip + ", fps: 30, start_s: 3, end_s: 6}\n";
+  tiny.extra += "validation:\n  - {name: held_out_a, motion: " + *clip + ", fps: 30, start_s: 6, end_s: 8}\n" +
+                "  - {name: held_out_b, motion: " + *clip + ", fps: 30, start_s: 8, end_s: 10}\n";
+  write_config(dir, *clip, tiny);
+  Process resumed({scenebot_exe(), "train", cfg, "--iterations", "16"});
+  ASSERT_EQ(resumed.wait(300s), 0) << resumed.output();
+  EXPECT_NE(resumed.output().find("1 clip(s) added to 'motions' since the checkpoint start fresh"), std::string::npos) << resumed.output();
+  EXPECT_NE(resumed.output().find("(mean over 2 validation clip(s))"), std::string::npos) << resumed.output();
+  const Table t = read_csv(dir / "out" / "metrics.csv");
+  ASSERT_EQ(t.size(), 17u);
+  const auto set = static_cast<std::size_t>(column(t, "eval_set"));
+  const auto judged = static_cast<std::size_t>(column(t, "eval_judged_share"));
+  for (std::size_t row = 1; row <= 8; ++row) EXPECT_EQ(t[row][set], "0") << "iteration " << row - 1;
+  for (std::size_t row = 9; row <= 16; ++row) EXPECT_EQ(t[row][set], "1") << "iteration " << row - 1;
+  EXPECT_GE(std::stod(t[8][judged]), 0.0);         // judged on the training clips after iteration 7
+  for (std::size_t row = 9; row <= 15; ++row) EXPECT_EQ(std::stod(t[row][judged]), -1.0) << "iteration " << row - 1;
+  EXPECT_GE(std::stod(t[16][judged]), 0.0);        // the 4th validation evaluation, after iteration 15
+  const auto judged_best = scenebot::control::Policy::load(best.string());
+  EXPECT_EQ(judged_best.metadata().at("eval_set"), "validation");
+  EXPECT_EQ(judged_best.metadata().at("iteration"), "15");
+  EXPECT_NE(judged_best.metadata().at("clips").find("later"), std::string::npos);
+
+  // the added clip moved to the front: the checkpoint's clips are no longer the first ones
+  std::string text;
+  {
+    std::ifstream in(cfg);
+    text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  const std::string later = tiny.more_motions;
+  text.erase(text.find(later), later.size());
+  text.insert(text.find("motions:\n") + 9, later);
+  { std::ofstream(dir / "reordered.yaml") << text; }
+  Process reordered({scenebot_exe(), "train", (dir / "reordered.yaml").string(), "--iterations", "18"});
+  EXPECT_NE(reordered.wait(120s), 0);
+  EXPECT_NE(reordered.output().find("clip 1 was 'walk1_subject1', the config has 'later' (clips may only be added at the end of 'motions')"),
+            std::string::npos) << reordered.output();
+  fs::remove_all(dir);
 }
 
 TEST(TrainCli, AKilledWorkerCostsThroughputOnly) {

@@ -156,6 +156,22 @@ TEST(SimRobot, NoCommandMeansZeroTorqueAndTheRobotFalls) {
   EXPECT_GT(drop, 0.15);
 }
 
+// The MuJoCo stack (g1.xml's nstack; the default for njmax 500 was 1.4 M numbers, 11.5 MB per
+// environment, 9 GB for a 1024-environment training run): a limp robot falling and lying on the
+// floor, every link in contact (the most constraints any scene of ours gives), uses a small share.
+TEST(SimRobot, AFallenRobotUsesAFractionOfTheStack) {
+  SimRobot robot(flat_scene());
+  for (int k = 0; k < 600; ++k) robot.step();  // 3 s: down and lying
+  const mjData* d = robot.data();
+  const mjModel* m = robot.model();
+  std::printf("lying limp: %d contacts, %d constraint rows, stack %d of %d numbers\n", static_cast<int>(d->maxuse_con),
+              static_cast<int>(d->maxuse_efc), static_cast<int>(d->maxuse_stack), static_cast<int>(m->nstack));
+  EXPECT_LT(robot.ground_truth().root_pos_w[2], 0.3);  // it did fall
+  EXPECT_GE(d->maxuse_con, 4);
+  EXPECT_LT(d->maxuse_stack, m->nstack / 10);
+  EXPECT_LE(m->nstack, 200000);  // 1.6 MB
+}
+
 // The band holds a limp robot near its start pose; released at 0.5 s, it lets it fall.
 TEST(SimRobot, BandHoldsLimpRobotUntilReleased) {
   SimRobotOptions o = with_band();

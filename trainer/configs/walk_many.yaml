@@ -9,7 +9,11 @@
 # also ends when the root drifts from the reference horizontally: 0.5 m for iterations 0-7952, then
 # 0.3 m (the first phase walked every walk to its end with a root error of 0.27-0.35 m, 0.89 m at
 # worst: the weight-0.5 root-position term alone did not keep it on the path). Judged by the worst
-# of the last 4 deterministic evaluations of every clip (policy_best.safetensors).
+# of the last 4 deterministic evaluations of every clip (policy_best.safetensors) to iteration
+# 15,074; from there on of the held-out `validation` clips (no training clip, no suite sequence:
+# judging on the training clips picked checkpoints that walk them but fall on unseen walks), with
+# seven more takes appended to `motions` (30 clips): walks of subjects 3-4, runs and dances, whose
+# suite stretches the policy fell on.
 seed: 1
 iterations: 100000
 output: ../policies/walk_many
@@ -45,3 +49,17 @@ motions:
   - {name: walk3_subject2, motion: "data:g1_lafan1_csv/walk3_subject2.csv", fps: 30, start_s: 5, end_s: 35, mirror: true}
   - {name: walk4_subject1, motion: "data:g1_lafan1_csv/walk4_subject1.csv", fps: 30, start_s: 5, end_s: 35, mirror: true}
   - {name: run2_subject1, motion: "data:g1_lafan1_csv/run2_subject1.csv", fps: 30, start_s: 10, end_s: 25, mirror: true}
+  # added at iteration 15,074 (a resumed run starts these fresh; clips may only be appended)
+  - {name: walk3_subject3, motion: "data:g1_lafan1_csv/walk3_subject3.csv", fps: 30, start_s: 5, end_s: 65, mirror: true}
+  - {name: walk2_subject4_b, motion: "data:g1_lafan1_csv/walk2_subject4.csv", fps: 30, start_s: 60, end_s: 90, mirror: true}
+  - {name: walk3_subject4_b, motion: "data:g1_lafan1_csv/walk3_subject4.csv", fps: 30, start_s: 60, end_s: 90, mirror: true}
+  - {name: run1_subject2_b, motion: "data:g1_lafan1_csv/run1_subject2.csv", fps: 30, start_s: 40, end_s: 60, mirror: true}
+  - {name: run2_subject4_b, motion: "data:g1_lafan1_csv/run2_subject4.csv", fps: 30, start_s: 40, end_s: 55, mirror: true}
+  - {name: dance1_subject1, motion: "data:g1_lafan1_csv/dance1_subject1.csv", fps: 30, start_s: 10, end_s: 40, mirror: true, weight: 0.5}
+  - {name: dance2_subject1, motion: "data:g1_lafan1_csv/dance2_subject1.csv", fps: 30, start_s: 10, end_s: 40, mirror: true, weight: 0.5}
+# held out: other stretches of takes, and a take (dance1_subject3), that neither training nor the suite plays
+validation:
+  - {name: walk1_subject2_c, motion: "data:g1_lafan1_csv/walk1_subject2.csv", fps: 30, start_s: 80, end_s: 95}
+  - {name: walk3_subject1_c, motion: "data:g1_lafan1_csv/walk3_subject1.csv", fps: 30, start_s: 60, end_s: 75}
+  - {name: run1_subject2_c, motion: "data:g1_lafan1_csv/run1_subject2.csv", fps: 30, start_s: 80, end_s: 90}
+  - {name: dance1_subject3, motion: "data:g1_lafan1_csv/dance1_subject3.csv", fps: 30, start_s: 20, end_s: 30}

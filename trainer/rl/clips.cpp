@@ -117,9 +117,14 @@ motion::RobotMotion generate_sit_motion(double seat_height_m) {
 }
 
 std::vector<Clip> load_clips(const TrainConfig& config, const std::string& scene_dir) {
+  return load_clips(config, config.motions, "motions", scene_dir);
+}
+
+std::vector<Clip> load_clips(const TrainConfig& config, const std::vector<ClipConfig>& configs, const std::string& field,
+                             const std::string& scene_dir) {
   const auto model = sim::load_model(robot::g1::asset_path("g1.xml"));
   std::vector<Clip> clips;
-  for (ClipConfig c : config.motions) {
+  for (ClipConfig c : configs) {
     const std::string where = config.source + ": clip '" + c.name + "'";
     std::string origin = c.motion;
     if (!c.generate.empty() || c.reconstruct) {  // build its scene (and labels) first
@@ -173,7 +178,7 @@ std::vector<Clip> load_clips(const TrainConfig& config, const std::string& scene
       clips.push_back(std::move(m));
     }
   }
-  if (clips.empty()) throw std::invalid_argument(config.source + ": field 'motions': no clips");
+  if (clips.empty() && field == "motions") throw std::invalid_argument(config.source + ": field 'motions': no clips");
   return clips;
 }
 

@@ -147,7 +147,7 @@ TrainConfig load_train_config(const std::string& path) {
   if (!c.init_from.empty() && !fs::is_regular_file(c.init_from)) {
     throw ConfigError(top.where(root["init_from"]) + ": field 'init_from': no such file " + c.init_from);
   }
-  top.nested({"transport", "ppo", "env", "motions"});  // read below
+  top.nested({"transport", "ppo", "env", "motions", "validation"});  // read below
   {
     Fields f(root["ppo"], path, "ppo");
     PpoConfig& p = c.ppo;
@@ -180,8 +180,15 @@ TrainConfig load_train_config(const std::string& path) {
   for (std::size_t i = 0; i < motions.size(); ++i) {
     const std::string prefix = "motions[" + std::to_string(i) + "]";
     Fields f(motions[i], path, prefix);
-    ClipConfig clip = read_clip(f, motions[i], base, prefix);
-    c.motions.push_back(std::move(clip));
+    c.motions.push_back(read_clip(f, motions[i], base, prefix));
+  }
+  if (const YAML::Node validation = root["validation"]) {
+    if (!validation.IsSequence()) throw ConfigError(top.where(validation) + ": field 'validation': expected a list of clips");
+    for (std::size_t i = 0; i < validation.size(); ++i) {
+      const std::string prefix = "validation[" + std::to_string(i) + "]";
+      Fields f(validation[i], path, prefix);
+      c.validation.push_back(read_clip(f, validation[i], base, prefix));
+    }
   }
   top.finish();
   return c;

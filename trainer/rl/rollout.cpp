@@ -61,24 +61,42 @@ void MotionLibrary::update() {
 std::string MotionLibrary::state() const {
   std::ostringstream out;
   out.precision(17);
-  out << text_of(rng_) << '\n';
+  out << "clips";
+  for (const Clip& c : clips_) out << ' ' << c.name;
+  out << '\n' << text_of(rng_) << '\n';
   for (std::size_t i = 0; i < clips_.size(); ++i) {
     out << fail_ema_[i] << ' ' << episodes_[i] << ' ' << failures_[i] << '\n' << samplers_[i].state() << '\n';
   }
   return out.str();
 }
 
-void MotionLibrary::set_state(const std::string& state) {
+int MotionLibrary::set_state(const std::string& state) {
   std::istringstream in(state);
   std::string line;
   std::getline(in, line);
-  std::istringstream(line) >> rng_;
-  for (std::size_t i = 0; i < clips_.size(); ++i) {
-    if (!std::getline(in, line)) throw std::invalid_argument("motion library state: too few clips");
-    std::istringstream(line) >> fail_ema_[i] >> episodes_[i] >> failures_[i];
-    if (!std::getline(in, line)) throw std::invalid_argument("motion library state: too few clips");
-    samplers_[i].set_state(line);
+  if (line.rfind("clips", 0) == 0) {  // the saved clips' names (older states: none, taken as the first ones)
+    std::istringstream names(line.substr(5));
+    std::size_t i = 0;
+    for (std::string name; names >> name; ++i) {
+      if (i >= clips_.size() || clips_[i].name != name) {
+        throw std::invalid_argument("motion library state: clip " + std::to_string(i + 1) + " was '" + name + "', the config has " +
+                                    (i < clips_.size() ? "'" + clips_[i].name + "'" : "no clip there") +
+                                    " (clips may only be added at the end of 'motions')");
+      }
+    }
+    std::getline(in, line);
   }
+  std::istringstream(line) >> rng_;
+  std::size_t restored = 0;
+  for (; restored < clips_.size(); ++restored) {
+    std::string stats, sampler;
+    if (!std::getline(in, stats)) break;  // clips added since: their fresh state stays
+    if (!std::getline(in, sampler)) throw std::invalid_argument("motion library state: cut off at clip " + std::to_string(restored + 1));
+    std::istringstream(stats) >> fail_ema_[restored] >> episodes_[restored] >> failures_[restored];
+    samplers_[restored].set_state(sampler);
+  }
+  if (std::getline(in, line) && !line.empty()) throw std::invalid_argument("motion library state: more clips than the config has");
+  return static_cast<int>(restored);
 }
 
 // --- rollout engine --------------------------------------------------------------------------------

@@ -157,13 +157,15 @@ class RemoteRollouts final {
 struct Learner {
   const TrainConfig& config;
   MotionLibrary library;
+  std::vector<Clip> validation;  ///< held-out clips that judge the run (config `validation`); may be empty
   int obs_dim, priv_dim, act_dim;
   Ppo ppo;
   RunningNormalizer obs_norm, priv_norm;
   std::unique_ptr<RolloutEngine> engine;
 
   explicit Learner(const TrainConfig& c)
-      : config(c), library(load_clips(c, (fs::path(c.output) / "scenes").string()), c.seed), obs_dim(static_cast<int>(control::Layout(c.env.ablation).dim())),
+      : config(c), library(load_clips(c, (fs::path(c.output) / "scenes").string()), c.seed),
+        validation(load_clips(c, c.validation, "validation", (fs::path(c.output) / "scenes").string())), obs_dim(static_cast<int>(control::Layout(c.env.ablation).dim())),
         priv_dim(RolloutEngine::priv_dim()), act_dim(static_cast<int>(robot::g1::kNumJoints)),
         ppo(c.ppo, obs_dim, priv_dim, act_dim, c.seed), obs_norm(static_cast<std::size_t>(obs_dim)),
         priv_norm(static_cast<std::size_t>(priv_dim)) {
@@ -279,7 +281,9 @@ struct Learner {
       obs_norm.set_state(doubles(on));
       priv_norm.set_state(doubles(pn));
       a.read("library", lib);
-      library.set_state(lib.toStringRef());
+      if (const int restored = library.set_state(lib.toStringRef()); restored < library.size()) {
+        spdlog::info("{} clip(s) added to 'motions' since the checkpoint start fresh", library.size() - restored);
+      }
       a.read("engine", eng);
       if (engine && !eng.toStringRef().empty()) engine->set_state(eng.toStringRef());
       a.read("iteration", iteration);
@@ -296,11 +300,14 @@ const char* const kColumns[] = {"iteration", "samples", "steps_per_s", "mean_rew
 const char* const kTail[] = {"episode_length_s", "success", "episodes", "value_loss", "surrogate", "entropy", "kl",
                              "learning_rate", "noise_std", "batches", "stale_dropped", "rollout_s", "update_s",
                              "root_assist", "eval_survived_s", "eval_root_error_m", "eval_survived_share",
-                             "eval_judged_share"};
+                             "eval_judged_share", "eval_set"};
 // eval_judged_share: the minimum survived share of the last kJudgedEvaluations evaluations, by
-// which the run is judged and policy_best.safetensors chosen (one lucky checkpoint is not a policy)
+// which the run is judged and policy_best.safetensors chosen (one lucky checkpoint is not a policy);
+// eval_set: which clips the evaluation played (kTrainingClips or kValidationClips)
 constexpr std::size_t kJudgedEvaluations = 4;
-constexpr std::size_t kEvalColumn = 4 + sim::kNumRewardTerms + 14;  // eval_survived_s, then the other three
+constexpr std::size_t kEvalColumn = 4 + sim::kNumRewardTerms + 14;  // eval_survived_s, then the other four
+constexpr int kTrainingClips = 0, kValidationClips = 1;
+const char* eval_set_name(int set) { return set == kValidationClips ? "validation" : "training"; }
 
 std::string csv_header() {
   std::string h;
@@ -398,27 +405,35 @@ Evaluation judged(const std::deque<Evaluation>& recent) {
   return worst;
 }
 
-Evaluation evaluate(const MotionLibrary& library, const control::Policy& policy, const EnvConfig& env) {
+Evaluation evaluate(const std::vector<Clip>& clips, const control::Policy& policy, const EnvConfig& env) {
   Evaluation e{.survived_share = 0};
-  for (int i = 0; i < library.size(); ++i) {
-    const PlayResult r = play(library.clip(i), policy, env);
+  for (const Clip& clip : clips) {
+    const PlayResult r = play(clip, policy, env);
     spdlog::info("  {}: {:.2f} of {:.2f} s, root error {:.3f} m", r.clip, r.survived_s, r.duration_s, r.root_error_m);
     e.survived_share += r.survived_s / std::max(r.duration_s, 1e-9);
     e.survived_s += r.survived_s;
     e.root_error_m += r.root_error_m;
   }
-  const double n = library.size();
+  const double n = static_cast<double>(clips.size());
   e.survived_share /= n;
   e.survived_s /= n;
   e.root_error_m /= n;
   return e;
 }
 
-/// The best evaluation on record in `path` (a policy_best.safetensors), or none (share -1).
-Evaluation best_on_record(const std::string& path) {
+/// The best evaluation on record in `path` (a policy_best.safetensors) on the clips of `set`, or
+/// none (share -1): a policy judged on other clips is replaced by the first judgement on these.
+Evaluation best_on_record(const std::string& path, int set) {
   if (!fs::exists(path)) return {};
   try {
     const control::Policy p = control::Policy::load(path);
+    const auto judged_on = p.metadata().find("eval_set");
+    const std::string on = judged_on == p.metadata().end() ? eval_set_name(kTrainingClips) : judged_on->second;
+    if (on != eval_set_name(set)) {
+      spdlog::warn("{}: judged on the {} clips, this run judges on the {} clips; the first judgement replaces it", path, on,
+                   eval_set_name(set));
+      return {};
+    }
     Evaluation e;
     e.survived_share = std::stod(p.metadata().at("eval_survived_share"));
     e.survived_s = std::stod(p.metadata().at("eval_survived_s"));
@@ -463,7 +478,9 @@ TrainSummary train(const TrainConfig& c, const TrainOptions& options) {
   core::ProgressBar bar("train", end - iteration);
   const bool terminal = ::isatty(STDERR_FILENO) == 1;
   double last_length = 0, last_success = 0;
-  Evaluation best = iteration > 0 ? best_on_record(best_path) : Evaluation{};
+  const int eval_set = learner.validation.empty() ? kTrainingClips : kValidationClips;
+  const std::vector<Clip>& eval_clips = eval_set == kValidationClips ? learner.validation : learner.library.clips();
+  Evaluation best = iteration > 0 ? best_on_record(best_path, eval_set) : Evaluation{};
   Evaluation last_eval{.survived_share = 0};  // carried on from the last row on record
   std::deque<Evaluation> recent;              // the last kJudgedEvaluations, from the rows on record
   const auto remember = [&recent](const Evaluation& e) {
@@ -474,13 +491,14 @@ TrainSummary train(const TrainConfig& c, const TrainOptions& options) {
     std::vector<std::string> cells;
     std::stringstream in(row);
     for (std::string cell; std::getline(in, cell, ',');) cells.push_back(cell);
-    if (cells.size() < kEvalColumn + 3) continue;
+    if (cells.size() < kEvalColumn + 5) continue;
     last_length = std::atof(cells[4 + sim::kNumRewardTerms].c_str());  // episode_length_s, success: carried on
     last_success = std::atof(cells[5 + sim::kNumRewardTerms].c_str());
     last_eval.survived_s = std::atof(cells[kEvalColumn].c_str());
     last_eval.root_error_m = std::atof(cells[kEvalColumn + 1].c_str());
     last_eval.survived_share = std::atof(cells[kEvalColumn + 2].c_str());
-    if (c.eval_every > 0 && (std::atoi(cells[0].c_str()) + 1) % c.eval_every == 0) remember(last_eval);
+    const bool same_set = std::atoi(cells[kEvalColumn + 4].c_str()) == eval_set;
+    if (c.eval_every > 0 && (std::atoi(cells[0].c_str()) + 1) % c.eval_every == 0 && same_set) remember(last_eval);
   }
   const auto flush = [&](int done) {
     if (!learner.ppo.finite()) {
@@ -534,11 +552,11 @@ TrainSummary train(const TrainConfig& c, const TrainOptions& options) {
     }
     if (c.eval_every > 0 && (it + 1) % c.eval_every == 0) {
       control::Policy p = learner.policy(it);
-      last_eval = evaluate(learner.library, p, c.env);
+      last_eval = evaluate(eval_clips, p, c.env);
       remember(last_eval);
       const Evaluation worst = judged(recent);
-      spdlog::info("iteration {}: evaluation: {:.2f} s survived (mean over {} clip(s)), share {:.3f}, root error {:.3f} m; "
-                   "worst of the last {}: share {:.3f}{}", it, last_eval.survived_s, learner.library.size(),
+      spdlog::info("iteration {}: evaluation: {:.2f} s survived (mean over {} {} clip(s)), share {:.3f}, root error {:.3f} m; "
+                   "worst of the last {}: share {:.3f}{}", it, last_eval.survived_s, eval_clips.size(), eval_set_name(eval_set),
                    last_eval.survived_share, last_eval.root_error_m, kJudgedEvaluations, worst.survived_share,
                    worst.better_than(best) ? ", the best so far" : "");
       if (worst.better_than(best)) {  // judged by the worst of the last evaluations, kept: the newest
@@ -547,6 +565,7 @@ TrainSummary train(const TrainConfig& c, const TrainOptions& options) {
         p.metadata()["eval_survived_s"] = fmt::format("{:.17g}", worst.survived_s);
         p.metadata()["eval_root_error_m"] = fmt::format("{:.17g}", worst.root_error_m);
         p.metadata()["eval_judged_over"] = std::to_string(kJudgedEvaluations);
+        p.metadata()["eval_set"] = eval_set_name(eval_set);
         p.to_safetensors().write(best_path);
       }
     }
@@ -558,7 +577,7 @@ TrainSummary train(const TrainConfig& c, const TrainOptions& options) {
         << ',' << st.entropy << ',' << st.kl << ',' << st.learning_rate << ',' << st.noise_std << ',' << batches << ','
         << stale << ',' << rollout_s << ',' << update_s << ',' << root_assist << ','
         << last_eval.survived_s << ',' << last_eval.root_error_m << ',' << last_eval.survived_share << ','
-        << judged(recent).survived_share;
+        << judged(recent).survived_share << ',' << eval_set;
     rows.push_back(row.str());
     if (it == iteration) summary.first_mean_reward = reward;
     summary.last_mean_reward = reward;

@@ -26,6 +26,8 @@
 //     - {dir: scenes/climb}      # a `scenebot reconstruct` folder: scene.xml, motion.csv, labels.csv
 //     - {motion: data:holosoma/..., reconstruct: true}   # its scene rebuilt into OUTPUT/scenes/NAME
 //     - {name: sit_0.40, generate: sit, seat_height_m: 0.40}   # a generated sitting clip and seat
+//   validation:                  # optional, the same fields: held-out clips that judge the run
+//     - {motion: data:g1_lafan1_csv/walk3_subject1.csv, fps: 30, start_s: 60, end_s: 75}
 
 #include <cstdint>
 #include <string>
@@ -102,8 +104,9 @@ struct TrainConfig {
   std::string output = "runs/train";
   int checkpoint_every = 25;
   /// Every this many iterations (a multiple of checkpoint_every; 0 = never) the policy plays each
-  /// clip deterministically from its first frame (rl::play); the best so far is kept as
-  /// OUTPUT/policy_best.safetensors (most of the clips survived, then the lowest root error).
+  /// clip deterministically from its first frame (rl::play): the validation clips where there are
+  /// any, else the training clips; the best so far is kept as OUTPUT/policy_best.safetensors (most
+  /// of the clips survived, then the lowest root error).
   int eval_every = 0;
   /// A checkpoint.pt of another run to start from (its networks and normalizers, not its
   /// iteration or optimizer) when OUTPUT has no checkpoint yet: fine-tuning, and ablations that
@@ -119,6 +122,9 @@ struct TrainConfig {
   PpoConfig ppo{};
   EnvConfig env{};
   std::vector<ClipConfig> motions;
+  /// Held-out clips (field `validation`): judged instead of the training clips, which measure
+  /// memory rather than generalisation. May be empty.
+  std::vector<ClipConfig> validation;
 };
 
 /// Throws config::ConfigError naming the file, line and field.

@@ -37,6 +37,9 @@ struct Clip {
 /// [start_s, end_s)); throws naming the file and field. Clips with `reconstruct` or `generate`
 /// get their scene built first, into `scene_dir`/NAME/ (scenebot reconstruct's folder).
 std::vector<Clip> load_clips(const TrainConfig& config, const std::string& scene_dir = "");
+/// The same for any list of the config's clips (`field` names it in errors: "validation").
+std::vector<Clip> load_clips(const TrainConfig& config, const std::vector<ClipConfig>& clips, const std::string& field,
+                             const std::string& scene_dir = "");
 
 /// A G1 sitting clip at 50 Hz: 1 s standing, 1.5 s down, 2 s seated, 1.5 s up, 1 s standing; the
 /// thighs end level at `seat_height_m` (pelvis over a seat behind the feet), feet planted (the
@@ -50,13 +53,16 @@ class MotionLibrary final {
   MotionLibrary(std::vector<Clip> clips, std::uint64_t seed);
   int size() const { return static_cast<int>(clips_.size()); }
   const Clip& clip(int i) const { return clips_[static_cast<std::size_t>(i)]; }
+  const std::vector<Clip>& clips() const { return clips_; }
   /// A (clip, start frame) pair.
   std::pair<int, int> sample();
   void report(int clip, int start, int end, bool failed);
   /// Folds the reports into the sampling probabilities (once per iteration).
   void update();
   std::string state() const;
-  void set_state(const std::string& state);
+  /// Restores state(); clips appended to the config since start fresh. Returns how many clips it
+  /// restored; throws where the saved clips are not the first ones of this library.
+  int set_state(const std::string& state);
 
  private:
   std::vector<Clip> clips_;
