@@ -6,12 +6,17 @@
 // the zero-action robot falls), so they simulate the same states; the bare loop checks it by
 // ending on the environment's pelvis height. Then the solver settings (MuJoCo's iterations and
 // tolerance) on the bare loop, each with its state difference from the model's own settings.
+// Last, resident memory per environment on one 30 s clip: each with its own reference, and
+// sharing one (as training does, one per clip).
 #include <CLI/CLI.hpp>
 
 #include <chrono>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <memory>
+#include <unistd.h>
 
 #include "scenebot/robot/g1.hpp"
 #include "scenebot/sim/mujoco.hpp"
@@ -100,6 +105,27 @@ double vector_steps_per_s(int envs, int threads, int policy_steps) {
   return 4.0 * policy_steps * envs / std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
+double resident_mb() {
+  std::ifstream statm("/proc/self/statm");
+  long pages = 0, resident = 0;
+  statm >> pages >> resident;
+  return static_cast<double>(resident) * static_cast<double>(::sysconf(_SC_PAGESIZE)) / 1e6;
+}
+
+// MB per environment of `count` on a 30 s standing clip, each stepped once (its memory touched).
+double mb_per_env(int count, bool shared) {
+  const double before = resident_mb();
+  std::vector<std::unique_ptr<scenebot::sim::TrackingEnv>> envs;
+  const std::vector<float> zero(29, 0.0f);
+  for (int i = 0; i < count; ++i) {
+    envs.push_back(shared && i > 0 ? std::make_unique<scenebot::sim::TrackingEnv>(g1::asset_path("g1_flat.xml"), envs[0]->reference())
+                                   : std::make_unique<scenebot::sim::TrackingEnv>(g1::asset_path("g1_flat.xml"), standing(1500),
+                                                                                  std::vector<std::array<std::uint8_t, 10>>{}));
+    envs.back()->step(zero);
+  }
+  return (resident_mb() - before) / count;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -135,6 +161,9 @@ int main(int argc, char** argv) {
                 best.steps_per_s, best.steps_per_s / bare.steps_per_s, best.final_height_m,
                 1000 * (best.final_height_m - bare.final_height_m));
   }
+  const double shared = mb_per_env(128, true), own = mb_per_env(128, false);  // the smaller first: freed pages stay resident
+  std::printf("\n| 128 environments on one 30 s clip | resident MB per environment |\n|---|---|\n");
+  std::printf("| each with its own reference | %.2f |\n| sharing one reference (training) | %.2f (%.1fx less) |\n", own, shared, own / shared);
   const double v1 = vector_steps_per_s(4, 1, steps / 4), v2 = vector_steps_per_s(4, 2, steps / 4);
   std::printf("\n| vector env | physics steps/s | vs bare mj_step |\n|---|---|---|\n");
   std::printf("| VectorEnv, 4 envs, 1 thread | %.0f | %.2f |\n", v1, v1 / bare.steps_per_s);

@@ -189,7 +189,7 @@ target_link_libraries(train_cli_test PRIVATE scenebot::common GTest::gtest_main 
 set_target_properties(train_cli_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin/tests)
 add_dependencies(train_cli_test scenebot scenebot-worker)
 foreach(case RewardRisesOnATinyTask ResumesExactlyAfterSigkill AKilledWorkerCostsThroughputOnly StartsFromAnotherRunsNetworks
-             BadConfigAndCheckpointAreNamed)
+             BadConfigAndCheckpointAreNamed ValidationClipsJudgeTheRunAndClipsAddedLaterStartFresh)
   scenebot_next_domain(domain)
   add_test(NAME train.${case} COMMAND train_cli_test --gtest_filter=TrainCli.${case})
   set_tests_properties(train.${case} PROPERTIES ENVIRONMENT "SCENEBOT_TEST_DOMAIN=${domain}" LABELS "integration" TIMEOUT 900)

@@ -33,9 +33,11 @@
 <mujoco model="scenebot_g1_29dof">
   <compiler angle="radian" inertiafromgeom="false"/>
   <option timestep="0.005" gravity="0 0 -9.81" integrator="Euler" cone="pyramidal"/>
-  <!-- nstack: MuJoCo sizes the stack for njmax 500 at 1.4 M numbers (11.5 MB per environment); a
-       robot lying on the floor uses 4,400 and the box carry 5,700 (SimRobot.AFallenRobotUsesAFractionOfTheStack) -->
-  <size njmax="500" nconmax="200" nstack="200000"/>
+  <!-- The sizes are per environment (training holds ~2,000): njmax 500 and the stack MuJoCo sized
+       for it took 15 MB each (2.7 MB now). A robot lying on the floor needs 64 constraint rows, 15 contacts
+       and 4,400 stack numbers, the box carry 5,700 (SimRobot.AFallenRobotUsesAFractionOfTheStack);
+       SimRobot stops with an error should a scene ever need more (MuJoCo would drop them). -->
+  <size njmax="250" nconmax="100" nstack="200000"/>
 
   <default>
     <default class="g1">

@@ -225,11 +225,26 @@ void SimRobot::step() {
   mj_step2(m, d);
   update_contacts();  // contact forces are only consistent with the contact list here
   mj_step1(m, d);
+  check_capacity();
 }
 
 void SimRobot::refresh() {
   mj_forward(model_.get(), data_.get());
+  check_capacity();
   update_contacts();
+}
+
+void SimRobot::check_capacity() const {
+  // past njmax MuJoCo drops every constraint of the step (the robot falls through the floor),
+  // past nconmax the extra contacts: physics that is wrong without an error, so stop here
+  const mjData* d = data_.get();
+  const mjModel* m = model_.get();
+  if (d->warning[mjWARN_CNSTRFULL].number > 0 || d->warning[mjWARN_CONTACTFULL].number > 0) {
+    throw std::runtime_error(scene_path_ + ": at " + std::to_string(d->time) + " s the scene needs more than its " +
+                             (d->warning[mjWARN_CNSTRFULL].number > 0 ? "njmax=" + std::to_string(m->njmax) + " constraint rows"
+                                                                      : "nconmax=" + std::to_string(m->nconmax) + " contacts") +
+                             " (MuJoCo dropped them): raise <size> in the scene or in common/assets/g1.xml");
+  }
 }
 
 void SimRobot::copy_state_from(const SimRobot& other) {

@@ -55,29 +55,47 @@ std::string_view termination_name(Termination t) {
   return "?";
 }
 
+std::shared_ptr<const TrackingReference> TrackingReference::make(const mjModel* model, motion::RobotMotion motion,
+                                                                  std::vector<std::array<std::uint8_t, control::kNumLabels>> labels) {
+  auto r = std::make_shared<TrackingReference>();
+  r->motion = std::move(motion);
+  r->labels = std::move(labels);
+  r->motion.validate("tracking reference");
+  if (std::abs(r->motion.fps - control::kPolicyHz) > 1e-6) {
+    throw std::invalid_argument("tracking reference: " + std::to_string(r->motion.fps) + " Hz, the policy runs at 50 Hz (resample it)");
+  }
+  if (r->motion.num_frames() < 2) throw std::invalid_argument("tracking reference: fewer than 2 frames");
+  if (r->labels.empty()) r->labels.assign(static_cast<std::size_t>(r->motion.num_frames()), {});
+  if (r->labels.size() != static_cast<std::size_t>(r->motion.num_frames())) {
+    throw std::invalid_argument("tracking reference: " + std::to_string(r->labels.size()) + " label rows for " +
+                                std::to_string(r->motion.num_frames()) + " frames");
+  }
+  r->bodies = forward_kinematics(model, r->motion);
+  r->frames = reference_frames(r->motion, r->bodies, r->labels);
+  return r;
+}
+
 TrackingEnv::TrackingEnv(const std::string& scene, motion::RobotMotion reference,
                          std::vector<std::array<std::uint8_t, control::kNumLabels>> labels, EnvOptions options)
-    : robot_(scene), reference_(std::move(reference)), labels_(std::move(labels)), options_(options),
-      layout_(options.ablation) {
-  reference_.validate("tracking reference");
-  if (std::abs(reference_.fps - control::kPolicyHz) > 1e-6) {
-    throw std::invalid_argument("tracking reference: " + std::to_string(reference_.fps) + " Hz, the policy runs at 50 Hz (resample it)");
-  }
-  if (reference_.num_frames() < 2) throw std::invalid_argument("tracking reference: fewer than 2 frames");
-  if (labels_.empty()) labels_.assign(static_cast<std::size_t>(reference_.num_frames()), {});
-  if (labels_.size() != static_cast<std::size_t>(reference_.num_frames())) {
-    throw std::invalid_argument("tracking reference: " + std::to_string(labels_.size()) + " label rows for " +
-                                std::to_string(reference_.num_frames()) + " frames");
-  }
+    : robot_(scene), options_(options), layout_(options.ablation) {
+  ref_ = TrackingReference::make(robot_.model(), std::move(reference), std::move(labels));
+  init();
+}
+
+TrackingEnv::TrackingEnv(const std::string& scene, std::shared_ptr<const TrackingReference> reference, EnvOptions options)
+    : robot_(scene), ref_(std::move(reference)), options_(options), layout_(options.ablation) {
+  if (!ref_) throw std::invalid_argument("tracking reference: none given");
+  init();
+}
+
+void TrackingEnv::init() {
   const mjModel* m = robot_.model();
-  ref_bodies_ = forward_kinematics(m, reference_);
-  frames_ = reference_frames(reference_, ref_bodies_, labels_);
   for (const char* name : kTrackedBodies) {
     const int b = mj_name2id(m, mjOBJ_BODY, name);
     if (b < 0) throw std::invalid_argument(robot_.scene_path() + ": no body '" + name + "'");
     tracked_bodies_.push_back(b);
-    const auto it = std::find(ref_bodies_.body_names.begin(), ref_bodies_.body_names.end(), name);
-    tracked_ref_index_.push_back(static_cast<int>(it - ref_bodies_.body_names.begin()));
+    const auto it = std::find(ref_->bodies.body_names.begin(), ref_->bodies.body_names.end(), name);
+    tracked_ref_index_.push_back(static_cast<int>(it - ref_->bodies.body_names.begin()));
   }
   observation_.assign(layout_.dim(), 0.0f);
   privileged_.assign(kPrivilegedDim, 0.0f);
@@ -144,10 +162,10 @@ void TrackingEnv::apply_root_assist(int target_frame) {
   const Vector3d p(d->qpos[0], d->qpos[1], d->qpos[2]), v(d->qvel[0], d->qvel[1], d->qvel[2]);
   const Quaterniond q = Quaterniond(d->qpos[3], d->qpos[4], d->qpos[5], d->qpos[6]).normalized();
   const Vector3d w = q * Vector3d(d->qvel[3], d->qvel[4], d->qvel[5]);  // world frame
-  const Eigen::AngleAxisd e(reference_.root_quat_w[f] * q.conjugate());
+  const Eigen::AngleAxisd e(ref_->motion.root_quat_w[f] * q.conjugate());
   const double angle = e.angle() > M_PI ? e.angle() - 2 * M_PI : e.angle();
-  const Vector3d force = s * (g.kp_n_per_m * (reference_.root_pos_w[f] - p) + g.kd_n_s_per_m * (ref_bodies_.lin_vel_w[f][0] - v));
-  const Vector3d torque = s * (g.kp_nm_per_rad * angle * e.axis() + g.kd_nm_s_per_rad * (ref_bodies_.ang_vel_w[f][0] - w));
+  const Vector3d force = s * (g.kp_n_per_m * (ref_->motion.root_pos_w[f] - p) + g.kd_n_s_per_m * (ref_->bodies.lin_vel_w[f][0] - v));
+  const Vector3d torque = s * (g.kp_nm_per_rad * angle * e.axis() + g.kd_nm_s_per_rad * (ref_->bodies.ang_vel_w[f][0] - w));
   // at the pelvis's centre of mass (xfrc_applied's point), world frame
   mjtNum* out = robot_.mutable_data()->xfrc_applied + 6 * pelvis_;
   for (int k = 0; k < 3; ++k) {
@@ -164,16 +182,16 @@ void TrackingEnv::set_state_from_reference(int frame) {
   const mjModel* m = robot_.model();
   mjData* d = robot_.mutable_data();
   const auto f = static_cast<std::size_t>(frame);
-  set_qpos(m, d, reference_, frame);
+  set_qpos(m, d, ref_->motion, frame);
   // free joint velocity: linear in the world, angular in the pelvis frame
-  const Vector3d v = ref_bodies_.lin_vel_w[f][0];
-  const Vector3d w = reference_.root_quat_w[f].conjugate() * ref_bodies_.ang_vel_w[f][0];
+  const Vector3d v = ref_->bodies.lin_vel_w[f][0];
+  const Vector3d w = ref_->motion.root_quat_w[f].conjugate() * ref_->bodies.ang_vel_w[f][0];
   for (int k = 0; k < 3; ++k) {
     d->qvel[k] = v[k];
     d->qvel[3 + k] = w[k];
   }
-  for (std::size_t j = 0; j < g1::kNumJoints; ++j) d->qvel[m->jnt_dofadr[j + 1]] = ref_bodies_.joint_vel[f][static_cast<Eigen::Index>(j)];
-  if (assist_) assist_->place(m, d, frame / reference_.fps);  // the object starts on its reference too
+  for (std::size_t j = 0; j < g1::kNumJoints; ++j) d->qvel[m->jnt_dofadr[j + 1]] = ref_->bodies.joint_vel[f][static_cast<Eigen::Index>(j)];
+  if (assist_) assist_->place(m, d, frame / ref_->motion.fps);  // the object starts on its reference too
   robot_.refresh();
 }
 
@@ -278,7 +296,7 @@ StepResult TrackingEnv::step(std::span<const float> action) {
     ++pushes_;
   }
   // the reference frame the observation showed (the policy service has only that one too)
-  const auto& q_ref = reference_.joint_pos[static_cast<std::size_t>(frame_)];
+  const auto& q_ref = ref_->motion.joint_pos[static_cast<std::size_t>(frame_)];
   unitree_hg::msg::LowCmd cmd;
   cmd.mode_machine = g1::kModeMachine29Dof;
   for (std::size_t j = 0; j < g1::kNumJoints; ++j) {
@@ -296,7 +314,7 @@ StepResult TrackingEnv::step(std::span<const float> action) {
     if (assist_) {
       const auto gt = robot_.ground_truth();
       // the trajectory runs on the reference's clock (episodes restart anywhere in the clip)
-      const double t_ref = (frame_ + static_cast<double>(k) / control::kDecimation) / reference_.fps;
+      const double t_ref = (frame_ + static_cast<double>(k) / control::kDecimation) / ref_->motion.fps;
       namespace contact = control::contact;
       const bool left_on = gt.contacts[contact::label_index(contact::kLeftWrist, contact::kObject)] != 0;
       const bool right_on = gt.contacts[contact::label_index(contact::kRightWrist, contact::kObject)] != 0;
@@ -340,8 +358,8 @@ StepResult TrackingEnv::evaluate(std::span<const float> action) {
   s.root_quat_w = Quaterniond(d->qpos[3], d->qpos[4], d->qpos[5], d->qpos[6]).normalized();
   s.root_lin_vel_w = Vector3d(d->qvel[0], d->qvel[1], d->qvel[2]);
   s.root_ang_vel_b = Vector3d(d->qvel[3], d->qvel[4], d->qvel[5]);
-  const Vector3d ref_p = reference_.root_pos_w[f];
-  const Quaterniond ref_q = reference_.root_quat_w[f];
+  const Vector3d ref_p = ref_->motion.root_pos_w[f];
+  const Quaterniond ref_q = ref_->motion.root_quat_w[f];
 
   // tracking terms
   auto track = [&](int term, double err2) {
@@ -365,19 +383,19 @@ StepResult TrackingEnv::evaluate(std::span<const float> action) {
     const auto rb = static_cast<std::size_t>(tracked_ref_index_[i]);
     const Vector3d p(d->xpos + 3 * b);
     const Quaterniond q(d->xquat[4 * b], d->xquat[4 * b + 1], d->xquat[4 * b + 2], d->xquat[4 * b + 3]);
-    const Vector3d error = p - (anchor + to_robot * (ref_bodies_.pos_w[f][rb] - ref_p));
+    const Vector3d error = p - (anchor + to_robot * (ref_->bodies.pos_w[f][rb] - ref_p));
     pos2 += error.squaredNorm();
     const Vector3d error_h = robot_heading.conjugate() * error;  // the critic sees it in the heading frame
     for (int k = 0; k < 3; ++k) privileged_[priv++] = static_cast<float>(error_h[k]);
-    const double a = angle_between(q, to_robot * ref_bodies_.quat_w[f][rb]);
+    const double a = angle_between(q, to_robot * ref_->bodies.quat_w[f][rb]);
     ori2 += a * a;
     mjtNum vel[6];
     mj_objectVelocity(m, d, mjOBJ_BODY, b, vel, 0);  // [angular, linear] at the body's centre of mass, world frame
     const Vector3d omega(vel[0], vel[1], vel[2]);
     // the reference's velocities are of the body origin (xpos), not of its centre of mass (xipos)
     const Vector3d v_origin = Vector3d(vel[3], vel[4], vel[5]) + omega.cross(p - Vector3d(d->xipos + 3 * b));
-    lin2 += (v_origin - ref_bodies_.lin_vel_w[f][rb]).squaredNorm();
-    ang2 += (omega - ref_bodies_.ang_vel_w[f][rb]).squaredNorm();
+    lin2 += (v_origin - ref_->bodies.lin_vel_w[f][rb]).squaredNorm();
+    ang2 += (omega - ref_->bodies.ang_vel_w[f][rb]).squaredNorm();
   }
   const double nb = static_cast<double>(tracked_bodies_.size());
   track(kBodyPosition, pos2 / nb);
@@ -393,7 +411,7 @@ StepResult TrackingEnv::evaluate(std::span<const float> action) {
   for (std::size_t i = 0; i < control::kNumLabels; ++i) {
     const bool in_contact = gt.contacts[i] != 0;
     contact_time_s_[i] = in_contact ? contact_time_s_[i] + dt : 0.0;
-    if (!labels_[f][i]) {
+    if (!ref_->labels[f][i]) {
       missing_time_s_[i] = 0;
       continue;
     }
@@ -419,7 +437,7 @@ StepResult TrackingEnv::evaluate(std::span<const float> action) {
   }
   out.terms[kJointLimit] = kRewardSpecs[kJointLimit].weight * beyond;
   // the pelvis may touch what its own label asks for (a seat); ankles and wrists always may
-  const bool pelvis_labelled = labels_[f][8] || labels_[f][9];
+  const bool pelvis_labelled = ref_->labels[f][8] || ref_->labels[f][9];
   int undesired = 0;
   for (int c = 0; c < d->ncon; ++c) {
     const mjContact& con = d->contact[c];
@@ -442,7 +460,7 @@ StepResult TrackingEnv::evaluate(std::span<const float> action) {
               (g_robot - g_ref).norm() > options_.fall_tilt;
   for (std::size_t i : {std::size_t{5}, std::size_t{6}, std::size_t{11}, std::size_t{12}}) {  // ankles, wrists
     const int b = tracked_bodies_[i];
-    fell = fell || std::abs(d->xpos[3 * b + 2] - ref_bodies_.pos_w[f][static_cast<std::size_t>(tracked_ref_index_[i])].z()) >
+    fell = fell || std::abs(d->xpos[3 * b + 2] - ref_->bodies.pos_w[f][static_cast<std::size_t>(tracked_ref_index_[i])].z()) >
                        options_.fall_height_error_m;
   }
   const double drift = (s.root_pos_w - ref_p).head<2>().norm();
@@ -461,7 +479,7 @@ StepResult TrackingEnv::evaluate(std::span<const float> action) {
   privileged_[priv++] = static_cast<float>(floor_friction());
 
   // observation for the new state
-  const msg::ReferenceFrame& ref = frames_[f];
+  const msg::ReferenceFrame& ref = ref_->frames[f];
   if (!control::build_observation(layout_, options_.ablation, s, ref, action_, observation_)) {
     out.termination = Termination::kFall;  // a non-finite state: the simulation diverged
   }

@@ -172,6 +172,29 @@ TEST(SimRobot, AFallenRobotUsesAFractionOfTheStack) {
   EXPECT_LE(m->nstack, 200000);  // 1.6 MB
 }
 
+// A scene too small for its contacts stops with an error naming it, rather than stepping on
+// without them (MuJoCo drops every constraint of a step past njmax: the robot would sink).
+TEST(SimRobot, RunningOutOfConstraintRowsIsAnError) {
+  const fs::path dir = fs::temp_directory_path() / ("scenebot_njmax_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  fs::copy_file(g1::asset_path("g1.xml"), dir / "g1.xml");  // MuJoCo includes relative to the scene
+  {
+    std::ofstream out(dir / "scene.xml");
+    out << "<mujoco model=\"small\">\n  <include file=\"g1.xml\"/>\n"
+        << "  <size njmax=\"20\"/>\n  <worldbody><geom name=\"floor\" type=\"plane\" size=\"0 0 0.05\"/></worldbody>\n</mujoco>\n";
+  }
+  SimRobot robot((dir / "scene.xml").string());
+  EXPECT_EQ(robot.model()->njmax, 20);
+  try {
+    for (int k = 0; k < 600; ++k) robot.step();
+    ADD_FAILURE() << "a lying robot fit in 20 constraint rows";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("scene.xml: at "), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("more than its njmax=20 constraint rows"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
+}
+
 // The band holds a limp robot near its start pose; released at 0.5 s, it lets it fall.
 TEST(SimRobot, BandHoldsLimpRobotUntilReleased) {
   SimRobotOptions o = with_band();

@@ -116,15 +116,23 @@ TEST(TrackingEnv, TheRootAssistHoldsUpWhatTheTrainingGainsAloneDropAndLetsGoAtZe
   EXPECT_THROW(env.set_root_assist(-1), std::invalid_argument);
 }
 
+// Also for an environment on the reference of another (training's environments share one per
+// clip): the same rewards and observations, and the reference is the other's, not a copy.
 TEST(TrackingEnv, SameActionsGiveTheSameRewards) {
-  ss::TrackingEnv a(g1::asset_path("g1_flat.xml"), standing(100), {});
-  ss::TrackingEnv b(g1::asset_path("g1_flat.xml"), standing(100), {});
+  ss::TrackingEnv a(g1::asset_path("g1_flat.xml"), standing(100, 0.05), {});
+  ss::TrackingEnv b(g1::asset_path("g1_flat.xml"), standing(100, 0.05), {});
+  ss::TrackingEnv shared(g1::asset_path("g1_flat.xml"), a.reference(), {});
+  EXPECT_EQ(shared.reference().get(), a.reference().get());
+  EXPECT_EQ(a.reference().use_count(), 2);
   std::vector<float> action(29, 0.0f);
   for (int k = 0; k < 30; ++k) {
     action[3] = 0.2f * std::sin(0.3f * k);
-    const auto ra = a.step(action), rb = b.step(action);
+    const auto ra = a.step(action), rb = b.step(action), rs = shared.step(action);
     ASSERT_EQ(ra.reward, rb.reward) << "step " << k;
+    ASSERT_EQ(ra.reward, rs.reward) << "step " << k;
+    ASSERT_TRUE(std::equal(a.observation().begin(), a.observation().end(), shared.observation().begin())) << "step " << k;
   }
+  EXPECT_THROW(ss::TrackingEnv(g1::asset_path("g1_flat.xml"), std::shared_ptr<const ss::TrackingReference>{}, {}), std::invalid_argument);
 }
 
 TEST(TrackingEnv, BadInputIsRefusedByName) {

@@ -35,7 +35,15 @@ PlayResult play(const Clip& clip, const control::Policy& policy, const EnvConfig
 PlayResult play_mpc(const Clip& clip, const sim::MpcOptions& mpc, const EnvConfig& env, int start_frame,
                     const StepObserver& observer, const std::function<void(int, int)>& progress, sim::MpcStats* stats) {
   const sim::EnvOptions o = play_options(env, control::ActionRule::kReferenceOffset);
-  sim::TrackingMpc planner([&] { return std::make_unique<sim::TrackingEnv>(clip.scene, clip.motion, clip.labels, o); }, mpc);
+  std::shared_ptr<const sim::TrackingReference> reference;  // the rollout copies share the first one's
+  sim::TrackingMpc planner(
+      [&] {
+        auto e = reference ? std::make_unique<sim::TrackingEnv>(clip.scene, reference, o)
+                           : std::make_unique<sim::TrackingEnv>(clip.scene, clip.motion, clip.labels, o);
+        reference = e->reference();
+        return e;
+      },
+      mpc);
   const int total = clip.motion.num_frames() - 1 - start_frame;
   int done = 0;
   const Controller act = [&](const sim::TrackingEnv& e, std::span<float> action) {

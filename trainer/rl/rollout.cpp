@@ -114,6 +114,7 @@ struct RolloutEngine::Slot {
 RolloutEngine::RolloutEngine(const TrainConfig& config, MotionLibrary& library, int envs, int threads, std::uint64_t seed)
     : config_(config), library_(library), seed_(seed), pool_(threads) {
   if (envs < 1) throw std::invalid_argument("rollout: at least one environment");
+  references_.resize(static_cast<std::size_t>(library.size()));
   for (int i = 0; i < envs; ++i) {
     auto slot = std::make_unique<Slot>();
     slot->index = i;
@@ -136,7 +137,10 @@ sim::TrackingEnv& RolloutEngine::env_for(Slot& slot, int clip) {
     sim::EnvOptions o = config_.env.options();
     o.randomization.seed = mix(seed_, 7919 * static_cast<std::uint64_t>(clip) + 104729 * static_cast<std::uint64_t>(slot.index) + 1);
     o.root_assist = root_assist_;
-    env = std::make_unique<sim::TrackingEnv>(c.scene, c.motion, c.labels, o);
+    auto& reference = references_[static_cast<std::size_t>(clip)];
+    env = reference ? std::make_unique<sim::TrackingEnv>(c.scene, reference, o)
+                    : std::make_unique<sim::TrackingEnv>(c.scene, c.motion, c.labels, o);
+    reference = env->reference();
   }
   return *env;
 }

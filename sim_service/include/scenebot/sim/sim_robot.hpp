@@ -159,6 +159,8 @@ class SimRobot final {
   };
 
   void check_model();
+  /// Throws std::runtime_error once MuJoCo ran out of constraint rows or contacts (njmax, nconmax).
+  void check_capacity() const;
   void apply_band();
   void update_contacts();
   unitree_hg::msg::IMUState read_imu(const ImuSensors& imu) const;

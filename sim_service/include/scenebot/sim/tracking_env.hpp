@@ -11,6 +11,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <random>
 #include <span>
@@ -21,6 +22,7 @@
 #include "scenebot/control/action.hpp"
 #include "scenebot/control/observation.hpp"
 #include "scenebot/motion/motion.hpp"
+#include "scenebot/msg/scenebot.hpp"
 #include "scenebot/sim/object_assist.hpp"
 #include "scenebot/sim/sim_robot.hpp"
 
@@ -116,12 +118,30 @@ struct StepResult {
   Termination termination = Termination::kNone;
 };
 
+/// What every environment on one clip reads and none changes: the reference at 50 Hz, its label
+/// track, its bodies by forward kinematics and the policy's reference frame of every frame. A
+/// 30 s clip's is about 6 MB: training shares one per clip across its environments (1,920 of
+/// them for 64 slots x 30 clips) rather than one each.
+struct TrackingReference {
+  motion::RobotMotion motion;
+  std::vector<std::array<std::uint8_t, control::kNumLabels>> labels;  ///< one row per frame
+  motion::BodyTrajectories bodies;
+  std::vector<msg::ReferenceFrame> frames;
+  /// `labels` has one row per frame (empty: free-space tracking, all zeros); the motion must be at
+  /// the policy rate (50 Hz); `model` is the G1 (any scene's). Throws std::invalid_argument
+  /// naming the problem.
+  static std::shared_ptr<const TrackingReference> make(const mjModel* model, motion::RobotMotion motion,
+                                                       std::vector<std::array<std::uint8_t, control::kNumLabels>> labels);
+};
+
 class TrackingEnv final {
  public:
   /// `labels` has one row per reference frame (empty: free-space tracking, all zeros). The
   /// reference must be at the policy rate (50 Hz). Throws std::invalid_argument naming the problem.
   TrackingEnv(const std::string& scene, motion::RobotMotion reference,
               std::vector<std::array<std::uint8_t, control::kNumLabels>> labels, EnvOptions options = {});
+  /// The same on a reference shared with other environments (TrackingReference::make).
+  TrackingEnv(const std::string& scene, std::shared_ptr<const TrackingReference> reference, EnvOptions options = {});
 
   /// Reference-state initialisation: the robot takes reference frame `frame` (pose and velocity),
   /// with the start noise when it is on.
@@ -147,7 +167,8 @@ class TrackingEnv final {
   void set_rng_state(const std::string& state);
   const control::Layout& layout() const { return layout_; }
   int frame() const { return frame_; }
-  int num_frames() const { return reference_.num_frames(); }
+  int num_frames() const { return ref_->motion.num_frames(); }
+  const std::shared_ptr<const TrackingReference>& reference() const { return ref_; }
   const SimRobot& robot() const { return robot_; }
   /// The floor's sliding friction after randomization (for checks and logs).
   double floor_friction() const;
@@ -164,6 +185,7 @@ class TrackingEnv final {
   void copy_state_from(const TrackingEnv& other);
 
  private:
+  void init();  ///< the constructors' rest, once robot_ and ref_ are there
   void set_state_from_reference(int frame);
   void add_start_noise();
   Eigen::Vector3d uniform_kick(const std::array<double, 3>& range);  ///< each axis uniform in +-range
@@ -171,14 +193,11 @@ class TrackingEnv final {
   StepResult evaluate(std::span<const float> action);
 
   SimRobot robot_;
-  motion::RobotMotion reference_;
-  motion::BodyTrajectories ref_bodies_;
-  std::vector<msg::ReferenceFrame> frames_;  ///< the policy's reference, one per frame
-  std::vector<std::array<std::uint8_t, control::kNumLabels>> labels_;
+  std::shared_ptr<const TrackingReference> ref_;
   EnvOptions options_;
   control::Layout layout_;
   std::vector<int> tracked_bodies_;      ///< model body ids of the bodies scored
-  std::vector<int> tracked_ref_index_;   ///< their index in ref_bodies_
+  std::vector<int> tracked_ref_index_;   ///< their index in ref_->bodies
   int frame_ = 0;
   std::vector<float> observation_, privileged_, action_, previous_action_;
   std::array<double, control::kNumLabels> contact_time_s_{};

@@ -118,6 +118,8 @@ class RolloutEngine final {
   MotionLibrary& library_;
   std::uint64_t seed_;
   std::vector<std::unique_ptr<Slot>> slots_;
+  /// Per clip, built with its first environment: the reference its environments share.
+  std::vector<std::shared_ptr<const sim::TrackingReference>> references_;
   double root_assist_ = 0;
   core::ThreadPool pool_;
 };
