@@ -351,6 +351,11 @@ foreach(variant cyclonedds fastdds cyclonedds_security)
     ENVIRONMENT "SCENEBOT_TEST_DOMAIN=${domain};SCENEBOT_TEST_DDS=${vendor};SCENEBOT_TEST_SECURITY=${security}"
     LABELS "e2e;dds;root" TIMEOUT 300 RUN_SERIAL TRUE)
 endforeach()
+# e2e.TwoHosts.DelayedLink: the same stand with rt/scenebot/* 10 ms late each way (SCENEBOT_FAULTS).
+scenebot_next_domain(domain)
+add_test(NAME e2e.TwoHosts.DelayedLink COMMAND two_hosts_test --gtest_filter=TwoHosts.DelayedLinkKeepsDriving)
+set_tests_properties(e2e.TwoHosts.DelayedLink PROPERTIES
+  ENVIRONMENT "SCENEBOT_TEST_DOMAIN=${domain};SCENEBOT_TEST_DDS=cyclonedds" LABELS "e2e;dds;root" TIMEOUT 300 RUN_SERIAL TRUE)
 # e2e.TwoHosts.LinkFaults: loss (nftables), outages (ip link down) on the laptop's link; README "Faults".
 scenebot_next_domain(domain)
 add_test(NAME e2e.TwoHosts.LinkFaults COMMAND two_hosts_test --gtest_filter=TwoHosts.LinkFaultsDampOrKeepDriving)

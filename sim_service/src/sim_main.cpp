@@ -127,7 +127,7 @@ int run(const Options& o) {
                                                          st::Qos::sensor());
   // reliable: matches best-effort and reliable health monitors alike
   st::Publisher<scenebot::msg::Health> health(*participant, scenebot::topics::kHealth, st::Qos::command());
-  st::Publisher<scenebot::msg::PointCloud> lidar(*participant, scenebot::topics::kLidar, st::Qos::sensor());
+  st::Publisher<scenebot::msg::PointCloud> lidar(*participant, scenebot::topics::kLidar, st::Qos::large_sensor());
   const int lidar_site = o.lidar ? scenebot::sim::require_id(robot.model(), mjOBJ_SITE, "lidar") : -1;
   std::optional<scenebot::sim::RayCaster> caster;
   if (o.lidar) caster.emplace(robot.model(), scenebot::sim::require_id(robot.model(), mjOBJ_BODY, "pelvis"));

@@ -13,9 +13,12 @@
 // bridge ACTIVE throughout, every LowCmd safe. SCENEBOT_TEST_DDS: the vendor of both launch files'
 // services; SCENEBOT_TEST_SECURITY=1: DDS-Security on rt/scenebot/* for every service.
 //
+// TwoHosts.DelayedLinkKeepsDriving: the same with rt/scenebot/* delayed 10 ms each way (SCENEBOT_FAULTS).
+//
 // TwoHosts.LinkFaultsDampOrKeepDriving (on the band, so a damped robot stays up and can be re-armed):
 // 1 % and 5 % loss both ways on the laptop's link (nftables), 10 s each: ACTIVE, or damped "target
-// timeout" only (no fresh target for 60 ms), then re-armed; the link down 200 ms, then 2 s:
+// timeout" only (no fresh target for 60 ms), then re-armed; the robot's LiDAR scans reach the
+// laptop undamaged, none lost at 1 %; the link down 200 ms, then 2 s:
 // damped "target timeout", still damped after the link is back, ACTIVE again once the operator
 // re-arms. Every LowCmd safe throughout.
 //
@@ -38,6 +41,7 @@
 #include "faults/fault_harness.hpp"
 #include "scenebot/msg/scenebot.hpp"
 #include "scenebot/msg/unitree_hg.hpp"
+#include "scenebot/robot/g1.hpp"
 #include "scenebot/transport/topics.hpp"
 #include "scenebot/transport/transport.hpp"
 #include "support/netns.hpp"
@@ -70,10 +74,14 @@ std::string state_of(const msg::Health& h) { return h.detail.substr(0, h.detail.
 // The two machines, their services, the operator and the recorder.
 class Rig {
  public:
-  explicit Rig(const std::string& tag)
-      : source_(SCENEBOT_SOURCE_DIR), dir_(make_dir()), net_(tag, {"laptop", "robot"}, 24) {}
+  /// `link_env`: more environment for the services of both machines (not the sim): SCENEBOT_FAULTS
+  /// on their publishers is the link's delay. `scene`: the sim's (its default: the flat floor).
+  explicit Rig(const std::string& tag, std::map<std::string, std::string> link_env = {}, std::string scene = "")
+      : source_(SCENEBOT_SOURCE_DIR), dir_(make_dir()), net_(tag, {"laptop", "robot"}, 24), link_env_(std::move(link_env)),
+        scene_(std::move(scene)) {}
   ~Rig() {
     // the participants first (their threads live in the namespaces), then the processes, then the hosts
+    lidar_.reset();
     arm_.reset();
     targets_.reset();
     health_.reset();
@@ -114,6 +122,7 @@ class Rig {
     std::map<std::string, std::string> robot_env{{"SCENEBOT_INTERFACE", net_.address("robot")},
                                                  {"SCENEBOT_DOMAIN", std::to_string(domain)},
                                                  {"SCENEBOT_DDS", vendor}};
+    for (const auto& [name, value] : link_env_) laptop_env[name] = robot_env[name] = value;
     // the firmware's stand-in: Cyclone DDS, multicast discovery on the robot's interface
     std::map<std::string, std::string> sim_env{{"SCENEBOT_INTERFACE", net_.address("robot")},
                                                {"SCENEBOT_MULTICAST", "1"},
@@ -130,7 +139,7 @@ class Rig {
     if (test_security()) {
       // the test's own identity: it reads the sim's ground truth and the heartbeats, and arms
       const std::string cmd = "bash '" + (source_ / "scripts/security/make_ca.sh").string() + "' '" + (dir_ / "ca").string() +
-                              "' --domain " + std::to_string(domain) + " --identity observer:arm:ground_truth,health,joint_targets > '" +
+                              "' --domain " + std::to_string(domain) + " --identity observer:arm:ground_truth,health,joint_targets,lidar > '" +
                               (dir_ / "make_ca.log").string() + "' 2>&1";
       if (std::system(cmd.c_str()) != 0) return ::testing::AssertionFailure() << "make_ca.sh failed: " << file_text(dir_ / "make_ca.log");
       for (auto* env : {&laptop_env, &robot_env, &sim_env}) (*env)["SCENEBOT_SECURITY_DIR"] = (dir_ / "ca").string();
@@ -139,7 +148,9 @@ class Rig {
         t->security.identity = "observer";
       }
     }
-    sim_.emplace(net_.exec("robot", {bin("scenebot-sim"), "--band"}, sim_env));
+    std::vector<std::string> sim_args{bin("scenebot-sim"), "--band"};
+    if (!scene_.empty()) sim_args.insert(sim_args.end(), {"--scene", scene_});
+    sim_.emplace(net_.exec("robot", sim_args, sim_env));
     robot_.emplace(net_.exec("robot", {bin("scenebot-launch"), (source_ / "deploy/launch/robot.yaml").string(), "--log-dir",
                                        (dir_ / "robot_logs").string()}, robot_env));
     laptop_.emplace(net_.exec("laptop", {bin("scenebot-launch"), (source_ / "deploy/launch/laptop.yaml").string(), "--log-dir",
@@ -171,6 +182,20 @@ class Rig {
       InNamespace here(net_.ns("laptop"));  // the operator's arm commands cross the link
       operator_ = st::Participant::create(laptop_side);
       arm_.emplace(*operator_, scenebot::topics::kArm, st::Qos::command(8));
+      // the robot's LiDAR scans as the laptop's odometry gets them: lost (sequence gaps) or damaged
+      lidar_.emplace(*operator_, scenebot::topics::kLidar, st::Qos::large_sensor(), [this](const msg::PointCloud& c) {
+        bool whole = !c.points.empty() && c.points.size() <= 20000;
+        for (const auto& p : c.points) {
+          whole = whole && std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && p.offset_time_s >= 0 && p.offset_time_s < 0.1f;
+        }
+        std::lock_guard lock(mutex_);
+        if (last_cloud_seq_ > 0 && c.seq > last_cloud_seq_ + 1) clouds_.lost += static_cast<long>(c.seq - last_cloud_seq_ - 1);
+        last_cloud_seq_ = c.seq;  // the sim numbers its scans from 1
+        ++clouds_.received;
+        clouds_.damaged += !whole;
+        clouds_.min_points = std::min(clouds_.min_points, static_cast<long>(c.points.size()));
+        clouds_.max_points = std::max(clouds_.max_points, static_cast<long>(c.points.size()));
+      });
     }
     // every service of both machines heard on the robot: the laptop's four across the link
     const bool all = st::detail::wait_until([&] {
@@ -216,6 +241,19 @@ class Rig {
     const std::pair<long, double> out{targets_n_, std::chrono::duration<double, std::milli>(max_target_gap_).count()};
     targets_n_ = 0;
     max_target_gap_ = {};
+    return out;
+  }
+  struct Clouds {
+    long received = 0, lost = 0, damaged = 0;
+    long min_points = 1L << 40, max_points = 0;
+  };
+  /// LiDAR scans heard on the laptop since the last call: received, lost (gaps in their sequence
+  /// numbers), damaged (no point or more than the 20,000 rays, a non-finite point, a time offset
+  /// outside the scan), the fewest and most points in one.
+  Clouds clouds_since_last() {
+    std::lock_guard lock(mutex_);
+    const Clouds out = clouds_;
+    clouds_ = {};
     return out;
   }
   std::optional<msg::GroundTruth> truth() {
@@ -292,6 +330,8 @@ class Rig {
 
   fs::path source_, dir_;
   Hosts net_;
+  std::map<std::string, std::string> link_env_;
+  std::string scene_;
   bool stopped_ = false;
   std::optional<Process> sim_, robot_, laptop_;
   std::mutex mutex_;
@@ -310,15 +350,21 @@ class Rig {
   Clock::time_point last_target_{};
   Clock::duration max_target_gap_{};
   std::optional<st::Publisher<msg::EStop>> arm_;
+  std::optional<st::Subscriber<msg::PointCloud>> lidar_;
+  Clouds clouds_;
+  std::uint64_t last_cloud_seq_ = 0;
 };
 
 std::string variant() { return test_vendor() + (test_security() ? "-sec" : ""); }
 
 }  // namespace
 
-TEST(TwoHosts, LaptopAndRobotStandTenSeconds) {
-  if (const auto why = Hosts::unavailable()) GTEST_SKIP() << *why;
-  Rig rig("split-" + variant());
+namespace {
+
+// Released from the band, the standing policy holds the robot 10 s across the link: the pelvis
+// within 3 cm vertically and `max_xy_m` horizontally, the bridge ACTIVE throughout, every LowCmd
+// safe, no damping.
+void stand_ten_seconds(Rig& rig, const std::string& link, double max_xy_m) {
   ASSERT_TRUE(rig.start());
   ASSERT_TRUE(rig.arm_to_active());
   std::this_thread::sleep_for(1s);  // past the first policy steps
@@ -342,13 +388,14 @@ TEST(TwoHosts, LaptopAndRobotStandTenSeconds) {
   }
   const auto [targets, target_gap_ms] = rig.targets_since_last();
   const long truths = rig.truths() - truths_before, lowcmds = rig.audit().received() - lowcmds_before;
-  std::printf("%s across the veth: pelvis at most %.1f mm vertically, %.1f mm horizontally in 10 s; %ld ground truths, "
-              "%ld LowCmds (%ld unsafe), %ld targets (longest gap %.1f ms); heartbeats from the laptop: odometry %ld, fusion %ld, "
-              "reference %ld, policy %ld\n",
-              variant().c_str(), 1000 * worst_z, 1000 * worst_xy, truths, lowcmds, rig.audit().unsafe(), targets, target_gap_ms,
-              rig.heartbeats("odometry"), rig.heartbeats("fusion"), rig.heartbeats("reference"), rig.heartbeats("policy"));
+  const Rig::Clouds clouds = rig.clouds_since_last();
+  std::printf("%s across the veth%s: pelvis at most %.1f mm vertically, %.1f mm horizontally in 10 s; %ld ground truths, "
+              "%ld LowCmds (%ld unsafe), %ld targets (longest gap %.1f ms), %ld LiDAR scans on the laptop (%ld-%ld points, %ld lost, %ld damaged); "
+              "heartbeats from the laptop: odometry %ld, fusion %ld, reference %ld, policy %ld\n",
+              variant().c_str(), link.c_str(), 1000 * worst_z, 1000 * worst_xy, truths, lowcmds, rig.audit().unsafe(), targets, target_gap_ms,
+              clouds.received, clouds.min_points, clouds.max_points, clouds.lost, clouds.damaged, rig.heartbeats("odometry"), rig.heartbeats("fusion"), rig.heartbeats("reference"), rig.heartbeats("policy"));
   EXPECT_LT(worst_z, 0.03) << "pelvis height within 3 cm";
-  EXPECT_LT(worst_xy, 0.06) << "pelvis within 6 cm horizontally (e2e.DeployLoop's bound)";
+  EXPECT_LT(worst_xy, max_xy_m) << "pelvis horizontally";
   // 10 s at 200 Hz (ground truth) and 500 Hz (LowCmd): on the robot's own network, nearly all of them
   EXPECT_GT(truths, 1500) << "ground truth samples in 10 s";
   EXPECT_GT(lowcmds, 4000) << "LowCmd samples in 10 s";
@@ -358,15 +405,35 @@ TEST(TwoHosts, LaptopAndRobotStandTenSeconds) {
   EXPECT_TRUE(rig.stop());
 }
 
+}  // namespace
+
+TEST(TwoHosts, LaptopAndRobotStandTenSeconds) {
+  if (const auto why = Hosts::unavailable()) GTEST_SKIP() << *why;
+  Rig rig("split-" + variant());
+  stand_ten_seconds(rig, "", 0.06);  // e2e.DeployLoop's bound
+}
+
+// The same with every sample of rt/scenebot/* from either machine written 10 ms late (the fault
+// layer on the services' publishers): a 10 ms link each way, so the policy answers states 20 ms
+// old or older. The bridge keeps driving and the robot stands; the standing policy, trained
+// without latency, drifts about twice as far (README "Faults"), hence 20 cm here.
+TEST(TwoHosts, DelayedLinkKeepsDriving) {
+  if (const auto why = Hosts::unavailable()) GTEST_SKIP() << *why;
+  Rig rig("delay-" + variant(), {{"SCENEBOT_FAULTS", "topic=rt/scenebot/*,delay_ms=10"}});
+  stand_ten_seconds(rig, " with 10 ms delay each way", 0.20);
+}
+
 namespace {
 
-// Loss on `host`'s link, both ways: `numgen random mod 100 < percent drop` in its namespace.
+// Loss on the link into `host`: `numgen random mod 100 < percent drop` on its input. Only on input:
+// a packet dropped on output fails the sender's sendmsg (EPERM), which the DDS stacks retry, so an
+// output rule lost nothing (measured: 501-504 of 500 targets through a 5 % output rule). Loss
+// both ways is an input rule on each host.
 void set_loss(const Hosts& net, const std::string& host, int percent, std::string* output) {
   net.run(host, {"nft", "delete", "table", "inet", "sbloss"});  // none the first time
   if (percent == 0) return;
   const std::string rule = "numgen random mod 100 < " + std::to_string(percent) + " drop";
   const std::string script = "table inet sbloss {\n"
-                             "  chain out { type filter hook output priority 0; oifname \"" + std::string(Hosts::kLink) + "\" " + rule + "; }\n"
                              "  chain in { type filter hook input priority 0; iifname \"" + std::string(Hosts::kLink) + "\" " + rule + "; }\n"
                              "}\n";
   const fs::path file = fs::temp_directory_path() / ("sbloss-" + std::to_string(::getpid()) + ".nft");
@@ -382,7 +449,7 @@ bool have_nft() { return ::access("/usr/sbin/nft", X_OK) == 0 || ::access("/sbin
 
 TEST(TwoHosts, LinkFaultsDampOrKeepDriving) {
   if (const auto why = Hosts::unavailable()) GTEST_SKIP() << *why;
-  Rig rig("faults-" + variant());
+  Rig rig("faults-" + variant(), {}, scenebot::robot::g1::asset_path("g1_room.xml"));  // full 20,000-point scans
   ASSERT_TRUE(rig.start());
   ASSERT_TRUE(rig.arm_to_active());  // on the band throughout: a damped robot stays up
   std::this_thread::sleep_for(1s);
@@ -406,14 +473,24 @@ TEST(TwoHosts, LinkFaultsDampOrKeepDriving) {
       const std::size_t causes_before = rig.damping_causes().size();
       const long before = rig.audit().received();
       rig.targets_since_last();
-      set_loss(rig.net(), "laptop", percent, &out);
+      rig.clouds_since_last();
+      for (const char* host : {"laptop", "robot"}) set_loss(rig.net(), host, percent, &out);
       const bool stayed = hold(10s, false);
-      set_loss(rig.net(), "laptop", 0, &out);
+      for (const char* host : {"laptop", "robot"}) set_loss(rig.net(), host, 0, &out);
       const auto [targets, gap_ms] = rig.targets_since_last();
+      const Rig::Clouds clouds = rig.clouds_since_last();
       const auto causes = rig.damping_causes();
-      std::printf("%d %% loss, 10 s: %s (%zu damping), %ld targets on the robot (longest gap %.1f ms), %ld LowCmds\n", percent,
+      std::printf("%d %% loss, 10 s: %s (%zu damping), %ld targets on the robot (longest gap %.1f ms), %ld LowCmds; "
+                  "%ld LiDAR scans on the laptop (%ld-%ld points), %ld lost, %ld damaged\n", percent,
                   stayed ? "stayed ACTIVE" : "damped", causes.size() - causes_before, targets, gap_ms,
-                  rig.audit().received() - before);
+                  rig.audit().received() - before, clouds.received, clouds.min_points, clouds.max_points, clouds.lost, clouds.damaged);
+      // 20,000-point scans (about 290 fragments each) at 10 Hz: repaired, none lost or damaged at 1 %
+      EXPECT_GT(clouds.received, 80) << percent << " % loss";
+      EXPECT_GT(clouds.min_points, 19000) << "the room returns every ray";
+      EXPECT_EQ(clouds.damaged, 0) << percent << " % loss";
+      if (percent == 1) {
+        EXPECT_EQ(clouds.lost, 0) << "1 % loss";
+      }
       for (std::size_t i = causes_before; i < causes.size(); ++i) EXPECT_EQ(causes[i], "target timeout") << rig.logs();
       EXPECT_GT(targets, 50 * 10 * (100 - 3 * percent) / 100 / 2) << "targets still crossing the lossy link";
       if (!stayed) {
@@ -547,9 +624,9 @@ TEST(TwoHosts, LowStateRoundTripAcrossTheLink) {
   ping(*pub, m, cv, echoed, tick, 200);  // warm-up
   const RoundTrips clean = ping(*pub, m, cv, echoed, tick, 2000);
   std::string out;
-  set_loss(net, "a", 1, &out);  // on "a": each ping out and each echo in pass one 1 % filter
+  for (const char* host : {"a", "b"}) set_loss(net, host, 1, &out);  // each ping and each echo pass one 1 % filter
   const RoundTrips lossy = ping(*pub, m, cv, echoed, tick, 2000);
-  set_loss(net, "a", 0, &out);
+  for (const char* host : {"a", "b"}) set_loss(net, host, 0, &out);
   std::printf("%s LowState round trip across the veth: p50 %.0f us, p99 %.0f us, %d of 2000 lost; with 1 %% loss each way: "
               "p50 %.0f us, p99 %.0f us, %d of 2000 lost\n",
               vendor.c_str(), clean.percentile(0.5), clean.percentile(0.99), clean.lost, lossy.percentile(0.5), lossy.percentile(0.99),

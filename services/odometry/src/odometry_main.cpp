@@ -120,7 +120,7 @@ int run(const Options& o) {
   st::Publisher<scenebot::msg::Odometry> odometry(*participant, scenebot::topics::kOdometry, st::Qos::sensor());
   st::Subscriber<unitree_hg::msg::LowState> low_state(*participant, scenebot::topics::kLowState, st::Qos::sensor(),
                                                       [&](const unitree_hg::msg::LowState& s) { states.push(s); });
-  st::Subscriber<scenebot::msg::PointCloud> lidar(*participant, scenebot::topics::kLidar, st::Qos::sensor(),
+  st::Subscriber<scenebot::msg::PointCloud> lidar(*participant, scenebot::topics::kLidar, st::Qos::large_sensor(),
                                                   [&](const scenebot::msg::PointCloud& c) { clouds.push(c); });
 
   std::printf("scenebot-odometry: dds %s, domain %d, extrinsic %s, lidar time offset %g s\n",

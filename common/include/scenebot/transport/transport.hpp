@@ -47,6 +47,11 @@ struct Qos {
   static Qos command(int depth = 1) { return {Intent::kCommand, depth}; }
   static Qos latched(int depth = 1) { return {Intent::kLatched, depth}; }
   static Qos batch() { return {Intent::kBatch, 1}; }
+  /// Sensor data too large for one datagram (a 20,000-point LiDAR scan: 400 KB, about 290 UDP
+  /// fragments): reliable, keep last 2. Best effort loses a whole sample for one lost fragment
+  /// (over a link that drops 1 % of packets, 95 % of the scans); reliable repairs the fragment,
+  /// and a newer sample still supersedes an older one (e2e.TwoHosts.LinkFaults).
+  static Qos large_sensor() { return {Intent::kCommand, 2}; }
 };
 
 /// DDS-Security with the specification's builtin plugins (PKI-DH authentication, Access-Permissions
