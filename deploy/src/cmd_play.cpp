@@ -103,8 +103,8 @@ int run_mpc(const MpcArgs& a) {
   const scenebot::rl::TrainConfig c = scenebot::rl::load_train_config(a.config);
   const auto clips = selected_clips(c, a.config, a.only);
   const auto& o = a.mpc;
-  std::printf("sampling MPC: %d rollouts x %.2f s (%d knots, noise %.2f), %d thread(s), seed %llu; %zu clip(s) of %s\n", o.rollouts,
-              o.horizon_s, o.knots, o.noise, o.threads, static_cast<unsigned long long>(o.seed), clips.size(), a.config.c_str());
+  std::printf("sampling MPC: %d rollouts x %.2f s (%d knots, noise %.2f, temperature %.2f), %d thread(s), seed %llu; %zu clip(s) of %s\n",
+              o.rollouts, o.horizon_s, o.knots, o.noise, o.temperature, o.threads, static_cast<unsigned long long>(o.seed), clips.size(), a.config.c_str());
   std::printf("%s", kTableHeader);
   int completed = 0;
   for (std::size_t i = 0; i < clips.size(); ++i) {
@@ -152,6 +152,9 @@ void add_mpc_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--knots", args->mpc.knots, "spline knots over the horizon")->check(CLI::Range(2, 50))->capture_default_str();
   cmd->add_option("--noise", args->mpc.noise, "std of the knots' perturbations (action units)")
       ->check(CLI::Range(0.0, 10.0))
+      ->capture_default_str();
+  cmd->add_option("--temperature", args->mpc.temperature, "0: the best plan (predictive sampling); > 0: MPPI's return-weighted mean")
+      ->check(CLI::Range(0.0, 1e6))
       ->capture_default_str();
   cmd->add_option("--threads", args->mpc.threads, "rollout threads")->check(CLI::Range(1, 256))->capture_default_str();
   cmd->add_option("--seed", args->mpc.seed, "noise seed")->capture_default_str();

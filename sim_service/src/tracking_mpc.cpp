@@ -25,6 +25,7 @@ TrackingMpc::TrackingMpc(const std::function<std::unique_ptr<TrackingEnv>()>& ma
   }
   if (!(options_.noise >= 0) || !std::isfinite(options_.noise)) throw std::invalid_argument("mpc: noise must be >= 0");
   if (!std::isfinite(options_.fall_penalty)) throw std::invalid_argument("mpc: fall_penalty must be finite");
+  if (!(options_.temperature >= 0) || !std::isfinite(options_.temperature)) throw std::invalid_argument("mpc: temperature must be >= 0");
   horizon_steps_ = static_cast<int>(std::lround(options_.horizon_s / kStep_s));
   knot_spacing_s_ = horizon_steps_ * kStep_s / (options_.knots - 1);
   for (int t = 0; t < options_.threads; ++t) workers_.push_back(make());
@@ -92,7 +93,18 @@ void TrackingMpc::plan(const TrackingEnv& plant, std::span<float> action) {
   for (std::size_t c = 1; c < returns_.size(); ++c) {
     if (returns_[c] > returns_[best]) best = c;
   }
-  nominal_ = candidates_[best];
+  if (options_.temperature > 0) {  // MPPI: every candidate, weighted by its return
+    std::fill(nominal_.begin(), nominal_.end(), 0.0f);
+    double total = 0;
+    for (std::size_t c = 0; c < candidates_.size(); ++c) {
+      const double w = std::exp((returns_[c] - returns_[best]) / options_.temperature);
+      total += w;
+      for (std::size_t i = 0; i < nominal_.size(); ++i) nominal_[i] += static_cast<float>(w) * candidates_[c][i];
+    }
+    for (float& v : nominal_) v = static_cast<float>(v / total);
+  } else {
+    nominal_ = candidates_[best];
+  }
   has_nominal_ = true;
   action_at(nominal_, 0.0, action.data());
   ++stats_.replans;

@@ -76,35 +76,40 @@ TEST(TrackingMpc, StaysUpLongerThanPdOnTheReference) {
     ++pd_steps;
   }
 
-  ss::MpcOptions mo;
-  mo.rollouts = 16;
-  mo.horizon_s = 0.3;
-  mo.knots = 3;
-  mo.noise = 0.2;
-  ss::TrackingMpc mpc([&] { return std::make_unique<ss::TrackingEnv>(g1::asset_path("g1_flat.xml"), reference, Labels{}, mpc_env()); },
-                      mo);
-  ss::TrackingEnv plant(g1::asset_path("g1_flat.xml"), reference, {}, mpc_env());
-  plant.reset(0);
-  std::vector<float> action(29);
-  int steps = 0;
-  ss::Termination end = ss::Termination::kNone;
-  double min_height = 1e9;
-  while (end == ss::Termination::kNone) {
-    mpc.plan(plant, action);
-    end = plant.step(action).termination;
-    min_height = std::min(min_height, plant.robot().data()->qpos[2]);
-    ++steps;
+  // predictive sampling (the best plan), then MPPI (the return-weighted mean of the plans)
+  for (const double temperature : {0.0, 1.0}) {
+    ss::MpcOptions mo;
+    mo.rollouts = 16;
+    mo.horizon_s = 0.3;
+    mo.knots = 3;
+    mo.noise = 0.2;
+    mo.temperature = temperature;
+    ss::TrackingMpc mpc([&] { return std::make_unique<ss::TrackingEnv>(g1::asset_path("g1_flat.xml"), reference, Labels{}, mpc_env()); },
+                        mo);
+    ss::TrackingEnv plant(g1::asset_path("g1_flat.xml"), reference, {}, mpc_env());
+    plant.reset(0);
+    std::vector<float> action(29);
+    int steps = 0;
+    ss::Termination end = ss::Termination::kNone;
+    double min_height = 1e9;
+    while (end == ss::Termination::kNone) {
+      mpc.plan(plant, action);
+      end = plant.step(action).termination;
+      min_height = std::min(min_height, plant.robot().data()->qpos[2]);
+      ++steps;
+    }
+    const auto& s = mpc.stats();
+    std::printf("PD on the reference falls after %d steps; the MPC (16 x 0.3 s, temperature %.1f) reaches step %d (%s), pelvis at "
+                "least %.3f m; best plans: shifted %ld, zero %ld, noisy %ld\n",
+                pd_steps, temperature, steps, std::string(ss::termination_name(end)).c_str(), min_height, s.best_counts[0],
+                s.best_counts[1], s.best_counts[2]);
+    EXPECT_LT(pd_steps, 149);
+    EXPECT_GT(steps, pd_steps + 5) << "temperature " << temperature;
+    EXPECT_EQ(s.replans, steps);
+    EXPECT_EQ(s.best_counts[0] + s.best_counts[1] + s.best_counts[2], steps);
+    EXPECT_GT(s.best_counts[2], 0);  // noise found better plans than the nominal at least once
+    EXPECT_GT(s.rollout_steps, static_cast<long>(steps) * 16);  // every candidate simulated more than one step
   }
-  const auto& s = mpc.stats();
-  std::printf("PD on the reference falls after %d steps; the MPC (16 x 0.3 s) reaches step %d (%s), pelvis at least %.3f m; "
-              "best plans: shifted %ld, zero %ld, noisy %ld\n",
-              pd_steps, steps, std::string(ss::termination_name(end)).c_str(), min_height, s.best_counts[0], s.best_counts[1], s.best_counts[2]);
-  EXPECT_LT(pd_steps, 149);
-  EXPECT_GT(steps, pd_steps + 5);
-  EXPECT_EQ(s.replans, steps);
-  EXPECT_EQ(s.best_counts[0] + s.best_counts[1] + s.best_counts[2], steps);
-  EXPECT_GT(s.best_counts[2], 0);  // noise found better plans than the nominal at least once
-  EXPECT_GT(s.rollout_steps, static_cast<long>(steps) * 16);  // every candidate simulated more than one step
 }
 
 TEST(TrackingMpc, TheSeedAloneDecidesTheActionsWhateverTheThreads) {
@@ -142,6 +147,9 @@ TEST(TrackingMpc, OptionsOutOfRangeAreRefused) {
   ss::MpcOptions knots;
   knots.knots = 1;
   EXPECT_THROW(ss::TrackingMpc(make, knots), std::invalid_argument);
+  ss::MpcOptions cold;
+  cold.temperature = -1;
+  EXPECT_THROW(ss::TrackingMpc(make, cold), std::invalid_argument);
 }
 
 }  // namespace

@@ -6,7 +6,9 @@
 // horizon. A plan is a piecewise-linear spline of `knots` actions over the horizon, in the policy's
 // action space (with the reference-offset rule a zero plan is PD tracking of the reference); the
 // candidates are the last best plan shifted to now, the zero plan, and the last best plus Gaussian
-// noise on its knots. No DDS: the same controller interface (an action per step) as the policy.
+// noise on its knots. With a temperature the new plan is instead MPPI's (Williams et al. 2017):
+// the candidates averaged with weights exp((return - best return) / temperature). No DDS: the same
+// controller interface (an action per step) as the policy.
 //
 // Deterministic for a seed whatever the thread count: the noise is drawn in candidate order
 // before the rollouts, and each rollout starts from a full copy of the plant's state.
@@ -29,6 +31,7 @@ struct MpcOptions {
   int knots = 4;               ///< spline knots over the horizon (>= 2)
   double noise = 0.2;          ///< std of the knots' perturbations, in action units
   double fall_penalty = 50.0;  ///< subtracted from a rollout's return when it ends in a fall
+  double temperature = 0;      ///< 0: the best candidate (predictive sampling); > 0: MPPI's weighted mean
   int threads = 2;
   std::uint64_t seed = 1;
 };
