@@ -288,15 +288,17 @@ TEST(Eval, TrainingClipsBuildTheirScenes) {
   fs::remove_all(dir);
 }
 
-// The general walking recipe (trainer/configs/walk_many.yaml): 8 excerpts and their left/right
-// mirrors, none of them the suite's held-out free-space excerpts; a mirrored clip walks the
-// reflected path; a clip with a scene cannot be mirrored (the scene is not).
+// The general walking recipe (trainer/configs/walk_many.yaml): 15 excerpts and their left/right
+// mirrors, none of them the suite's held-out free-space excerpts, and 4 validation clips that
+// overlap neither the training clips nor the suite; a mirrored clip walks the reflected path; a
+// clip with a scene cannot be mirrored (the scene is not).
 TEST(Eval, WalkingRecipeMirrorsItsClipsAndLeavesTheSuiteOut) {
   if (!scenebot::data::shared_data_dir()) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
   const rl::TrainConfig config = rl::load_train_config(std::string(SCENEBOT_SOURCE_DIR) + "/trainer/configs/walk_many.yaml");
-  ASSERT_EQ(config.motions.size(), 8u);
+  ASSERT_EQ(config.motions.size(), 15u);
+  ASSERT_EQ(config.validation.size(), 4u);
   const std::vector<rl::Clip> clips = rl::load_clips(config);
-  ASSERT_EQ(clips.size(), 16u);
+  ASSERT_EQ(clips.size(), 30u);
   for (std::size_t i = 0; i < clips.size(); i += 2) {
     const rl::Clip &a = clips[i], &b = clips[i + 1];
     EXPECT_EQ(b.name, a.name + "_mirror");
@@ -319,8 +321,19 @@ TEST(Eval, WalkingRecipeMirrorsItsClipsAndLeavesTheSuiteOut) {
       const bool overlap = m.start_s < s.clip.end_s && s.clip.start_s < m.end_s;
       EXPECT_FALSE(overlap) << m.name << " overlaps the suite's " << s.clip.name;
     }
+    for (const auto& v : config.validation) {
+      EXPECT_FALSE(v.motion == s.clip.motion && v.start_s < s.clip.end_s && s.clip.start_s < v.end_s)
+          << "validation clip " << v.name << " overlaps the suite's " << s.clip.name;
+    }
   }
   EXPECT_GE(free, 10);
+  for (const auto& v : config.validation) {
+    for (const auto& m : config.motions) {
+      const double m_end = m.end_s > 0 ? m.end_s : 1e9;
+      EXPECT_FALSE(v.motion == m.motion && v.start_s < m_end && m.start_s < v.end_s)
+          << "validation clip " << v.name << " overlaps the training clip " << m.name;
+    }
+  }
   // no mirror for a clip with a scene
   const fs::path dir = temp_dir();
   {
