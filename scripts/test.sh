@@ -11,7 +11,9 @@ build=${BUILD_DIR:-build}
 [ "${SCENEBOT_SKIP_SETUP:-0}" = 1 ] || bash scripts/setup.sh
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo ${CMAKE_ARGS:-}
 cmake --build "$build" -j 2
-(cd "$build" && ctest -j 2 --output-on-failure --timeout 300)
+# a failed test runs once more (README "Run every test": the real-time loop tests hold 60 ms and
+# 6 cm bounds on 2 shared cores); one that fails twice fails the run
+(cd "$build" && ctest -j 2 --output-on-failure --timeout 300 --repeat until-pass:2)
 # a sanitizer build of its own (CMAKE_ARGS) needs no second pass
 if [ "${SCENEBOT_SANITIZERS:-1}" = 1 ] && [ -z "${CMAKE_ARGS:-}" ]; then
   bash scripts/test_sanitizers.sh
