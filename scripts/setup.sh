@@ -5,7 +5,7 @@ set -euo pipefail
 
 packages=(
   # toolchain
-  build-essential cmake ninja-build pkg-config git python3 ca-certificates
+  build-essential cmake ninja-build pkg-config git python3 ca-certificates clang-format
   # DDS: both vendors, their IDL compilers, ddsperf for the transport benchmark
   libfastrtps-dev libfastcdr-dev fastddsgen default-jre-headless
   cyclonedds-dev cyclonedds-tools

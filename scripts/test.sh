@@ -9,6 +9,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${BUILD_DIR:-build}
 [ "${SCENEBOT_SKIP_SETUP:-0}" = 1 ] || bash scripts/setup.sh
+bash scripts/check_format.sh  # files changed since the check was added read as clang-format writes them
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo ${CMAKE_ARGS:-}
 cmake --build "$build" -j 2
 # a failed test runs once more (README "Run every test": the real-time loop tests hold 60 ms and
