@@ -11,7 +11,7 @@ fix=0
 [ "${1:-}" = "--fix" ] && fix=1
 command -v clang-format >/dev/null || { echo "check_format: clang-format not found (scripts/setup.sh installs it)" >&2; exit 2; }
 # the commit that added this script: the baseline
-baseline=$(git log --diff-filter=A --format=%H -- scripts/check_format.sh | tail -1)
+baseline=$(git log --diff-filter=A --format=%H -- scripts/check_format.sh 2>/dev/null | tail -1 || true)
 if [ -z "$baseline" ] || ! git cat-file -e "${baseline}^{commit}" 2>/dev/null; then
   echo "check_format: the commit that added scripts/check_format.sh is not in this clone (shallow?): nothing checked"
   exit 0
