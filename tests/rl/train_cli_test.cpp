@@ -4,8 +4,8 @@
 // refused with the file and field named.
 #include <gtest/gtest.h>
 
-#include <algorithm>
 #include <signal.h>
+#include <algorithm>
 
 #include <filesystem>
 #include <fstream>
@@ -50,7 +50,8 @@ std::string write_config(const fs::path& dir, const std::string& clip, const Tin
       << "\nenvs: " << t.envs << "\nthreads: 2\nsteps_per_env: " << t.steps << "\nworker_timeout_s: 4\n"
       << "ppo: {hidden: [32, 32], epochs: 3, minibatches: 2, init_noise_std: 0.5, torch_threads: 1}\n"
       << "transport: {domain_id: " << test_domain() << "}\n"
-      << t.extra << "motions:\n  - {motion: " << clip << ", fps: 30, end_s: 3}\n" << t.more_motions;
+      << t.extra << "motions:\n  - {motion: " << clip << ", fps: 30, end_s: 3}\n"
+      << t.more_motions;
   return path.string();
 }
 
@@ -85,7 +86,9 @@ TEST(TrainCli, RewardRisesOnATinyTask) {
   if (!clip) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
   const fs::path dir = temp_dir();
   // standing, 16 envs x 32 steps, no restarts within the 20 iterations
-  const std::string cfg = write_config(dir, write_stand_clip(dir, *clip), {.envs = 16, .steps = 32, .checkpoint_every = 20, .iterations = 20, .extra = ""});
+  const std::string cfg =
+      write_config(dir, write_stand_clip(dir, *clip),
+                   {.envs = 16, .steps = 32, .checkpoint_every = 20, .iterations = 20, .extra = ""});
   Process p({scenebot_exe(), "train", cfg});
   ASSERT_EQ(p.wait(600s), 0) << p.output();
   const Table t = read_csv(dir / "out" / "metrics.csv");
@@ -165,16 +168,18 @@ TEST(TrainCli, ResumesExactlyAfterSigkill) {
   EXPECT_TRUE(fs::exists(b / "out" / "policy_best.safetensors"));
   const auto assist = static_cast<std::size_t>(column(ta, "root_assist"));
   const double expected[] = {0.8, 0.8, 0.8, 0.6, 0.4, 0.2, 0, 0};
-  for (std::size_t it = 0; it < 8; ++it) EXPECT_NEAR(std::stod(ta[it + 1][assist]), expected[it], 1e-6) << "iteration " << it;
+  for (std::size_t it = 0; it < 8; ++it)
+    EXPECT_NEAR(std::stod(ta[it + 1][assist]), expected[it], 1e-6) << "iteration " << it;
   fs::remove_all(a);
   fs::remove_all(b);
 }
 
 // A run judged on its training clips, resumed with a clip added to 'motions' and held-out
 // 'validation' clips: the added clip starts fresh, the evaluations play the validation clips
-// (eval_set 1), the judging window restarts (no judgement until 4 of them), and the first
-// judgement replaces the policy_best that was judged on the training clips. Clips reordered
-// since the checkpoint are refused by name.
+// (eval_set 1), the judging window restarts (no judgement until 4 of them), the policy_best that
+// was judged on the training clips is played on the validation clips at the start, and a
+// judgement replaces it only where better on those. Clips reordered since the checkpoint are
+// refused by name.
 TEST(TrainCli, ValidationClipsJudgeTheRunAndClipsAddedLaterStartFresh) {
   const auto clip = walk_clip();
   if (!clip) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
@@ -194,7 +199,8 @@ TEST(TrainCli, ValidationClipsJudgeTheRunAndClipsAddedLaterStartFresh) {
   write_config(dir, *clip, tiny);
   Process resumed({scenebot_exe(), "train", cfg, "--iterations", "16"});
   ASSERT_EQ(resumed.wait(300s), 0) << resumed.output();
-  EXPECT_NE(resumed.output().find("1 clip(s) added to 'motions' since the checkpoint start fresh"), std::string::npos) << resumed.output();
+  EXPECT_NE(resumed.output().find("1 clip(s) added to 'motions' since the checkpoint start fresh"), std::string::npos)
+      << resumed.output();
   EXPECT_NE(resumed.output().find("(mean over 2 validation clip(s))"), std::string::npos) << resumed.output();
   const Table t = read_csv(dir / "out" / "metrics.csv");
   ASSERT_EQ(t.size(), 17u);
@@ -202,13 +208,29 @@ TEST(TrainCli, ValidationClipsJudgeTheRunAndClipsAddedLaterStartFresh) {
   const auto judged = static_cast<std::size_t>(column(t, "eval_judged_share"));
   for (std::size_t row = 1; row <= 8; ++row) EXPECT_EQ(t[row][set], "0") << "iteration " << row - 1;
   for (std::size_t row = 9; row <= 16; ++row) EXPECT_EQ(t[row][set], "1") << "iteration " << row - 1;
-  EXPECT_GE(std::stod(t[8][judged]), 0.0);         // judged on the training clips after iteration 7
+  EXPECT_GE(std::stod(t[8][judged]), 0.0);  // judged on the training clips after iteration 7
   for (std::size_t row = 9; row <= 15; ++row) EXPECT_EQ(std::stod(t[row][judged]), -1.0) << "iteration " << row - 1;
-  EXPECT_GE(std::stod(t[16][judged]), 0.0);        // the 4th validation evaluation, after iteration 15
+  EXPECT_GE(std::stod(t[16][judged]), 0.0);  // the 4th validation evaluation, after iteration 15
+  // the first run's best, played on the validation clips before the first resumed iteration
+  const std::string out = resumed.output();
+  const std::string rejudged = "on the validation clips: share ";
+  const std::size_t at = out.find(rejudged);
+  ASSERT_NE(at, std::string::npos) << out;
+  EXPECT_LT(at, out.find("iteration 8:")) << out;
+  const double old_share = std::stod(out.substr(at + rejudged.size()));
+  const double new_share = std::stod(t[16][judged]);
   const auto judged_best = scenebot::control::Policy::load(best.string());
   EXPECT_EQ(judged_best.metadata().at("eval_set"), "validation");
-  EXPECT_EQ(judged_best.metadata().at("iteration"), "15");
-  EXPECT_NE(judged_best.metadata().at("clips").find("later"), std::string::npos);
+  const double kept_share = std::stod(judged_best.metadata().at("eval_survived_share"));
+  if (new_share > old_share + 1e-3) {  // the resumed run's judgement is better on the held-out clips
+    EXPECT_EQ(judged_best.metadata().at("iteration"), "15");
+    EXPECT_NE(judged_best.metadata().at("clips").find("later"), std::string::npos);
+    EXPECT_NEAR(kept_share, new_share, 1e-5);
+  } else if (new_share < old_share - 1e-3) {  // the first run's best stays, with its held-out judgement
+    EXPECT_NE(judged_best.metadata().at("iteration"), "15");
+    EXPECT_EQ(judged_best.metadata().at("clips").find("later"), std::string::npos);
+    EXPECT_NEAR(kept_share, old_share, 1e-3);
+  }
 
   // the added clip moved to the front: the checkpoint's clips are no longer the first ones
   std::string text;
@@ -222,8 +244,11 @@ TEST(TrainCli, ValidationClipsJudgeTheRunAndClipsAddedLaterStartFresh) {
   { std::ofstream(dir / "reordered.yaml") << text; }
   Process reordered({scenebot_exe(), "train", (dir / "reordered.yaml").string(), "--iterations", "18"});
   EXPECT_NE(reordered.wait(120s), 0);
-  EXPECT_NE(reordered.output().find("clip 1 was 'walk1_subject1', the config has 'later' (clips may only be added at the end of 'motions')"),
-            std::string::npos) << reordered.output();
+  EXPECT_NE(
+      reordered.output().find(
+          "clip 1 was 'walk1_subject1', the config has 'later' (clips may only be added at the end of 'motions')"),
+      std::string::npos)
+      << reordered.output();
   fs::remove_all(dir);
 }
 
@@ -278,10 +303,13 @@ TEST(TrainCli, StartsFromAnotherRunsNetworks) {
   EXPECT_EQ(resumed.output().find("starting from the networks"), std::string::npos) << resumed.output();
 
   { std::ofstream(dir / "junk.pt") << "not a checkpoint"; }
-  Process junk({scenebot_exe(), "train", cfg, "--init-from", (dir / "junk.pt").string(), "-o", (dir / "junk").string()});
+  Process junk(
+      {scenebot_exe(), "train", cfg, "--init-from", (dir / "junk.pt").string(), "-o", (dir / "junk").string()});
   EXPECT_NE(junk.wait(60s), 0);
-  EXPECT_NE(junk.output().find("field 'init_from': " + (dir / "junk.pt").string() + ": not a usable SceneBot checkpoint"),
-            std::string::npos) << junk.output();
+  EXPECT_NE(
+      junk.output().find("field 'init_from': " + (dir / "junk.pt").string() + ": not a usable SceneBot checkpoint"),
+      std::string::npos)
+      << junk.output();
   fs::remove_all(dir);
 }
 
@@ -305,7 +333,9 @@ TEST(TrainCli, BadConfigAndCheckpointAreNamed) {
   EXPECT_NE(typo.output().find("typo.yaml:2: unknown field 'envz'"), std::string::npos) << typo.output();
   {
     std::ofstream out(dir / "assist.yaml");
-    out << "seed: 1\nenv:\n  root_assist:\n    scale: 1\n    from_iteration: 50\n    until_iteration: 50\nmotions:\n  - {motion: " << *clip << "}\n";
+    out << "seed: 1\nenv:\n  root_assist:\n    scale: 1\n    from_iteration: 50\n    until_iteration: 50\nmotions:\n  "
+           "- {motion: "
+        << *clip << "}\n";
   }
   {
     std::ofstream out(dir / "eval.yaml");
@@ -313,12 +343,14 @@ TEST(TrainCli, BadConfigAndCheckpointAreNamed) {
   }
   Process eval({scenebot_exe(), "train", (dir / "eval.yaml").string()});
   EXPECT_EQ(eval.wait(60s), 2);
-  EXPECT_NE(eval.output().find("eval.yaml:3: field 'eval_every': must be a multiple of checkpoint_every (10)"), std::string::npos)
+  EXPECT_NE(eval.output().find("eval.yaml:3: field 'eval_every': must be a multiple of checkpoint_every (10)"),
+            std::string::npos)
       << eval.output();
   Process assist({scenebot_exe(), "train", (dir / "assist.yaml").string()});
   EXPECT_EQ(assist.wait(60s), 2);
   EXPECT_NE(assist.output().find("assist.yaml:4: field 'env.root_assist.until_iteration': must exceed from_iteration"),
-            std::string::npos) << assist.output();
+            std::string::npos)
+      << assist.output();
 
   {
     std::ofstream out(dir / "init.yaml");
@@ -334,7 +366,8 @@ TEST(TrainCli, BadConfigAndCheckpointAreNamed) {
   { std::ofstream(dir / "out" / "checkpoint.pt") << "not a checkpoint"; }
   Process corrupt({scenebot_exe(), "train", cfg, "--iterations", "2"});
   EXPECT_NE(corrupt.wait(120s), 0);
-  EXPECT_NE(corrupt.output().find("checkpoint.pt: not a usable SceneBot checkpoint"), std::string::npos) << corrupt.output();
+  EXPECT_NE(corrupt.output().find("checkpoint.pt: not a usable SceneBot checkpoint"), std::string::npos)
+      << corrupt.output();
   std::ifstream in(dir / "out" / "checkpoint.pt");
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   EXPECT_EQ(text, "not a checkpoint");

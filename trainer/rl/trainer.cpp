@@ -34,7 +34,8 @@ constexpr std::int64_t kCheckpointFormat = 1;
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 torch::Tensor doubles(const std::vector<double>& v) {
-  return torch::from_blob(const_cast<double*>(v.data()), {static_cast<std::int64_t>(v.size())}, torch::kFloat64).clone();
+  return torch::from_blob(const_cast<double*>(v.data()), {static_cast<std::int64_t>(v.size())}, torch::kFloat64)
+      .clone();
 }
 std::vector<double> doubles(const torch::Tensor& t) {
   const torch::Tensor c = t.contiguous();
@@ -62,12 +63,14 @@ Batch merge(std::vector<Batch>& parts) {
   const auto copy_rows = [&](auto member, int width) {
     using V = std::decay_t<decltype(out.*member)>;
     V merged;
-    merged.reserve(static_cast<std::size_t>(steps) * static_cast<std::size_t>(out.num_envs) * static_cast<std::size_t>(width));
+    merged.reserve(static_cast<std::size_t>(steps) * static_cast<std::size_t>(out.num_envs) *
+                   static_cast<std::size_t>(width));
     for (int s = 0; s < steps; ++s) {
       for (const Batch& p : parts) {
         const auto& v = p.*member;
         const std::size_t row = static_cast<std::size_t>(p.num_envs) * static_cast<std::size_t>(width);
-        merged.insert(merged.end(), v.begin() + static_cast<std::ptrdiff_t>(s * row), v.begin() + static_cast<std::ptrdiff_t>((s + 1) * row));
+        merged.insert(merged.end(), v.begin() + static_cast<std::ptrdiff_t>(s * row),
+                      v.begin() + static_cast<std::ptrdiff_t>((s + 1) * row));
       }
     }
     out.*member = std::move(merged);
@@ -98,14 +101,15 @@ Batch merge(std::vector<Batch>& parts) {
 class RemoteRollouts final {
  public:
   explicit RemoteRollouts(const TrainConfig& c)
-      : config_(c), participant_(transport::Participant::create(c.transport)),
+      : config_(c),
+        participant_(transport::Participant::create(c.transport)),
         weights_(*participant_, topics::kRolloutWeights, transport::Qos::latched()),
         requests_(*participant_, topics::kRolloutRequest, transport::Qos::latched()),
         batches_(*participant_, topics::kRolloutBatch, transport::Qos::batch()),
         expected_(c.workers) {}
 
-  std::vector<Batch> collect(const control::Policy& policy, std::uint32_t version, std::uint64_t iteration, double root_assist,
-                             int& stale) {
+  std::vector<Batch> collect(const control::Policy& policy, std::uint32_t version, std::uint64_t iteration,
+                             double root_assist, int& stale) {
     weights_.publish(weights_message(policy, version));
     msg::RolloutRequest request;
     request.iteration = iteration;
@@ -115,7 +119,8 @@ class RemoteRollouts final {
     requests_.publish(request);
     std::vector<Batch> out;
     std::set<std::string> answered;
-    auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(config_.worker_timeout_s));
+    auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                       std::chrono::duration<double>(config_.worker_timeout_s));
     while (true) {
       for (const msg::TrajectoryBatch& m : batches_.take_all()) {
         if (m.iteration != iteration || m.policy_version != version) {
@@ -132,10 +137,13 @@ class RemoteRollouts final {
       if (static_cast<int>(out.size()) >= expected_) break;
       if (Clock::now() > deadline) {
         if (!out.empty()) break;  // a worker was lost: go on with the others
-        if (++request.attempt > 20) throw std::runtime_error("no rollout worker answered in 20 timeouts (is scenebot-worker running on this domain?)");
+        if (++request.attempt > 20)
+          throw std::runtime_error(
+              "no rollout worker answered in 20 timeouts (is scenebot-worker running on this domain?)");
         spdlog::warn("iteration {}: no rollout batch in {:.0f} s, asking again", iteration, config_.worker_timeout_s);
         requests_.publish(request);
-        deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(config_.worker_timeout_s));
+        deadline = Clock::now() +
+                   std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(config_.worker_timeout_s));
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
     }
@@ -164,10 +172,14 @@ struct Learner {
   std::unique_ptr<RolloutEngine> engine;
 
   explicit Learner(const TrainConfig& c)
-      : config(c), library(load_clips(c, (fs::path(c.output) / "scenes").string()), c.seed),
-        validation(load_clips(c, c.validation, "validation", (fs::path(c.output) / "scenes").string())), obs_dim(static_cast<int>(control::Layout(c.env.ablation).dim())),
-        priv_dim(RolloutEngine::priv_dim()), act_dim(static_cast<int>(robot::g1::kNumJoints)),
-        ppo(c.ppo, obs_dim, priv_dim, act_dim, c.seed), obs_norm(static_cast<std::size_t>(obs_dim)),
+      : config(c),
+        library(load_clips(c, (fs::path(c.output) / "scenes").string()), c.seed),
+        validation(load_clips(c, c.validation, "validation", (fs::path(c.output) / "scenes").string())),
+        obs_dim(static_cast<int>(control::Layout(c.env.ablation).dim())),
+        priv_dim(RolloutEngine::priv_dim()),
+        act_dim(static_cast<int>(robot::g1::kNumJoints)),
+        ppo(c.ppo, obs_dim, priv_dim, act_dim, c.seed),
+        obs_norm(static_cast<std::size_t>(obs_dim)),
         priv_norm(static_cast<std::size_t>(priv_dim)) {
     if (c.workers == 0) engine = std::make_unique<RolloutEngine>(c, library, c.envs, c.threads, c.seed);
   }
@@ -210,13 +222,15 @@ struct Learner {
       a.load_from(path);
       c10::IValue format, dim, hidden;
       a.read("format", format);
-      if (format.toInt() != kCheckpointFormat) throw std::runtime_error("checkpoint format " + std::to_string(format.toInt()));
+      if (format.toInt() != kCheckpointFormat)
+        throw std::runtime_error("checkpoint format " + std::to_string(format.toInt()));
       a.read("obs_dim", dim);
       a.read("hidden", hidden);
       control::Ablation from_ablation;
       from_ablation.local = dim.toInt() == static_cast<std::int64_t>(control::Layout({.local = true}).dim());
       if (!from_ablation.local && dim.toInt() != static_cast<std::int64_t>(control::Layout({}).dim())) {
-        throw std::runtime_error("its network takes " + std::to_string(dim.toInt()) + " inputs, which is no observation layout");
+        throw std::runtime_error("its network takes " + std::to_string(dim.toInt()) +
+                                 " inputs, which is no observation layout");
       }
       if (hidden.toStringRef() != hidden_text(config.ppo.hidden)) {
         throw std::runtime_error("its hidden layers are [" + hidden.toStringRef() + "], the config asks for [" +
@@ -228,7 +242,8 @@ struct Learner {
       std::vector<std::int64_t> columns(to.dim(), -1);
       for (const control::SegmentSpec& seg : control::kSegments) {
         if (!from.has(seg.segment) || !to.has(seg.segment)) continue;
-        for (std::size_t k = 0; k < seg.size; ++k) columns[to.offset(seg.segment) + k] = static_cast<std::int64_t>(from.offset(seg.segment) + k);
+        for (std::size_t k = 0; k < seg.size; ++k)
+          columns[to.offset(seg.segment) + k] = static_cast<std::int64_t>(from.offset(seg.segment) + k);
       }
       ppo.warm_start(source, columns);
       torch::Tensor on, pn;
@@ -266,13 +281,14 @@ struct Learner {
       a.load_from(path);
       c10::IValue format, iteration, dim, hidden, lib, eng;
       a.read("format", format);
-      if (format.toInt() != kCheckpointFormat) throw std::runtime_error("checkpoint format " + std::to_string(format.toInt()));
+      if (format.toInt() != kCheckpointFormat)
+        throw std::runtime_error("checkpoint format " + std::to_string(format.toInt()));
       a.read("obs_dim", dim);
       a.read("hidden", hidden);
       if (dim.toInt() != obs_dim || hidden.toStringRef() != hidden_text(config.ppo.hidden)) {
-        throw std::runtime_error("it holds a network of " + std::to_string(dim.toInt()) + " inputs and hidden layers [" +
-                                 hidden.toStringRef() + "], the config asks for " + std::to_string(obs_dim) + " and [" +
-                                 hidden_text(config.ppo.hidden) + "]");
+        throw std::runtime_error("it holds a network of " + std::to_string(dim.toInt()) +
+                                 " inputs and hidden layers [" + hidden.toStringRef() + "], the config asks for " +
+                                 std::to_string(obs_dim) + " and [" + hidden_text(config.ppo.hidden) + "]");
       }
       ppo.load(a);
       torch::Tensor on, pn;
@@ -289,7 +305,8 @@ struct Learner {
       a.read("iteration", iteration);
       return static_cast<int>(iteration.toInt());
     } catch (const c10::Error& e) {
-      throw std::runtime_error(path + ": not a usable SceneBot checkpoint (" + std::string(e.what_without_backtrace()) + ")");
+      throw std::runtime_error(path + ": not a usable SceneBot checkpoint (" + std::string(e.what_without_backtrace()) +
+                               ")");
     } catch (const std::exception& e) {
       throw std::runtime_error(path + ": not a usable SceneBot checkpoint (" + std::string(e.what()) + ")");
     }
@@ -297,10 +314,25 @@ struct Learner {
 };
 
 const char* const kColumns[] = {"iteration", "samples", "steps_per_s", "mean_reward"};
-const char* const kTail[] = {"episode_length_s", "success", "episodes", "value_loss", "surrogate", "entropy", "kl",
-                             "learning_rate", "noise_std", "batches", "stale_dropped", "rollout_s", "update_s",
-                             "root_assist", "eval_survived_s", "eval_root_error_m", "eval_survived_share",
-                             "eval_judged_share", "eval_set"};
+const char* const kTail[] = {"episode_length_s",
+                             "success",
+                             "episodes",
+                             "value_loss",
+                             "surrogate",
+                             "entropy",
+                             "kl",
+                             "learning_rate",
+                             "noise_std",
+                             "batches",
+                             "stale_dropped",
+                             "rollout_s",
+                             "update_s",
+                             "root_assist",
+                             "eval_survived_s",
+                             "eval_root_error_m",
+                             "eval_survived_share",
+                             "eval_judged_share",
+                             "eval_set"};
 // eval_judged_share: the minimum survived share of the last kJudgedEvaluations evaluations, by
 // which the run is judged and policy_best.safetensors chosen (one lucky checkpoint is not a policy);
 // eval_set: which clips the evaluation played (kTrainingClips or kValidationClips)
@@ -364,7 +396,8 @@ void plot(const std::string& dir, const std::vector<std::string>& rows) {
   for (const std::string& row : rows) {
     std::vector<double> v;
     std::stringstream in(row);
-    for (std::string cell; std::getline(in, cell, ',') && static_cast<int>(v.size()) < n_cols;) v.push_back(std::atof(cell.c_str()));
+    for (std::string cell; std::getline(in, cell, ',') && static_cast<int>(v.size()) < n_cols;)
+      v.push_back(std::atof(cell.c_str()));
     if (static_cast<int>(v.size()) < n_cols) continue;
     x.push_back(v[0]);
     reward.push_back(v[3]);
@@ -373,11 +406,13 @@ void plot(const std::string& dir, const std::vector<std::string>& rows) {
     evaluated.push_back(v[eval_col]);
   }
   const std::size_t w = 25;
-  core::write_png(core::plot_curves(x, {{"mean reward per step", smooth(reward, w)}}, "Training reward (mean of 25 iterations)",
-                                    "iteration", "reward"),
+  core::write_png(core::plot_curves(x, {{"mean reward per step", smooth(reward, w)}},
+                                    "Training reward (mean of 25 iterations)", "iteration", "reward"),
                   (fs::path(dir) / "curves.png").string());
-  core::write_png(core::plot_curves(x, {{"episode length (s)", smooth(length, w)}, {"success (x10)", smooth(success, w)},
-                                        {"deterministic play: survived (s)", evaluated}},
+  core::write_png(core::plot_curves(x,
+                                    {{"episode length (s)", smooth(length, w)},
+                                     {"success (x10)", smooth(success, w)},
+                                     {"deterministic play: survived (s)", evaluated}},
                                     "Episodes (mean of 25 iterations)", "iteration", ""),
                   (fs::path(dir) / "episodes.png").string());
 }
@@ -385,10 +420,11 @@ void plot(const std::string& dir, const std::vector<std::string>& rows) {
 /// The policy on every clip of the library, deterministically from the first frame.
 struct Evaluation {
   double survived_share = -1;  ///< mean over clips of survived / duration; -1: none yet
-  double survived_s = 0;      ///< mean over clips
-  double root_error_m = 0;    ///< mean over clips
+  double survived_s = 0;       ///< mean over clips
+  double root_error_m = 0;     ///< mean over clips
   bool better_than(const Evaluation& o) const {
-    return survived_share > o.survived_share + 1e-9 || (std::abs(survived_share - o.survived_share) <= 1e-9 && root_error_m < o.root_error_m);
+    return survived_share > o.survived_share + 1e-9 ||
+           (std::abs(survived_share - o.survived_share) <= 1e-9 && root_error_m < o.root_error_m);
   }
 };
 
@@ -403,6 +439,15 @@ Evaluation judged(const std::deque<Evaluation>& recent) {
     worst.root_error_m = std::max(worst.root_error_m, e.root_error_m);
   }
   return worst;
+}
+
+/// `e` in the metadata of `p` (the judgement policy_best.safetensors is chosen by).
+void record_judgement(control::Policy& p, const Evaluation& e, int set) {
+  p.metadata()["eval_survived_share"] = fmt::format("{:.17g}", e.survived_share);
+  p.metadata()["eval_survived_s"] = fmt::format("{:.17g}", e.survived_s);
+  p.metadata()["eval_root_error_m"] = fmt::format("{:.17g}", e.root_error_m);
+  p.metadata()["eval_judged_over"] = std::to_string(kJudgedEvaluations);
+  p.metadata()["eval_set"] = eval_set_name(set);
 }
 
 Evaluation evaluate(const std::vector<Clip>& clips, const control::Policy& policy, const EnvConfig& env) {
@@ -421,18 +466,25 @@ Evaluation evaluate(const std::vector<Clip>& clips, const control::Policy& polic
   return e;
 }
 
-/// The best evaluation on record in `path` (a policy_best.safetensors) on the clips of `set`, or
-/// none (share -1): a policy judged on other clips is replaced by the first judgement on these.
-Evaluation best_on_record(const std::string& path, int set) {
+/// The best evaluation on record in `path` (a policy_best.safetensors) on `clips` (the clips of
+/// `set`), or none (share -1). A policy judged on other clips is played on these, and its file
+/// records that judgement: a run that starts judging on held-out clips keeps the policy it had
+/// unless it finds a better one on those clips.
+Evaluation best_on_record(const std::string& path, int set, const std::vector<Clip>& clips, const EnvConfig& env) {
   if (!fs::exists(path)) return {};
   try {
-    const control::Policy p = control::Policy::load(path);
+    control::Policy p = control::Policy::load(path);
     const auto judged_on = p.metadata().find("eval_set");
     const std::string on = judged_on == p.metadata().end() ? eval_set_name(kTrainingClips) : judged_on->second;
     if (on != eval_set_name(set)) {
-      spdlog::warn("{}: judged on the {} clips, this run judges on the {} clips; the first judgement replaces it", path, on,
+      spdlog::info("{}: judged on the {} clips; playing it on the {} {} clip(s)", path, on, clips.size(),
                    eval_set_name(set));
-      return {};
+      const Evaluation e = evaluate(clips, p, env);  // deterministic: the worst of repeated plays is this one
+      spdlog::info("{}: on the {} clips: share {:.3f}, {:.2f} s, root error {:.3f} m", path, eval_set_name(set),
+                   e.survived_share, e.survived_s, e.root_error_m);
+      record_judgement(p, e, set);
+      p.to_safetensors().write(path);
+      return e;
     }
     Evaluation e;
     e.survived_share = std::stod(p.metadata().at("eval_survived_share"));
@@ -440,7 +492,7 @@ Evaluation best_on_record(const std::string& path, int set) {
     e.root_error_m = std::stod(p.metadata().at("eval_root_error_m"));
     return e;
   } catch (const std::exception& ex) {
-    spdlog::warn("{}: no evaluation on record ({}); the next evaluation replaces it", path, ex.what());
+    spdlog::warn("{}: no evaluation on record ({}); the next judgement replaces it", path, ex.what());
     return {};
   }
 }
@@ -474,13 +526,14 @@ TrainSummary train(const TrainConfig& c, const TrainOptions& options) {
     remote = std::make_unique<RemoteRollouts>(c);
   }
   summary.first_iteration = iteration;
-  const int end = options.max_iterations > 0 ? std::min(c.iterations, iteration + options.max_iterations) : c.iterations;
+  const int end =
+      options.max_iterations > 0 ? std::min(c.iterations, iteration + options.max_iterations) : c.iterations;
   core::ProgressBar bar("train", end - iteration);
   const bool terminal = ::isatty(STDERR_FILENO) == 1;
   double last_length = 0, last_success = 0;
   const int eval_set = learner.validation.empty() ? kTrainingClips : kValidationClips;
   const std::vector<Clip>& eval_clips = eval_set == kValidationClips ? learner.validation : learner.library.clips();
-  Evaluation best = iteration > 0 ? best_on_record(best_path, eval_set) : Evaluation{};
+  Evaluation best = iteration > 0 ? best_on_record(best_path, eval_set, eval_clips, c.env) : Evaluation{};
   Evaluation last_eval{.survived_share = 0};  // carried on from the last row on record
   std::deque<Evaluation> recent;              // the last kJudgedEvaluations, from the rows on record
   const auto remember = [&recent](const Evaluation& e) {
@@ -555,17 +608,15 @@ TrainSummary train(const TrainConfig& c, const TrainOptions& options) {
       last_eval = evaluate(eval_clips, p, c.env);
       remember(last_eval);
       const Evaluation worst = judged(recent);
-      spdlog::info("iteration {}: evaluation: {:.2f} s survived (mean over {} {} clip(s)), share {:.3f}, root error {:.3f} m; "
-                   "worst of the last {}: share {:.3f}{}", it, last_eval.survived_s, eval_clips.size(), eval_set_name(eval_set),
-                   last_eval.survived_share, last_eval.root_error_m, kJudgedEvaluations, worst.survived_share,
-                   worst.better_than(best) ? ", the best so far" : "");
+      spdlog::info(
+          "iteration {}: evaluation: {:.2f} s survived (mean over {} {} clip(s)), share {:.3f}, root error {:.3f} m; "
+          "worst of the last {}: share {:.3f}{}",
+          it, last_eval.survived_s, eval_clips.size(), eval_set_name(eval_set), last_eval.survived_share,
+          last_eval.root_error_m, kJudgedEvaluations, worst.survived_share,
+          worst.better_than(best) ? ", the best so far" : "");
       if (worst.better_than(best)) {  // judged by the worst of the last evaluations, kept: the newest
         best = worst;
-        p.metadata()["eval_survived_share"] = fmt::format("{:.17g}", worst.survived_share);
-        p.metadata()["eval_survived_s"] = fmt::format("{:.17g}", worst.survived_s);
-        p.metadata()["eval_root_error_m"] = fmt::format("{:.17g}", worst.root_error_m);
-        p.metadata()["eval_judged_over"] = std::to_string(kJudgedEvaluations);
-        p.metadata()["eval_set"] = eval_set_name(eval_set);
+        record_judgement(p, worst, eval_set);
         p.to_safetensors().write(best_path);
       }
     }
@@ -573,9 +624,9 @@ TrainSummary train(const TrainConfig& c, const TrainOptions& options) {
     row.precision(6);
     row << it << ',' << batch.samples() << ',' << samples / (rollout_s + update_s) << ',' << reward;
     for (double t : batch.term_sums) row << ',' << t / samples;
-    row << ',' << last_length << ',' << last_success << ',' << batch.episodes << ',' << st.value_loss << ',' << st.surrogate
-        << ',' << st.entropy << ',' << st.kl << ',' << st.learning_rate << ',' << st.noise_std << ',' << batches << ','
-        << stale << ',' << rollout_s << ',' << update_s << ',' << root_assist << ','
+    row << ',' << last_length << ',' << last_success << ',' << batch.episodes << ',' << st.value_loss << ','
+        << st.surrogate << ',' << st.entropy << ',' << st.kl << ',' << st.learning_rate << ',' << st.noise_std << ','
+        << batches << ',' << stale << ',' << rollout_s << ',' << update_s << ',' << root_assist << ','
         << last_eval.survived_s << ',' << last_eval.root_error_m << ',' << last_eval.survived_share << ','
         << judged(recent).survived_share << ',' << eval_set;
     rows.push_back(row.str());
