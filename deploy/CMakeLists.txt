@@ -5,7 +5,7 @@ add_library(scenebot_teleop STATIC src/teleop.cpp)
 target_include_directories(scenebot_teleop PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(scenebot_teleop PUBLIC scenebot::common)
 
-add_executable(scenebot src/scenebot_main.cpp src/cmd_demo.cpp src/cmd_retarget.cpp src/cmd_reconstruct.cpp src/cmd_reference_file.cpp src/cmd_train.cpp src/cmd_play.cpp src/cmd_teleop.cpp src/cmd_eval.cpp src/eval_dds.cpp src/cmd_render.cpp)
+add_executable(scenebot src/scenebot_main.cpp src/cmd_demo.cpp src/cmd_retarget.cpp src/cmd_reconstruct.cpp src/cmd_check.cpp src/cmd_reference_file.cpp src/cmd_train.cpp src/cmd_play.cpp src/cmd_teleop.cpp src/cmd_eval.cpp src/eval_dds.cpp src/cmd_render.cpp)
 target_link_libraries(scenebot PRIVATE scenebot_teleop scenebot::learner scenebot::trainer scenebot::sim scenebot::common CLI11::CLI11)
 target_compile_definitions(scenebot PRIVATE SCENEBOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 

@@ -135,6 +135,9 @@ endif()
 find_package(nlohmann_json 3 REQUIRED)
 scenebot_gtest(scene_test SOURCES scene/scene_test.cpp LIBS scenebot::trainer nlohmann_json::nlohmann_json)
 target_compile_definitions(scene_test PRIVATE SCENEBOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+# reference_check_test: scenebot check (balance and the labels' reach) on the generated sit and edits of it
+scenebot_gtest(reference_check_test SOURCES scene/reference_check_test.cpp LIBS scenebot::trainer)
+add_dependencies(reference_check_test scenebot)
 # scene_folder_test: object_trajectory.csv against rows the magic force cannot use (fuzz_scene_folder's findings)
 scenebot_gtest(scene_folder_test SOURCES scene/scene_folder_test.cpp LIBS scenebot::sim)
 
@@ -203,7 +206,7 @@ target_compile_definitions(eval_test PRIVATE SCENEBOT_SOURCE_DIR="${CMAKE_SOURCE
 add_dependencies(eval_test scenebot)
 add_dependencies(eval_test scenebot-launch scenebot-sim scenebot-robot scenebot-odometry scenebot-fusion scenebot-reference
                  scenebot-policy)
-foreach(case GeneratedSitKeepsTheFeetPlantedAndReachesTheSeat SuiteErrorsNameTheFileLineAndField SuccessRulesPerCategory
+foreach(case GeneratedSitIsFeasibleAndReachesTheSeat SuiteErrorsNameTheFileLineAndField SuccessRulesPerCategory
         StandingPolicyStandsButDoesNotSit CommandsWriteTheTableAndTheVideo ViaDdsTheStandingPolicyStands
         TrainingClipsBuildTheirScenes)
   scenebot_next_domain(domain)

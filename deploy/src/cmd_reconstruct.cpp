@@ -12,6 +12,7 @@
 #include "scenebot/retarget/motion_io.hpp"
 #include "scenebot/retarget/retargeter.hpp"
 #include "scenebot/robot/g1.hpp"
+#include "scenebot/scene/reference_check.hpp"
 #include "scenebot/scene/scene.hpp"
 #include "scenebot/scene/truth.hpp"
 #include "scenebot/sim/motion_kinematics.hpp"
@@ -58,6 +59,9 @@ int run_reconstruct(const ReconstructArgs& a) {
     mo::write_reference_file(reference, files.back());
   }
   const sc::Feasibility feas = sc::check_feasibility(model.get(), robot, r);
+  const sc::ReferenceCheck reference = sc::check_reference(model.get(), robot, r.labels, sc::scene_geometry(r));
+  files.push_back((std::filesystem::path(a.output) / "check.png").string());
+  sc::write_check_plot(reference, std::filesystem::path(a.input).stem().string(), files.back());
 
   std::printf("%s -> %s/\n", a.input.c_str(), a.output.c_str());
   std::printf("  motion        %d frames at %.0f Hz (%.2f s)%s\n", r.frames, r.fps, (r.frames - 1) / r.fps,
@@ -78,7 +82,8 @@ int run_reconstruct(const ReconstructArgs& a) {
   }
   std::printf("\n  terrain       %zu box(es)", r.terrain.size());
   for (const auto& b : r.terrain) {
-    std::printf("; %.2f x %.2f m, top %.3f m%s", b.max.x() - b.min.x(), b.max.y() - b.min.y(), b.top_m, b.seat ? " (seat)" : "");
+    std::printf("; %.2f x %.2f m, top %.3f m%s", b.max.x() - b.min.x(), b.max.y() - b.min.y(), b.top_m,
+                b.seat ? " (seat)" : "");
   }
   if (r.object) {
     std::printf("\n  object        box %.2f x %.2f x %.2f m, %.1f kg, held %.2f-%.2f s", r.object->size_m.x(),
@@ -89,13 +94,17 @@ int run_reconstruct(const ReconstructArgs& a) {
   }
   std::printf("\n  feasibility   planted feet within %.1f mm of their support, deepest intrusion %.1f mm%s\n",
               feas.max_support_residual_m * 1000, feas.max_penetration_m * 1000,
-              feas.worst_frame >= 0 ? (" (" + feas.worst_link + " at " + std::to_string(feas.worst_frame / r.fps) + " s)").c_str() : "");
+              feas.worst_frame >= 0
+                  ? (" (" + feas.worst_link + " at " + std::to_string(feas.worst_frame / r.fps) + " s)").c_str()
+                  : "");
+  std::printf("  balance       %s\n", reference.summary().c_str());
   std::printf("  speed         %.4f s for %.2f s of motion (%.0fx real time)\n", r.seconds, (r.frames - 1) / r.fps,
               (r.frames - 1) / r.fps / std::max(r.seconds, 1e-9));
   for (const auto& e : r.edges) {
     if (e.pruned) {
-      std::printf("  pruned        %s x %s %.2f-%.2f s: %s\n", sc::link_name(e.link), e.scene == sc::kTerrain ? "terrain" : "object",
-                  e.begin / r.fps, e.end / r.fps, e.prune_reason.c_str());
+      std::printf("  pruned        %s x %s %.2f-%.2f s: %s\n", sc::link_name(e.link),
+                  e.scene == sc::kTerrain ? "terrain" : "object", e.begin / r.fps, e.end / r.fps,
+                  e.prune_reason.c_str());
     }
   }
   if (!a.truth.empty()) {
@@ -106,8 +115,10 @@ int run_reconstruct(const ReconstructArgs& a) {
       if (s.rebuilt < 0) {
         std::printf("    box top %.3f m (stood on %.1f s): not rebuilt\n", s.true_top_m, s.stood_s);
       } else {
-        std::printf("    box top %.3f m (stood on %.1f s): plateau %d, top error %+.1f mm, %.0f%% of the plateau on the box, %.0f%% of the box covered\n",
-                    s.true_top_m, s.stood_s, s.rebuilt, 1000 * s.top_error_m, 100 * s.precision, 100 * s.coverage);
+        std::printf(
+            "    box top %.3f m (stood on %.1f s): plateau %d, top error %+.1f mm, %.0f%% of the plateau on the box, "
+            "%.0f%% of the box covered\n",
+            s.true_top_m, s.stood_s, s.rebuilt, 1000 * s.top_error_m, 100 * s.precision, 100 * s.coverage);
       }
     }
   }
@@ -115,12 +126,14 @@ int run_reconstruct(const ReconstructArgs& a) {
     // the input's true object, at the motion's frames (scaled like the motion)
     std::vector<Eigen::Vector3d> true_pos(static_cast<std::size_t>(r.frames));
     for (int f = 0; f < r.frames; ++f) {
-      const long k = std::clamp<long>(std::lround(f / r.fps * in.object->fps), 0, static_cast<long>(in.object->pos_w.size()) - 1);
+      const long k =
+          std::clamp<long>(std::lround(f / r.fps * in.object->fps), 0, static_cast<long>(in.object->pos_w.size()) - 1);
       true_pos[static_cast<std::size_t>(f)] = in.object->pos_w[static_cast<std::size_t>(k)] * scale;
     }
     const sc::ObjectScore s = sc::score_object(*r.object, true_pos);
-    std::printf("  object truth  centre error over the grasp (%d frames): mean %.1f mm horizontal (max %.1f), %.1f mm 3D\n", s.frames,
-                1000 * s.mean_xy_m, 1000 * s.max_xy_m, 1000 * s.mean_3d_m);
+    std::printf(
+        "  object truth  centre error over the grasp (%d frames): mean %.1f mm horizontal (max %.1f), %.1f mm 3D\n",
+        s.frames, 1000 * s.mean_xy_m, 1000 * s.max_xy_m, 1000 * s.mean_3d_m);
   } else if (in.object) {
     std::printf("  object truth  the input has a true object; none was rebuilt\n");
   }
@@ -134,8 +147,11 @@ namespace scenebot::cli {
 
 void add_reconstruct_command(CLI::App& app, int& exit_code) {
   auto a = std::make_shared<ReconstructArgs>();
-  auto* cmd = app.add_subcommand("reconstruct", "infer the terrain and objects a motion touched (hindsight scene reconstruction)");
-  cmd->add_option("motion", a->input, "BVH, holosoma joint .npy, OMOMO .pt, G1 .csv or .npz")->required()->check(CLI::ExistingFile);
+  auto* cmd = app.add_subcommand("reconstruct",
+                                 "infer the terrain and objects a motion touched (hindsight scene reconstruction)");
+  cmd->add_option("motion", a->input, "BVH, holosoma joint .npy, OMOMO .pt, G1 .csv or .npz")
+      ->required()
+      ->check(CLI::ExistingFile);
   cmd->add_option("-o,--output", a->output,
                   "output folder (scene.xml, motion.csv, labels.csv, motion.reference.csv, graph.json, pictures)")
       ->required();
@@ -144,7 +160,9 @@ void add_reconstruct_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--input-fps", a->input_fps, "input frame rate (G1 CSV: 30, holosoma npy: 120, OMOMO: 30)")
       ->check(CLI::Range(1.0, 1000.0));
   cmd->add_option("--config", a->config, "YAML file with a `scene:` section of thresholds")->check(CLI::ExistingFile);
-  cmd->add_option("--truth", a->truth, "true boxes (holosoma multi_boxes.obj, the motion's frame): print each box's top error and footprint overlap")
+  cmd->add_option(
+         "--truth", a->truth,
+         "true boxes (holosoma multi_boxes.obj, the motion's frame): print each box's top error and footprint overlap")
       ->check(CLI::ExistingFile);
   cmd->callback([a, &exit_code] { exit_code = run_reconstruct(*a); });
 }

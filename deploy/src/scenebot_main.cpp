@@ -33,6 +33,7 @@ int main(int argc, char** argv) {
   scenebot::cli::add_demo_command(app, exit_code);
   scenebot::cli::add_retarget_command(app, exit_code);
   scenebot::cli::add_reconstruct_command(app, exit_code);
+  scenebot::cli::add_check_command(app, exit_code);
   scenebot::cli::add_reference_file_command(app, exit_code);
   scenebot::cli::add_train_command(app, exit_code);
   scenebot::cli::add_play_command(app, exit_code);

@@ -14,7 +14,9 @@
 #include "scenebot/core/data.hpp"
 #include "scenebot/rl/eval.hpp"
 #include "scenebot/robot/g1.hpp"
+#include "scenebot/scene/reference_check.hpp"
 #include "scenebot/scene/scene.hpp"
+#include "scenebot/sim/motion_kinematics.hpp"
 #include "scenebot/sim/mujoco.hpp"
 #include "support/process.hpp"
 
@@ -41,14 +43,17 @@ std::string write(const fs::path& path, const std::string& text) {
 
 // A suite of the committed standing clip (free, 3 s) and a generated seat (sit, 7 s).
 std::string tiny_suite(const fs::path& dir) {
-  return write(dir / "suite.yaml", "env: {fall_height_error_m: 0.25}\nsequences:\n"
-                                   "  - {category: free, name: stand, motion: " + stand_clip() + ", fps: 30}\n"
-                                   "  - {category: sit, name: sit, generate: sit, seat_height_m: 0.36}\n");
+  return write(dir / "suite.yaml",
+               "env: {fall_height_error_m: 0.25}\nsequences:\n"
+               "  - {category: free, name: stand, motion: " +
+                   stand_clip() +
+                   ", fps: 30}\n"
+                   "  - {category: sit, name: sit, generate: sit, seat_height_m: 0.36}\n");
 }
 
 }  // namespace
 
-TEST(Eval, GeneratedSitKeepsTheFeetPlantedAndReachesTheSeat) {
+TEST(Eval, GeneratedSitIsFeasibleAndReachesTheSeat) {
   const auto m = rl::generate_sit_motion(0.36);
   ASSERT_EQ(m.num_frames(), 351);  // 7 s at 50 Hz
   const auto model = scenebot::sim::load_model(scenebot::robot::g1::asset_path("g1.xml"));
@@ -57,9 +62,7 @@ TEST(Eval, GeneratedSitKeepsTheFeetPlantedAndReachesTheSeat) {
   double max_foot_motion = 0, lowest_pelvis = 10;
   Eigen::Vector3d first_foot;
   for (int f = 0; f < m.num_frames(); ++f) {
-    d->qpos[0] = m.root_pos_w[f].x(), d->qpos[1] = m.root_pos_w[f].y(), d->qpos[2] = m.root_pos_w[f].z();
-    d->qpos[3] = 1, d->qpos[4] = d->qpos[5] = d->qpos[6] = 0;
-    for (int j = 0; j < 29; ++j) d->qpos[model->jnt_qposadr[j + 1]] = m.joint_pos[f][j];
+    scenebot::sim::set_qpos(model.get(), d, m, f);
     mj_kinematics(model.get(), d);
     const Eigen::Vector3d foot(d->site_xpos + 3 * left);
     if (f == 0) first_foot = foot;
@@ -68,8 +71,8 @@ TEST(Eval, GeneratedSitKeepsTheFeetPlantedAndReachesTheSeat) {
   }
   mj_deleteData(d);
   std::printf("foot moved at most %.2f mm; lowest pelvis %.3f m\n", 1000 * max_foot_motion, lowest_pelvis);
-  EXPECT_LT(max_foot_motion, 1e-3);
-  EXPECT_NEAR(first_foot.z(), 0.0, 1e-6);  // soles on the floor
+  EXPECT_NEAR(max_foot_motion, 0.10, 1e-3);  // seated, the feet slide 10 cm forward and back
+  EXPECT_NEAR(first_foot.z(), 0.0, 1e-6);    // soles on the floor
   EXPECT_NEAR(lowest_pelvis - 0.10, 0.36, 0.01);
   EXPECT_NEAR(m.root_pos_w.front().z(), m.root_pos_w.back().z(), 1e-9);  // stands up again
 
@@ -88,6 +91,20 @@ TEST(Eval, GeneratedSitKeepsTheFeetPlantedAndReachesTheSeat) {
   EXPECT_NEAR(seat_top, 0.36, 0.05);
   EXPECT_GT(pelvis_frames, 50);   // the 2 s seated phase is 100 frames
   EXPECT_LT(pelvis_frames, 250);  // not while standing
+  // a body can follow it on that seat (the old upright-trunk sit had its centre of mass 0.12-0.21 m
+  // behind the sole centre for 40 % of the way down): scene/reference_check.hpp
+  const auto check = scenebot::scene::check_reference(model.get(), m, r.labels, scenebot::scene::scene_geometry(r));
+  EXPECT_TRUE(check.feasible()) << check.summary();
+  EXPECT_EQ(check.frames_outside, 0) << check.summary();
+  for (const double h : {0.30, 0.45}) {  // the seat heights the issue asks for
+    const auto mh = rl::generate_sit_motion(h);
+    const auto rh = scenebot::scene::reconstruct(model.get(), mh);
+    const auto ch = scenebot::scene::check_reference(model.get(), mh, rh.labels, scenebot::scene::scene_geometry(rh));
+    EXPECT_EQ(ch.frames_outside, 0) << h << " m: " << ch.summary();
+    EXPECT_TRUE(ch.feasible()) << h << " m: " << ch.summary();
+    ASSERT_EQ(rh.terrain.size(), 1u) << h << " m";
+    EXPECT_NEAR(rh.terrain[0].top_m, h, 0.01) << h << " m";
+  }
   EXPECT_THROW(rl::generate_sit_motion(0.9), std::invalid_argument);
 }
 
@@ -152,8 +169,9 @@ TEST(Eval, StandingPolicyStandsButDoesNotSit) {
   const auto& free = m.sequences[0];
   const auto& sit = m.sequences[1];
   std::printf("free: %s %.2f s, E_root %.3f m, E_joint %.3f; sit: %s (%s), pelvis on the seat %d, E_root %.3f m\n",
-              free.success ? "success" : "failure", free.play.survived_s, free.play.root_error_m, free.play.joint_error_rad,
-              sit.success ? "success" : "failure", sit.play.ended_by.c_str(), sit.play.seat_touched, sit.play.root_error_m);
+              free.success ? "success" : "failure", free.play.survived_s, free.play.root_error_m,
+              free.play.joint_error_rad, sit.success ? "success" : "failure", sit.play.ended_by.c_str(),
+              sit.play.seat_touched, sit.play.root_error_m);
   EXPECT_TRUE(free.success);
   EXPECT_LT(free.play.root_error_m, 0.05);
   EXPECT_LT(free.play.joint_error_rad, 0.1);
@@ -168,7 +186,8 @@ TEST(Eval, StandingPolicyStandsButDoesNotSit) {
   const std::string md = rl::table_markdown({m});
   EXPECT_NE(md.find("| paper, Table 3 (Ours) | 100 % | 0.089 |"), std::string::npos) << md;
   EXPECT_NE(md.find("| stand | 100 % (1/1) |"), std::string::npos) << md;
-  EXPECT_NE(md.find("| - | - | - | - | - | - | - | - | 0 % (0/1) |"), std::string::npos) << md;  // terrain, object empty
+  EXPECT_NE(md.find("| - | - | - | - | - | - | - | - | 0 % (0/1) |"), std::string::npos)
+      << md;  // terrain, object empty
   const std::string csv = rl::table_csv({m});
   EXPECT_NE(csv.find("category,stand,free,,1,1.0000,"), std::string::npos) << csv;
   EXPECT_NE(csv.find("sequence,stand,sit,sit,1,0,"), std::string::npos) << csv;
@@ -200,11 +219,13 @@ TEST(Eval, CommandsWriteTheTableAndTheVideo) {
   EXPECT_NE(text.str().find("category,SceneBot (ours),free,,1,1.0000,"), std::string::npos) << text.str();
   EXPECT_NE(text.str().find("labels zeroed at test time"), std::string::npos) << text.str();
 
-  Process bad({scenebot_exe(), "eval", "--policy", stand_policy(), "--suite", suite, "--ablation", "nolabel=x.safetensors"});
+  Process bad(
+      {scenebot_exe(), "eval", "--policy", stand_policy(), "--suite", suite, "--ablation", "nolabel=x.safetensors"});
   EXPECT_NE(bad.wait(60s), 0);
   EXPECT_NE(bad.output().find("--ablation 'nolabel=x.safetensors'"), std::string::npos) << bad.output();
 
-  if (std::system("command -v ffmpeg >/dev/null 2>&1") != 0) GTEST_SKIP() << "ffmpeg not installed (scripts/setup.sh installs it)";
+  if (std::system("command -v ffmpeg >/dev/null 2>&1") != 0)
+    GTEST_SKIP() << "ffmpeg not installed (scripts/setup.sh installs it)";
   const std::string mp4 = (dir / "stand.mp4").string();
   Process render({scenebot_exe(), "render", stand_policy(), suite, "--sequence", "stand", "-o", mp4, "--work",
                   (dir / "work").string(), "--width", "320", "--height", "240"});
@@ -225,8 +246,8 @@ TEST(Eval, CommandsWriteTheTableAndTheVideo) {
 TEST(Eval, ViaDdsTheStandingPolicyStands) {
   const char* domain = std::getenv("SCENEBOT_TEST_DOMAIN");
   const fs::path dir = temp_dir();
-  const std::string suite = write(dir / "suite.yaml", "sequences:\n  - {category: free, name: stand, motion: " + stand_clip() +
-                                                          ", fps: 30}\n");
+  const std::string suite = write(
+      dir / "suite.yaml", "sequences:\n  - {category: free, name: stand, motion: " + stand_clip() + ", fps: 30}\n");
   Process eval({scenebot_exe(), "eval", "--policy", stand_policy(), "--suite", suite, "-o", (dir / "out").string(),
                 "--no-zeroed-row", "--via-dds", "--domain", domain ? domain : "61"});
   ASSERT_EQ(eval.wait(180s), 0) << eval.output();
@@ -241,9 +262,9 @@ TEST(Eval, ViaDdsTheStandingPolicyStands) {
   std::stringstream split(row);
   for (std::string c; std::getline(split, c, ',');) cells.push_back(c);
   ASSERT_EQ(cells.size(), 12u) << row;
-  EXPECT_EQ(cells[5], "1") << row;                // success: no fall
-  EXPECT_LT(std::stod(cells[6]), 0.10) << row;   // root position error (m): the fused state, not the sim's
-  EXPECT_LT(std::stod(cells[8]), 0.10) << row;   // joint error (rad)
+  EXPECT_EQ(cells[5], "1") << row;              // success: no fall
+  EXPECT_LT(std::stod(cells[6]), 0.10) << row;  // root position error (m): the fused state, not the sim's
+  EXPECT_LT(std::stod(cells[8]), 0.10) << row;  // joint error (rad)
   EXPECT_NEAR(std::stod(cells[9]), std::stod(cells[10]), 0.05) << row;  // survived the whole clip
   EXPECT_EQ(cells[11], "clip end") << row;
   fs::remove_all(dir);
@@ -267,8 +288,8 @@ TEST(Eval, TrainingClipsBuildTheirScenes) {
       hands += l[0] || l[1] || l[2] || l[3];
       pelvis += l[8] || l[9];
     }
-    std::printf("%-15s %5d frames, labelled %4d, hands %4d, pelvis %4d, scene %s\n", c.name.c_str(), c.motion.num_frames(), any,
-                hands, pelvis, c.origin.c_str());
+    std::printf("%-15s %5d frames, labelled %4d, hands %4d, pelvis %4d, scene %s\n", c.name.c_str(),
+                c.motion.num_frames(), any, hands, pelvis, c.origin.c_str());
     if (c.name == "walk1_subject1") {
       EXPECT_EQ(any, 0);
       EXPECT_NE(c.scene.find("g1_flat.xml"), std::string::npos);
@@ -294,7 +315,8 @@ TEST(Eval, TrainingClipsBuildTheirScenes) {
 // clip with a scene cannot be mirrored (the scene is not).
 TEST(Eval, WalkingRecipeMirrorsItsClipsAndLeavesTheSuiteOut) {
   if (!scenebot::data::shared_data_dir()) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
-  const rl::TrainConfig config = rl::load_train_config(std::string(SCENEBOT_SOURCE_DIR) + "/trainer/configs/walk_many.yaml");
+  const rl::TrainConfig config =
+      rl::load_train_config(std::string(SCENEBOT_SOURCE_DIR) + "/trainer/configs/walk_many.yaml");
   ASSERT_EQ(config.motions.size(), 15u);
   ASSERT_EQ(config.validation.size(), 4u);
   const std::vector<rl::Clip> clips = rl::load_clips(config);
@@ -311,13 +333,15 @@ TEST(Eval, WalkingRecipeMirrorsItsClipsAndLeavesTheSuiteOut) {
     }
   }
   // the suite's free-space excerpts other than the training walk are held out
-  const rl::EvalSuite suite = rl::load_eval_suite(std::string(SCENEBOT_SOURCE_DIR) + "/trainer/configs/eval_suite.yaml");
+  const rl::EvalSuite suite =
+      rl::load_eval_suite(std::string(SCENEBOT_SOURCE_DIR) + "/trainer/configs/eval_suite.yaml");
   int free = 0;
   for (const auto& s : suite.sequences) {
     if (s.category != rl::Category::kFree) continue;
     ++free;
     for (const auto& m : config.motions) {
-      if (m.motion != s.clip.motion || (m.start_s == 0 && m.end_s == 12)) continue;  // walk1_subject1 0-12 s: the training walk
+      if (m.motion != s.clip.motion || (m.start_s == 0 && m.end_s == 12))
+        continue;  // walk1_subject1 0-12 s: the training walk
       const bool overlap = m.start_s < s.clip.end_s && s.clip.start_s < m.end_s;
       EXPECT_FALSE(overlap) << m.name << " overlaps the suite's " << s.clip.name;
     }

@@ -8,30 +8,17 @@
 #include <string_view>
 #include <utility>
 
+#include "polygon.hpp"
 #include "scenebot/scene/scene.hpp"
 #include "scenebot/sim/motion_kinematics.hpp"
 #include "scenebot/sim/mujoco.hpp"
+#include "tracks.hpp"
 
 namespace scenebot::scene {
 namespace {
 
 using Eigen::Vector2d;
 using Eigen::Vector3d;
-
-// Where each key link touches things, in its body frame: the palm, the sole centre, the seat.
-struct KeyPoint {
-  const char* body;
-  Vector3d offset;
-};
-// The sole and hand points are the model's sites; the seat is under the pelvis (G1 buttocks).
-constexpr int kNumExtra = 4;  // knees and elbows: links that must not pass through terrain
-
-struct Tracks {
-  std::vector<std::array<Vector3d, kNumLinks>> point;                 // key-link contact points
-  std::vector<std::array<Vector3d, kNumExtra>> extra;                 // knees, elbows
-  std::vector<std::array<std::array<Vector3d, 4>, 2>> sole_corners;   // per foot
-  std::vector<std::array<double, 2>> foot_lowest;                     // lowest corner of each foot box
-};
 
 // The robot's body for the carried object to clear: its capsule and sphere collision geoms but
 // the hands, wrists and feet (which touch things by design).
@@ -40,7 +27,8 @@ std::vector<int> body_geoms(const mjModel* m) {
   for (int g = 0; g < m->ngeom; ++g) {
     const char* name = mj_id2name(m, mjOBJ_GEOM, g);
     const std::string_view n = name ? name : "";
-    if (!n.ends_with("_collision") || n.find("wrist") != n.npos || n.find("hand") != n.npos || n.find("foot") != n.npos) continue;
+    if (!n.ends_with("_collision") || n.find("wrist") != n.npos || n.find("hand") != n.npos || n.find("foot") != n.npos)
+      continue;
     if (m->geom_type[g] == mjGEOM_SPHERE || m->geom_type[g] == mjGEOM_CAPSULE) out.push_back(g);
   }
   return out;
@@ -63,52 +51,6 @@ std::vector<std::pair<Vector3d, double>> body_spheres(const mjModel* m, mjData* 
     }
   }
   return out;
-}
-
-Tracks track(const mjModel* m, const motion::RobotMotion& motion) {
-  const int site[kNumLinks - 1] = {sim::require_id(m, mjOBJ_SITE, "left_hand_site"),
-                                   sim::require_id(m, mjOBJ_SITE, "right_hand_site"),
-                                   sim::require_id(m, mjOBJ_SITE, "left_foot_site"),
-                                   sim::require_id(m, mjOBJ_SITE, "right_foot_site")};
-  const int pelvis = sim::require_id(m, mjOBJ_BODY, "pelvis");
-  const int extra[kNumExtra] = {sim::require_id(m, mjOBJ_BODY, "left_knee_link"),
-                                sim::require_id(m, mjOBJ_BODY, "right_knee_link"),
-                                sim::require_id(m, mjOBJ_BODY, "left_elbow_link"),
-                                sim::require_id(m, mjOBJ_BODY, "right_elbow_link")};
-  const int sole[2] = {sim::require_id(m, mjOBJ_GEOM, "left_foot_collision"),
-                       sim::require_id(m, mjOBJ_GEOM, "right_foot_collision")};
-  sim::DataPtr d = sim::make_data(m);
-  Tracks t;
-  const auto n = static_cast<std::size_t>(motion.num_frames());
-  t.point.resize(n);
-  t.extra.resize(n);
-  t.sole_corners.resize(n);
-  t.foot_lowest.resize(n);
-  auto rot_of = [](const double* xmat) { return Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(xmat).eval(); };
-  for (std::size_t f = 0; f < n; ++f) {
-    sim::set_qpos(m, d.get(), motion, static_cast<int>(f));
-    mj_kinematics(m, d.get());
-    for (int l = 0; l < 4; ++l) t.point[f][static_cast<std::size_t>(l)] = Vector3d(d->site_xpos + 3 * site[l]);
-    // seat point: 10 cm straight below the pelvis origin (the buttocks of a seated G1; a pelvis
-    // lying on its back rests that low too, not along its own down axis)
-    t.point[f][kPelvisLink] = Vector3d(d->xpos + 3 * pelvis) - Vector3d(0, 0, 0.10);
-    for (int e = 0; e < kNumExtra; ++e) t.extra[f][static_cast<std::size_t>(e)] = Vector3d(d->xpos + 3 * extra[e]);
-    for (int s = 0; s < 2; ++s) {
-      const Vector3d c(d->geom_xpos + 3 * sole[s]);
-      const Eigen::Matrix3d r = rot_of(d->geom_xmat + 9 * sole[s]);
-      const double* h = m->geom_size + 3 * sole[s];
-      int k = 0;
-      double lowest = 1e9;
-      for (double sx : {-1.0, 1.0}) {
-        for (double sy : {-1.0, 1.0}) {
-          t.sole_corners[f][static_cast<std::size_t>(s)][static_cast<std::size_t>(k++)] = c + r * Vector3d(sx * h[0], sy * h[1], -h[2]);
-          for (double sz : {-1.0, 1.0}) lowest = std::min(lowest, (c + r * Vector3d(sx * h[0], sy * h[1], sz * h[2])).z());
-        }
-      }
-      t.foot_lowest[f][static_cast<std::size_t>(s)] = lowest;
-    }
-  }
-  return t;
 }
 
 // Speed and acceleration of a track by central differences.
@@ -166,26 +108,49 @@ void validate(const SceneConfig& c) {
   auto demand = [](bool ok, const std::string& rule) {
     if (!ok) throw std::invalid_argument("scene config: " + rule);
   };
-  const std::pair<double, const char*> positive[] = {
-      {c.contact_speed_m_s, "contact_speed_m_s"}, {c.contact_accel_m_s2, "contact_accel_m_s2"}, {c.min_contact_s, "min_contact_s"},
-      {c.support_window_s, "support_window_s"},   {c.support_tolerance_m, "support_tolerance_m"}, {c.foot_patch_m, "foot_patch_m"},
-      {c.hand_patch_m, "hand_patch_m"},           {c.seat_patch_m, "seat_patch_m"},           {c.merge_height_m, "merge_height_m"},
-      {c.resolution_m, "resolution_m"},           {c.grasp_min_s, "grasp_min_s"},             {c.grasp_separation_min_m, "grasp_separation_min_m"},
-      {c.grasp_separation_tolerance_m, "grasp_separation_tolerance_m"}, {c.friction, "friction"}, {c.object_mass_kg, "object_mass_kg"},
-      {c.object_depth_m, "object_depth_m"},       {c.object_max_height_m, "object_max_height_m"}};
-  for (const auto& [v, name] : positive) demand(std::isfinite(v) && v > 0, std::string(name) + " must be > 0 (is " + std::to_string(v) + ")");
+  const std::pair<double, const char*> positive[] = {{c.contact_speed_m_s, "contact_speed_m_s"},
+                                                     {c.contact_accel_m_s2, "contact_accel_m_s2"},
+                                                     {c.min_contact_s, "min_contact_s"},
+                                                     {c.support_window_s, "support_window_s"},
+                                                     {c.support_tolerance_m, "support_tolerance_m"},
+                                                     {c.foot_patch_m, "foot_patch_m"},
+                                                     {c.hand_patch_m, "hand_patch_m"},
+                                                     {c.seat_patch_m, "seat_patch_m"},
+                                                     {c.merge_height_m, "merge_height_m"},
+                                                     {c.resolution_m, "resolution_m"},
+                                                     {c.grasp_min_s, "grasp_min_s"},
+                                                     {c.grasp_separation_min_m, "grasp_separation_min_m"},
+                                                     {c.grasp_separation_tolerance_m, "grasp_separation_tolerance_m"},
+                                                     {c.friction, "friction"},
+                                                     {c.object_mass_kg, "object_mass_kg"},
+                                                     {c.object_depth_m, "object_depth_m"},
+                                                     {c.object_max_height_m, "object_max_height_m"}};
+  for (const auto& [v, name] : positive)
+    demand(std::isfinite(v) && v > 0, std::string(name) + " must be > 0 (is " + std::to_string(v) + ")");
   const std::pair<double, const char*> non_negative[] = {
-      {c.ground_height_m, "ground_height_m"}, {c.merge_gap_m, "merge_gap_m"}, {c.carve_margin_m, "carve_margin_m"},
-      {c.approach_s, "approach_s"}, {c.approach_depth_m, "approach_depth_m"}, {c.hand_support_body_travel_m, "hand_support_body_travel_m"},
-      {c.grasp_min_travel_m, "grasp_min_travel_m"}, {c.grasp_min_lift_m, "grasp_min_lift_m"}, {c.object_min_aspect, "object_min_aspect"},
-      {c.seat_min_height_m, "seat_min_height_m"}, {c.seat_max_pelvis_over_feet_m, "seat_max_pelvis_over_feet_m"},
-      {c.seat_min_pelvis_behind_feet_m, "seat_min_pelvis_behind_feet_m"}};
-  for (const auto& [v, name] : non_negative) demand(std::isfinite(v) && v >= 0, std::string(name) + " must be >= 0 (is " + std::to_string(v) + ")");
+      {c.ground_height_m, "ground_height_m"},
+      {c.merge_gap_m, "merge_gap_m"},
+      {c.carve_margin_m, "carve_margin_m"},
+      {c.approach_s, "approach_s"},
+      {c.approach_depth_m, "approach_depth_m"},
+      {c.hand_support_body_travel_m, "hand_support_body_travel_m"},
+      {c.grasp_min_travel_m, "grasp_min_travel_m"},
+      {c.grasp_min_lift_m, "grasp_min_lift_m"},
+      {c.object_min_aspect, "object_min_aspect"},
+      {c.seat_min_height_m, "seat_min_height_m"},
+      {c.seat_max_pelvis_over_feet_m, "seat_max_pelvis_over_feet_m"},
+      {c.seat_min_pelvis_behind_feet_m, "seat_min_pelvis_behind_feet_m"},
+      {c.seat_min_com_off_feet_m, "seat_min_com_off_feet_m"}};
+  for (const auto& [v, name] : non_negative)
+    demand(std::isfinite(v) && v >= 0, std::string(name) + " must be >= 0 (is " + std::to_string(v) + ")");
   demand(c.release_speed_m_s >= c.contact_speed_m_s, "release_speed_m_s must be >= contact_speed_m_s (the hysteresis)");
-  demand(c.grasp_separation_max_m > c.grasp_separation_min_m, "grasp_separation_max_m must be > grasp_separation_min_m");
+  demand(c.grasp_separation_max_m > c.grasp_separation_min_m,
+         "grasp_separation_max_m must be > grasp_separation_min_m");
   demand(c.object_max_height_m >= 0.1, "object_max_height_m must be >= 0.1 (the shortest object rebuilt)");
-  demand(c.seat_min_height_m >= c.ground_height_m, "seat_min_height_m must be >= ground_height_m (a seat above the floor)");
-  demand(c.carve_margin_m < 0.5 * c.hand_patch_m, "carve_margin_m must be < hand_patch_m / 2 (a cut must leave a plateau)");
+  demand(c.seat_min_height_m >= c.ground_height_m,
+         "seat_min_height_m must be >= ground_height_m (a seat above the floor)");
+  demand(c.carve_margin_m < 0.5 * c.hand_patch_m,
+         "carve_margin_m must be < hand_patch_m / 2 (a cut must leave a plateau)");
 }
 
 Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, const SceneConfig& c) {
@@ -216,7 +181,8 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
   for (std::size_t f = 0; f < nn; ++f) sole_z[f] = std::min(p[kLeftFoot][f].z(), p[kRightFoot][f].z());
 
   auto in_grasp = [&](int link, int f) {
-    return r.object.has_value() && (link == kLeftWrist || link == kRightWrist) && f >= r.object->grasp_begin && f < r.object->grasp_end;
+    return r.object.has_value() && (link == kLeftWrist || link == kRightWrist) && f >= r.object->grasp_begin &&
+           f < r.object->grasp_end;
   };
 
   // A hand point on a plateau's top: over its footprint (5 cm margin: a hand grips the edge) and
@@ -225,7 +191,8 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
   auto plateau_under_hand = [&](const Vector3d& q) {
     for (std::size_t b = 0; b < r.terrain.size(); ++b) {
       const TerrainBox& box = r.terrain[b];
-      if (inside_xy(box, q.head<2>(), 0.05) && q.z() > box.top_m - c.approach_depth_m && q.z() < box.top_m + palm + c.ground_height_m) {
+      if (inside_xy(box, q.head<2>(), 0.05) && q.z() > box.top_m - c.approach_depth_m &&
+          q.z() < box.top_m + palm + c.ground_height_m) {
         return static_cast<int>(b);
       }
     }
@@ -241,20 +208,29 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
       if (in_grasp(l, f)) return false;
       if (foot) {  // at its lowest height nearby: a heel-off or a held-up foot is no contact
         double lowest = p[ll][static_cast<std::size_t>(f)].z();
-        for (int k = std::max(0, f - window); k <= std::min(n - 1, f + window); ++k) lowest = std::min(lowest, p[ll][static_cast<std::size_t>(k)].z());
+        for (int k = std::max(0, f - window); k <= std::min(n - 1, f + window); ++k)
+          lowest = std::min(lowest, p[ll][static_cast<std::size_t>(k)].z());
         return p[ll][static_cast<std::size_t>(f)].z() - lowest < c.support_tolerance_m;
       }
-      if (l == kPelvisLink) {  // sitting: the pelvis low over the feet and behind them (a squat is above them)
-        const auto ff = static_cast<std::size_t>(f);
+      if (l == kPelvisLink) {  // sitting: the pelvis low over the feet and behind them (a squat is above them), or
+        const auto ff = static_cast<std::size_t>(f);  // the body's weight behind the soles (the seat holds it up)
         const Vector2d feet = 0.5 * (p[kLeftFoot][ff].head<2>() + p[kRightFoot][ff].head<2>());
+        std::vector<Vector2d> soles;
+        for (const auto& foot_corners : t.sole_corners[ff]) {
+          for (const Vector3d& q : foot_corners) soles.push_back(q.head<2>());
+        }
         return p[ll][ff].z() - sole_z[ff] < c.seat_max_pelvis_over_feet_m &&
-               (p[ll][ff].head<2>() - feet).norm() > c.seat_min_pelvis_behind_feet_m;
+               ((p[ll][ff].head<2>() - feet).norm() > c.seat_min_pelvis_behind_feet_m ||
+                signed_distance(t.com[ff].head<2>(), convex_hull(soles)) > c.seat_min_com_off_feet_m);
       }
       return true;
     };
     const auto spans = intervals(
         n, min_frames,
-        [&](int f) { const auto ff = static_cast<std::size_t>(f); return speed[ll][ff] < c.contact_speed_m_s && accel[ll][ff] < c.contact_accel_m_s2 && supported(f); },
+        [&](int f) {
+          const auto ff = static_cast<std::size_t>(f);
+          return speed[ll][ff] < c.contact_speed_m_s && accel[ll][ff] < c.contact_accel_m_s2 && supported(f);
+        },
         [&](int f) { return speed[ll][static_cast<std::size_t>(f)] < c.release_speed_m_s && supported(f); });
     for (const auto& [b, e] : spans) {
       Edge edge;
@@ -274,7 +250,8 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
         // a still hand is a support only while the body moves relative to it (a hanging arm is not)
         double travel = 0;
         const Vector3d p0 = p[kPelvisLink][static_cast<std::size_t>(b)];
-        for (int f = b; f < e; ++f) travel = std::max(travel, (p[kPelvisLink][static_cast<std::size_t>(f)] - p0).norm());
+        for (int f = b; f < e; ++f)
+          travel = std::max(travel, (p[kPelvisLink][static_cast<std::size_t>(f)] - p0).norm());
         // (a hand at rest on a plateau's top is on it, whatever the body does)
         if (travel < c.hand_support_body_travel_m && plateau_under_hand(edge.position_w) < 0) continue;
       }
@@ -313,17 +290,23 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
     if (e.scene == kTerrain && !e.pruned && !is_hand(e.link)) terrain_edges.push_back(i);
   }
   auto patch = [&](const Edge& e) {
-    return e.link == kPelvisLink ? c.seat_patch_m : (e.link == kLeftFoot || e.link == kRightFoot ? c.foot_patch_m : c.hand_patch_m);
+    return e.link == kPelvisLink ? c.seat_patch_m
+                                 : (e.link == kLeftFoot || e.link == kRightFoot ? c.foot_patch_m : c.hand_patch_m);
   };
   std::vector<int> parent(terrain_edges.size());
   std::iota(parent.begin(), parent.end(), 0);
-  std::function<int(int)> root = [&](int i) { return parent[static_cast<std::size_t>(i)] == i ? i : parent[static_cast<std::size_t>(i)] = root(parent[static_cast<std::size_t>(i)]); };
+  std::function<int(int)> root = [&](int i) {
+    return parent[static_cast<std::size_t>(i)] == i
+               ? i
+               : parent[static_cast<std::size_t>(i)] = root(parent[static_cast<std::size_t>(i)]);
+  };
   for (std::size_t i = 0; i < terrain_edges.size(); ++i) {
     for (std::size_t j = i + 1; j < terrain_edges.size(); ++j) {
       const Edge& a = r.edges[static_cast<std::size_t>(terrain_edges[i])];
       const Edge& b = r.edges[static_cast<std::size_t>(terrain_edges[j])];
       if ((a.link == kPelvisLink) != (b.link == kPelvisLink)) continue;  // a seat is its own box
-      const double gap = (a.position_w.head<2>() - b.position_w.head<2>()).cwiseAbs().maxCoeff() - 0.5 * (patch(a) + patch(b));
+      const double gap =
+          (a.position_w.head<2>() - b.position_w.head<2>()).cwiseAbs().maxCoeff() - 0.5 * (patch(a) + patch(b));
       if (std::abs(a.position_w.z() - b.position_w.z()) < c.merge_height_m && gap < c.merge_gap_m) {
         parent[static_cast<std::size_t>(root(static_cast<int>(i)))] = root(static_cast<int>(j));
       }
@@ -378,7 +361,9 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
     }
     if (e - f >= grasp_min) {
       std::vector<Vector3d> mid(static_cast<std::size_t>(e - f));
-      for (int k = f; k < e; ++k) mid[static_cast<std::size_t>(k - f)] = 0.5 * (p[kLeftWrist][static_cast<std::size_t>(k)] + p[kRightWrist][static_cast<std::size_t>(k)]);
+      for (int k = f; k < e; ++k)
+        mid[static_cast<std::size_t>(k - f)] =
+            0.5 * (p[kLeftWrist][static_cast<std::size_t>(k)] + p[kRightWrist][static_cast<std::size_t>(k)]);
       double travel = 0, lift = 0;
       for (const auto& q : mid) {
         travel = std::max(travel, (q - mid.front()).norm());
@@ -412,7 +397,9 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
                          std::acos(std::clamp(closing.normalized().dot(sep_now.normalized()), -1.0, 1.0)) < cone;
     // The hands took it where they reached it: the lowest their midpoint came in the second before
     // they kept their span (a span still settling as the lift begins is found late, mid-lift).
-    auto mid_at = [&](int f) { return 0.5 * (p[kLeftWrist][static_cast<std::size_t>(f)] + p[kRightWrist][static_cast<std::size_t>(f)]); };
+    auto mid_at = [&](int f) {
+      return 0.5 * (p[kLeftWrist][static_cast<std::size_t>(f)] + p[kRightWrist][static_cast<std::size_t>(f)]);
+    };
     int gb = held;
     for (int f = std::max(0, held - static_cast<int>(fps)); f < held; ++f) {
       if (mid_at(f).z() < mid_at(gb).z()) gb = f;
@@ -429,7 +416,8 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
     for (int f = gb; f < ge; ++f) {
       const auto ff = static_cast<std::size_t>(f);
       for (int h : {kLeftWrist, kRightWrist}) {
-        const auto hh = static_cast<std::size_t>(h), other = static_cast<std::size_t>(h == kLeftWrist ? kRightWrist : kLeftWrist);
+        const auto hh = static_cast<std::size_t>(h),
+                   other = static_cast<std::size_t>(h == kLeftWrist ? kRightWrist : kLeftWrist);
         if (speed[hh][ff] < c.release_speed_m_s && plateau_under_hand(p[hh][ff]) >= 0) {
           ++on_plateau;
           break;
@@ -481,7 +469,8 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
       // carton held low on its sides is taller than twice the grasp height), nor more than
       // object_max_height. Its centre stays that far above the hands' midpoint all along, and
       // never below it (taken from higher than it could stand: from no support we see).
-      const double height = std::clamp(std::max(2.0 * (rest_z - support_z), c.object_min_aspect * width), 0.1, c.object_max_height_m);
+      const double height =
+          std::clamp(std::max(2.0 * (rest_z - support_z), c.object_min_aspect * width), 0.1, c.object_max_height_m);
       const double above_hands = std::max(0.0, support_z + 0.5 * height - rest_z);
       obj.size_m = Vector3d(c.object_depth_m, width, height);
       obj.pos_w.resize(nn);
@@ -575,7 +564,8 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
       const Edge& e = r.edges[static_cast<std::size_t>(ei)];
       if (e.pruned) continue;
       for (int f = e.still_begin; f < e.still_end; ++f) {
-        if (!inside_xy(box, p[static_cast<std::size_t>(e.link)][static_cast<std::size_t>(f)].head<2>(), -0.03)) return false;
+        if (!inside_xy(box, p[static_cast<std::size_t>(e.link)][static_cast<std::size_t>(f)].head<2>(), -0.03))
+          return false;
       }
     }
     return true;
@@ -583,7 +573,8 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
   auto median_top = [&](TerrainBox& box) {
     std::vector<double> tops;
     for (int ei : box.edges) {
-      if (!r.edges[static_cast<std::size_t>(ei)].pruned) tops.push_back(r.edges[static_cast<std::size_t>(ei)].position_w.z());
+      if (!r.edges[static_cast<std::size_t>(ei)].pruned)
+        tops.push_back(r.edges[static_cast<std::size_t>(ei)].position_w.z());
     }
     if (tops.empty()) return;
     std::nth_element(tops.begin(), tops.begin() + static_cast<long>(tops.size() / 2), tops.end());
@@ -614,7 +605,8 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
             const int fi = static_cast<int>(f);
             if (fi >= e.begin && fi < e.end) touching = true;
             // landing or leaving: only a shallow dip below the top is the same contact
-            if (fi >= e.begin - approach && fi < e.end + approach && box.top_m - q.z() < c.approach_depth_m) touching = true;
+            if (fi >= e.begin - approach && fi < e.end + approach && box.top_m - q.z() < c.approach_depth_m)
+              touching = true;
           };
           for (int ei : box.edges) touches(ei);
           // a hand pressing on the top: in its contact, or below the top all the way from it
@@ -702,8 +694,9 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
             Edge& e = r.edges[static_cast<std::size_t>(ei)];
             if (e.pruned || (q.head<2>() - e.position_w.head<2>()).cwiseAbs().maxCoeff() > 0.5 * patch(e)) continue;
             e.pruned = true;
-            e.prune_reason = std::string("its plateau would hold ") + (link >= 0 ? link_name(link) : "a knee or elbow") +
-                             " inside the terrain at frame " + std::to_string(f) + ", and no smaller or split plateau clears it";
+            e.prune_reason = std::string("its plateau would hold ") +
+                             (link >= 0 ? link_name(link) : "a knee or elbow") + " inside the terrain at frame " +
+                             std::to_string(f) + ", and no smaller or split plateau clears it";
             pruned_one = true;
           }
           if (!pruned_one) {
@@ -721,8 +714,9 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
             if (nearest >= 0) {
               Edge& e = r.edges[static_cast<std::size_t>(nearest)];
               e.pruned = true;
-              e.prune_reason = std::string("its merged plateau would hold ") + (link >= 0 ? link_name(link) : "a knee or elbow") +
-                               " inside the terrain at frame " + std::to_string(f) + ", and no smaller or split plateau clears it";
+              e.prune_reason = std::string("its merged plateau would hold ") +
+                               (link >= 0 ? link_name(link) : "a knee or elbow") + " inside the terrain at frame " +
+                               std::to_string(f) + ", and no smaller or split plateau clears it";
               pruned_one = true;
             }
           }
@@ -744,7 +738,8 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
     for (int ei : box.edges) {
       if (!r.edges[static_cast<std::size_t>(ei)].pruned) live.push_back(ei);
     }
-    for (int ei : box.edges) r.edges[static_cast<std::size_t>(ei)].support = live.empty() ? -1 : static_cast<int>(kept.size());
+    for (int ei : box.edges)
+      r.edges[static_cast<std::size_t>(ei)].support = live.empty() ? -1 : static_cast<int>(kept.size());
     if (live.empty() || (box.max - box.min).minCoeff() <= 0) continue;
     box.edges = live;
     kept.push_back(box);
@@ -755,7 +750,9 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
   for (Edge& e : r.edges) {
     if (e.scene != kTerrain || e.pruned || !is_hand(e.link)) continue;
     for (std::size_t b = 0; b < r.terrain.size(); ++b) {
-      if (inside_xy(r.terrain[b], e.position_w.head<2>(), 0.05) && std::abs(e.position_w.z() - r.terrain[b].top_m) < 0.05) e.support = static_cast<int>(b);
+      if (inside_xy(r.terrain[b], e.position_w.head<2>(), 0.05) &&
+          std::abs(e.position_w.z() - r.terrain[b].top_m) < 0.05)
+        e.support = static_cast<int>(b);
     }
     if (e.support < 0) {
       e.pruned = true;

@@ -1,6 +1,6 @@
 // Scene folder output (MJCF, label track, graph JSON, trajectories) and the YAML config.
-#include <nlohmann/json.hpp>
 #include <yaml-cpp/yaml.h>
+#include <nlohmann/json.hpp>
 
 #include <cstdio>
 #include <filesystem>
@@ -11,13 +11,13 @@
 
 #include "scenebot/core/config.hpp"
 #include "scenebot/core/image.hpp"
-#include "scenebot/sim/motion_kinematics.hpp"
-#include "scenebot/sim/mujoco.hpp"
-#include "scenebot/sim/render.hpp"
 #include "scenebot/motion/formats.hpp"
 #include "scenebot/motion/label_track.hpp"
 #include "scenebot/robot/g1.hpp"
 #include "scenebot/scene/scene.hpp"
+#include "scenebot/sim/motion_kinematics.hpp"
+#include "scenebot/sim/mujoco.hpp"
+#include "scenebot/sim/render.hpp"
 
 namespace scenebot::scene {
 namespace {
@@ -43,7 +43,9 @@ std::string num(double v) {
 }
 
 std::string vec(const Eigen::Vector3d& v) { return num(v.x()) + " " + num(v.y()) + " " + num(v.z()); }
-std::string quat(const Eigen::Quaterniond& q) { return num(q.w()) + " " + num(q.x()) + " " + num(q.y()) + " " + num(q.z()); }
+std::string quat(const Eigen::Quaterniond& q) {
+  return num(q.w()) + " " + num(q.x()) + " " + num(q.y()) + " " + num(q.z());
+}
 
 // Our G1 without its keyframe: the scene declares the keyframe for robot and object together.
 std::string g1_without_keyframe() {
@@ -65,7 +67,8 @@ std::string scene_xml(const Reconstruction& r, const motion::RobotMotion& m) {
   x << "<mujoco model=\"scenebot_scene\">\n  <include file=\"g1.xml\"/>\n";
   x << "  <visual>\n    <headlight ambient=\"0.4 0.4 0.4\" diffuse=\"0.6 0.6 0.6\" specular=\"0 0 0\"/>\n"
        "    <global azimuth=\"150\" elevation=\"-20\" offwidth=\"1280\" offheight=\"720\"/>\n  </visual>\n";
-  x << "  <worldbody>\n    <light name=\"sun\" pos=\"0 0 4\" dir=\"0 0 -1\" directional=\"true\" diffuse=\"0.6 0.6 0.6\"/>\n";
+  x << "  <worldbody>\n    <light name=\"sun\" pos=\"0 0 4\" dir=\"0 0 -1\" directional=\"true\" diffuse=\"0.6 0.6 "
+       "0.6\"/>\n";
   x << "    <geom name=\"floor\" type=\"plane\" size=\"0 0 0.05\" rgba=\"0.55 0.6 0.65 1\"/>\n";
   for (std::size_t i = 0; i < r.terrain.size(); ++i) {
     const TerrainBox& b = r.terrain[i];
@@ -78,18 +81,21 @@ std::string scene_xml(const Reconstruction& r, const motion::RobotMotion& m) {
     const ObjectModel& o = *r.object;
     // solid box; g1.xml sets inertiafromgeom="false", so the inertia is explicit
     const Eigen::Vector3d d2 = o.size_m.cwiseProduct(o.size_m);
-    const Eigen::Vector3d inertia = o.mass_kg / 12.0 * Eigen::Vector3d(d2.y() + d2.z(), d2.x() + d2.z(), d2.x() + d2.y());
+    const Eigen::Vector3d inertia =
+        o.mass_kg / 12.0 * Eigen::Vector3d(d2.y() + d2.z(), d2.x() + d2.z(), d2.x() + d2.y());
     x << "    <body name=\"object\" pos=\"" << vec(o.pos_w.front()) << "\" quat=\"" << quat(o.quat_w.front()) << "\">\n"
       << "      <freejoint name=\"object_joint\"/>\n"
       << "      <inertial pos=\"0 0 0\" mass=\"" << num(o.mass_kg) << "\" diaginertia=\"" << vec(inertia) << "\"/>\n"
-      << "      <geom name=\"object_geom\" type=\"box\" size=\"" << vec(0.5 * o.size_m) << "\" rgba=\"0.85 0.65 0.3 1\"/>\n"
+      << "      <geom name=\"object_geom\" type=\"box\" size=\"" << vec(0.5 * o.size_m)
+      << "\" rgba=\"0.85 0.65 0.3 1\"/>\n"
       << "      <site name=\"object_plate_left\" pos=\"0 " << num(0.5 * o.size_m.y()) << " 0\" size=\"0.02\"/>\n"
       << "      <site name=\"object_plate_right\" pos=\"0 " << num(-0.5 * o.size_m.y()) << " 0\" size=\"0.02\"/>\n"
       << "    </body>\n";
   }
   x << "  </worldbody>\n";
   // the first frame as the keyframe: robot (free joint + 29 joints) then the object
-  x << "  <keyframe>\n    <key name=\"default\" qpos=\"" << vec(m.root_pos_w.front()) << " " << quat(m.root_quat_w.front());
+  x << "  <keyframe>\n    <key name=\"default\" qpos=\"" << vec(m.root_pos_w.front()) << " "
+    << quat(m.root_quat_w.front());
   for (int j = 0; j < m.joint_pos.front().size(); ++j) x << " " << num(m.joint_pos.front()[j]);
   if (r.object) x << " " << vec(r.object->pos_w.front()) << " " << quat(r.object->quat_w.front());
   x << "\"/>\n  </keyframe>\n</mujoco>\n";
@@ -105,9 +111,14 @@ std::string graph_json(const Reconstruction& r) {
   j["scene_nodes"] = {"terrain", "object"};
   j["edges"] = nlohmann::json::array();
   for (const Edge& e : r.edges) {
-    nlohmann::json je{{"link", link_name(e.link)}, {"scene", e.scene == kTerrain ? "terrain" : "object"},
-                      {"begin_frame", e.begin}, {"end_frame", e.end}, {"still_begin_frame", e.still_begin}, {"still_end_frame", e.still_end},
-                      {"begin_s", e.begin / r.fps}, {"end_s", e.end / r.fps},
+    nlohmann::json je{{"link", link_name(e.link)},
+                      {"scene", e.scene == kTerrain ? "terrain" : "object"},
+                      {"begin_frame", e.begin},
+                      {"end_frame", e.end},
+                      {"still_begin_frame", e.still_begin},
+                      {"still_end_frame", e.still_end},
+                      {"begin_s", e.begin / r.fps},
+                      {"end_s", e.end / r.fps},
                       {"position_w", {e.position_w.x(), e.position_w.y(), e.position_w.z()}},
                       {"pruned", e.pruned}};
     if (e.support >= 0) je["terrain_box"] = e.support;
@@ -116,13 +127,18 @@ std::string graph_json(const Reconstruction& r) {
   }
   j["terrain"] = nlohmann::json::array();
   for (const TerrainBox& b : r.terrain) {
-    j["terrain"].push_back({{"min_xy", {b.min.x(), b.min.y()}}, {"max_xy", {b.max.x(), b.max.y()}},
-                            {"top_m", b.top_m}, {"seat", b.seat}, {"edges", b.edges}});
+    j["terrain"].push_back({{"min_xy", {b.min.x(), b.min.y()}},
+                            {"max_xy", {b.max.x(), b.max.y()}},
+                            {"top_m", b.top_m},
+                            {"seat", b.seat},
+                            {"edges", b.edges}});
   }
   if (r.object) {
     const ObjectModel& o = *r.object;
-    j["object"] = {{"size_m", {o.size_m.x(), o.size_m.y(), o.size_m.z()}}, {"mass_kg", o.mass_kg},
-                   {"grasp_begin_frame", o.grasp_begin}, {"grasp_end_frame", o.grasp_end}};
+    j["object"] = {{"size_m", {o.size_m.x(), o.size_m.y(), o.size_m.z()}},
+                   {"mass_kg", o.mass_kg},
+                   {"grasp_begin_frame", o.grasp_begin},
+                   {"grasp_end_frame", o.grasp_end}};
   }
   return j.dump(2) + "\n";
 }
@@ -135,8 +151,8 @@ std::string object_csv(const Reconstruction& r) {
     const int fi = static_cast<int>(f);
     x << f << "," << num(fi / r.fps) << "," << num(o.pos_w[f].x()) << "," << num(o.pos_w[f].y()) << ","
       << num(o.pos_w[f].z()) << "," << num(o.quat_w[f].w()) << "," << num(o.quat_w[f].x()) << ","
-      << num(o.quat_w[f].y()) << "," << num(o.quat_w[f].z()) << ","
-      << (fi >= o.grasp_begin && fi < o.grasp_end ? 1 : 0) << "\n";
+      << num(o.quat_w[f].y()) << "," << num(o.quat_w[f].z()) << "," << (fi >= o.grasp_begin && fi < o.grasp_end ? 1 : 0)
+      << "\n";
   }
   return x.str();
 }
@@ -158,8 +174,9 @@ std::vector<std::string> write_pictures(const Reconstruction& r, const motion::R
   std::vector<core::MapMarker> markers;
   for (const Edge& e : r.edges) {
     if (e.pruned) continue;
-    markers.push_back({e.position_w.x(), e.position_w.y(), e.scene == kTerrain ? core::Rgb{230, 120, 30} : core::Rgb{40, 110, 220},
-                       3, e.scene == kTerrain ? "terrain contact" : "object contact"});
+    markers.push_back({e.position_w.x(), e.position_w.y(),
+                       e.scene == kTerrain ? core::Rgb{230, 120, 30} : core::Rgb{40, 110, 220}, 3,
+                       e.scene == kTerrain ? "terrain contact" : "object contact"});
   }
   const ElevationMap& em = r.elevation;
   core::write_png(core::plot_heightmap(em.height_m, em.nx, em.ny, em.resolution_m, em.origin.x(), em.origin.y(),
@@ -204,15 +221,17 @@ std::vector<std::string> write_pictures(const Reconstruction& r, const motion::R
                         on_object = control::contact::label_index(static_cast<Link>(l), kObject);
       if (!lab[on_terrain] && !lab[on_object]) continue;
       const Eigen::Vector3d& q = r.link_points[static_cast<std::size_t>(f)][static_cast<std::size_t>(l)];
-      spheres.push_back({{q.x(), q.y(), q.z()}, 0.035,
+      spheres.push_back({{q.x(), q.y(), q.z()},
+                         0.035,
                          lab[on_object] ? std::array<float, 4>{0.15f, 0.45f, 0.9f, 1.0f}
-                                                                  : std::array<float, 4>{0.95f, 0.5f, 0.1f, 1.0f}});
+                                        : std::array<float, 4>{0.95f, 0.5f, 0.1f, 1.0f}});
     }
     sim::OffscreenRenderer renderer(scene.get(), 800, 600);
     std::vector<std::uint8_t> rgb;
     const auto& root = m.root_pos_w[static_cast<std::size_t>(f)];
     renderer.render(data.get(), sim::RenderCamera::framing({root.x(), root.y(), root.z()}, 1.6), spheres, rgb);
-    core::write_png(core::Image::from_rgb(renderer.width(), renderer.height(), std::move(rgb)), (dir / "render.png").string());
+    core::write_png(core::Image::from_rgb(renderer.width(), renderer.height(), std::move(rgb)),
+                    (dir / "render.png").string());
     written.push_back((dir / "render.png").string());
   } catch (const std::runtime_error& e) {
     note = std::string("render.png skipped: ") + e.what();
@@ -253,21 +272,38 @@ SceneConfig load_scene_config(const std::string& path) {
   const YAML::Node node = config::yaml_section(root, "scene", path);
   if (!node) return c;
   if (!node.IsMap()) throw config::ConfigError(path + ": field 'scene': expected a mapping");
-  const std::pair<const char*, double*> fields[] = {
-      {"contact_speed_m_s", &c.contact_speed_m_s}, {"release_speed_m_s", &c.release_speed_m_s},
-      {"contact_accel_m_s2", &c.contact_accel_m_s2}, {"min_contact_s", &c.min_contact_s},
-      {"ground_height_m", &c.ground_height_m}, {"support_window_s", &c.support_window_s},
-      {"support_tolerance_m", &c.support_tolerance_m}, {"seat_max_pelvis_over_feet_m", &c.seat_max_pelvis_over_feet_m},
-      {"seat_min_height_m", &c.seat_min_height_m},
-      {"hand_support_body_travel_m", &c.hand_support_body_travel_m}, {"foot_patch_m", &c.foot_patch_m},
-      {"hand_patch_m", &c.hand_patch_m}, {"seat_patch_m", &c.seat_patch_m}, {"merge_height_m", &c.merge_height_m},
-      {"merge_gap_m", &c.merge_gap_m}, {"carve_margin_m", &c.carve_margin_m}, {"approach_s", &c.approach_s}, {"approach_depth_m", &c.approach_depth_m}, {"grasp_min_lift_m", &c.grasp_min_lift_m}, {"resolution_m", &c.resolution_m},
-      {"grasp_min_s", &c.grasp_min_s}, {"grasp_separation_min_m", &c.grasp_separation_min_m},
-      {"grasp_separation_max_m", &c.grasp_separation_max_m},
-      {"grasp_separation_tolerance_m", &c.grasp_separation_tolerance_m}, {"grasp_min_travel_m", &c.grasp_min_travel_m},
-      {"friction", &c.friction}, {"seat_min_pelvis_behind_feet_m", &c.seat_min_pelvis_behind_feet_m},
-      {"object_mass_kg", &c.object_mass_kg}, {"object_depth_m", &c.object_depth_m},
-      {"object_min_aspect", &c.object_min_aspect}, {"object_max_height_m", &c.object_max_height_m}};
+  const std::pair<const char*, double*> fields[] = {{"contact_speed_m_s", &c.contact_speed_m_s},
+                                                    {"release_speed_m_s", &c.release_speed_m_s},
+                                                    {"contact_accel_m_s2", &c.contact_accel_m_s2},
+                                                    {"min_contact_s", &c.min_contact_s},
+                                                    {"ground_height_m", &c.ground_height_m},
+                                                    {"support_window_s", &c.support_window_s},
+                                                    {"support_tolerance_m", &c.support_tolerance_m},
+                                                    {"seat_max_pelvis_over_feet_m", &c.seat_max_pelvis_over_feet_m},
+                                                    {"seat_min_height_m", &c.seat_min_height_m},
+                                                    {"hand_support_body_travel_m", &c.hand_support_body_travel_m},
+                                                    {"foot_patch_m", &c.foot_patch_m},
+                                                    {"hand_patch_m", &c.hand_patch_m},
+                                                    {"seat_patch_m", &c.seat_patch_m},
+                                                    {"merge_height_m", &c.merge_height_m},
+                                                    {"merge_gap_m", &c.merge_gap_m},
+                                                    {"carve_margin_m", &c.carve_margin_m},
+                                                    {"approach_s", &c.approach_s},
+                                                    {"approach_depth_m", &c.approach_depth_m},
+                                                    {"grasp_min_lift_m", &c.grasp_min_lift_m},
+                                                    {"resolution_m", &c.resolution_m},
+                                                    {"grasp_min_s", &c.grasp_min_s},
+                                                    {"grasp_separation_min_m", &c.grasp_separation_min_m},
+                                                    {"grasp_separation_max_m", &c.grasp_separation_max_m},
+                                                    {"grasp_separation_tolerance_m", &c.grasp_separation_tolerance_m},
+                                                    {"grasp_min_travel_m", &c.grasp_min_travel_m},
+                                                    {"friction", &c.friction},
+                                                    {"seat_min_pelvis_behind_feet_m", &c.seat_min_pelvis_behind_feet_m},
+                                                    {"seat_min_com_off_feet_m", &c.seat_min_com_off_feet_m},
+                                                    {"object_mass_kg", &c.object_mass_kg},
+                                                    {"object_depth_m", &c.object_depth_m},
+                                                    {"object_min_aspect", &c.object_min_aspect},
+                                                    {"object_max_height_m", &c.object_max_height_m}};
   for (const auto& kv : node) {
     const std::string key = config::yaml_key(kv.first, path, "scene");
     const std::string where = path + ":" + std::to_string(kv.first.Mark().line + 1);
@@ -281,7 +317,8 @@ SceneConfig load_scene_config(const std::string& path) {
     } catch (const YAML::Exception&) {
       throw config::ConfigError(where + ": field 'scene." + key + "': expected a number");
     }
-    if (!std::isfinite(*target) || *target < 0) throw config::ConfigError(where + ": field 'scene." + key + "': must be >= 0");
+    if (!std::isfinite(*target) || *target < 0)
+      throw config::ConfigError(where + ": field 'scene." + key + "': must be >= 0");
   }
   if (c.resolution_m < 0.005) throw config::ConfigError(path + ": field 'scene.resolution_m': below 5 mm");
   return c;

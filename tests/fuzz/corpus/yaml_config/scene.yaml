@@ -10,6 +10,7 @@ scene:
   support_tolerance_m: 0.03      # ... to within this (a heel-off is no contact)
   seat_max_pelvis_over_feet_m: 0.45   # the seat point this close above the soles ...
   seat_min_pelvis_behind_feet_m: 0.20 # ... and this far from over the feet: sitting
+  seat_min_com_off_feet_m: 0.03    # ... or the centre of mass this far off the soles' polygon (the seat holds it up)
   hand_support_body_travel_m: 0.05    # a still hand supports only while the pelvis moves this much
   foot_patch_m: 0.26             # plateau square under a foot contact
   hand_patch_m: 0.16

@@ -16,6 +16,7 @@
 #include "scenebot/motion/label_track.hpp"
 #include "scenebot/motion/motion.hpp"
 #include "scenebot/rl/config.hpp"
+#include "scenebot/scene/reference_check.hpp"
 #include "scenebot/sim/start_sampler.hpp"
 #include "scenebot/sim/tracking_env.hpp"
 
@@ -26,16 +27,18 @@ using motion::LabelTrack;
 
 struct Clip {
   std::string name;
-  std::string scene;         ///< a scene.xml path
+  std::string scene;           ///< a scene.xml path
   motion::RobotMotion motion;  ///< at 50 Hz
-  LabelTrack labels;         ///< one row per frame (all zeros for free-space clips)
+  LabelTrack labels;           ///< one row per frame (all zeros for free-space clips)
   double weight = 1;
-  std::string origin;        ///< where it came from (the motion file, "reconstructed from ...", "generated ...")
+  std::string origin;           ///< where it came from (the motion file, "reconstructed from ...", "generated ...")
+  scene::ReferenceCheck check;  ///< can a body follow it (scenebot check): balance and labels, per frame
 };
 
 /// Loads every clip of the config (retargeting human motions, resampling to 50 Hz, cutting
 /// [start_s, end_s)); throws naming the file and field. Clips with `reconstruct` or `generate`
-/// get their scene built first, into `scene_dir`/NAME/ (scenebot reconstruct's folder).
+/// get their scene built first, into `scene_dir`/NAME/ (scenebot reconstruct's folder). Each
+/// clip's reference is checked (Clip::check); an infeasible one is named in a warning.
 std::vector<Clip> load_clips(const TrainConfig& config, const std::string& scene_dir = "");
 /// The same for any list of the config's clips (`field` names it in errors: "validation").
 std::vector<Clip> load_clips(const TrainConfig& config, const std::vector<ClipConfig>& clips, const std::string& field,
@@ -77,7 +80,7 @@ struct Batch {
   int num_envs = 0, num_steps = 0, obs_dim = 0, priv_dim = 0, act_dim = 0;
   std::uint32_t policy_version = 0;
   std::vector<float> obs, priv, actions, log_probs, rewards;
-  std::vector<std::uint8_t> dones;   ///< 0 running, 1 terminated (fall, contact mismatch), 2 clip end
+  std::vector<std::uint8_t> dones;         ///< 0 running, 1 terminated (fall, contact mismatch), 2 clip end
   std::vector<float> last_obs, last_priv;  ///< the states after the last step (bootstrap)
   // statistics over the episodes that ended in this batch
   std::array<double, sim::kNumRewardTerms> term_sums{};  ///< per step, summed over all steps

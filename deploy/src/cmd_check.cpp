@@ -1,0 +1,126 @@
+// `scenebot check MOTION|SCENE_DIR... [--train CONFIG] [--suite SUITE]`: can a body follow these
+// references? Balance (the zero-moment point against the support) and the contact labels, per
+// frame (scene/reference_check.hpp); a table, and a PNG per clip with -o.
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+#include "commands.hpp"
+#include "scenebot/motion/label_track.hpp"
+#include "scenebot/retarget/motion_io.hpp"
+#include "scenebot/rl/config.hpp"
+#include "scenebot/rl/eval.hpp"
+#include "scenebot/rl/rollout.hpp"
+#include "scenebot/robot/g1.hpp"
+#include "scenebot/scene/reference_check.hpp"
+#include "scenebot/sim/mujoco.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+namespace sc = scenebot::scene;
+
+struct CheckArgs {
+  std::vector<std::string> inputs;
+  std::string train;
+  std::string suite;
+  std::string output;
+  double input_fps = 0;
+};
+
+struct Checked {
+  std::string name;
+  sc::ReferenceCheck check;
+};
+
+/// A scene folder (scenebot reconstruct's: motion.csv, labels.csv, scene.xml) or a motion file.
+Checked check_input(const mjModel* g1, const std::string& input, double input_fps) {
+  if (fs::is_directory(input)) {
+    const fs::path dir(input);
+    for (const char* file : {"motion.csv", "scene.xml"}) {
+      if (!fs::exists(dir / file)) throw std::runtime_error(input + ": not a scene folder (no " + file + ")");
+    }
+    const auto motion = scenebot::retarget::to_robot_motion(
+        scenebot::retarget::load_motion((dir / "motion.csv").string(), "csv", 50), g1, 50);
+    const auto labels = fs::exists(dir / "labels.csv")
+                            ? scenebot::motion::read_labels_csv((dir / "labels.csv").string())
+                            : scenebot::motion::LabelTrack{};
+    return {dir.filename().string(),
+            sc::check_reference(g1, motion, labels, sc::read_scene_geometry((dir / "scene.xml").string()))};
+  }
+  const auto motion =
+      scenebot::retarget::to_robot_motion(scenebot::retarget::load_motion(input, "", input_fps), g1, 50);
+  return {fs::path(input).stem().string(), sc::check_reference(g1, motion, {}, {})};
+}
+
+int run_check(const CheckArgs& a) {
+  if (a.inputs.empty() && a.train.empty() && a.suite.empty())
+    throw std::invalid_argument("check: give a motion, a scene folder, --train or --suite");
+  const auto g1 = scenebot::sim::load_model(scenebot::robot::g1::asset_path("g1.xml"));
+  std::vector<Checked> checked;
+  for (const std::string& input : a.inputs) checked.push_back(check_input(g1.get(), input, a.input_fps));
+  const fs::path work = a.output.empty() ? fs::temp_directory_path() / ("scenebot_check_" + std::to_string(::getpid()))
+                                         : fs::path(a.output);
+  if (!a.train.empty()) {
+    const scenebot::rl::TrainConfig config = scenebot::rl::load_train_config(a.train);
+    for (const auto* list : {&config.motions, &config.validation}) {
+      for (auto& clip : scenebot::rl::load_clips(config, *list, list == &config.motions ? "motions" : "validation",
+                                                 (work / "scenes").string())) {
+        checked.push_back({clip.name, std::move(clip.check)});
+      }
+    }
+  }
+  if (!a.suite.empty()) {
+    const scenebot::rl::EvalSuite suite = scenebot::rl::load_eval_suite(a.suite);
+    for (auto& s : scenebot::rl::prepare_suite(suite, work.string()))
+      checked.push_back({s.clip.name, std::move(s.clip.check)});
+  }
+  if (a.output.empty()) fs::remove_all(work);
+  int infeasible = 0;
+  std::printf("%-28s %7s %8s %9s %7s %8s  %s\n", "clip", "frames", "outside", "worst (m)", "flight", "labels",
+              "verdict");
+  for (const Checked& c : checked) {
+    const sc::ReferenceCheck& r = c.check;
+    infeasible += !r.feasible();
+    std::printf("%-28s %7zu %8d %9.3f %7d %8d  %s\n", c.name.c_str(), r.frames.size(), r.frames_outside,
+                r.worst_outside_m, r.frames_flight, r.frames_unreachable, r.feasible() ? "feasible" : "INFEASIBLE");
+    for (const sc::Span& s : r.infeasible) std::printf("%-28s   %s\n", "", s.why.c_str());
+    if (!a.output.empty()) {
+      fs::create_directories(a.output);
+      sc::write_check_plot(r, c.name, (fs::path(a.output) / (c.name + "_check.png")).string());
+    }
+  }
+  std::printf("%zu clip(s): %zu feasible, %d infeasible\n", checked.size(),
+              checked.size() - static_cast<std::size_t>(infeasible), infeasible);
+  if (!a.output.empty()) std::printf("pictures: %s/<clip>_check.png\n", a.output.c_str());
+  return infeasible > 0 ? 3 : 0;
+}
+
+}  // namespace
+
+namespace scenebot::cli {
+
+void add_check_command(CLI::App& app, int& exit_code) {
+  auto a = std::make_shared<CheckArgs>();
+  auto* cmd = app.add_subcommand(
+      "check",
+      "Can a body follow these references? Per frame, the zero-moment point against the support polygon (feet on the "
+      "floor or "
+      "terrain, the pelvis on a seat, hands on terrain) and whether each contact label's link reaches its surface. "
+      "Exit 0: all feasible, 3: some infeasible, 1: bad input");
+  cmd->add_option("inputs", a->inputs,
+                  "motions (BVH, .npy, .pt, G1 .csv or .npz: on flat ground) or scenebot reconstruct folders");
+  cmd->add_option("--train", a->train, "also every clip of a training config (motions and validation)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--suite", a->suite, "also every sequence of an evaluation suite")->check(CLI::ExistingFile);
+  cmd->add_option("-o,--output", a->output, "folder for a PNG per clip (and the scenes built for --train/--suite)");
+  cmd->add_option("--input-fps", a->input_fps, "input frame rate (G1 CSV: 30, holosoma npy: 120, OMOMO: 30)")
+      ->check(CLI::Range(1.0, 1000.0));
+  cmd->callback([a, &exit_code] { exit_code = run_check(*a); });
+}
+
+}  // namespace scenebot::cli
