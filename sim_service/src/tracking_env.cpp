@@ -18,10 +18,18 @@ using Eigen::Quaterniond;
 using Eigen::Vector3d;
 
 // Bodies whose pose and velocity relative to the root are scored (BeyondMimic-like set).
-constexpr const char* kTrackedBodies[] = {"torso_link",           "left_hip_roll_link",     "right_hip_roll_link",
-                                          "left_knee_link",       "right_knee_link",        "left_ankle_roll_link",
-                                          "right_ankle_roll_link", "left_shoulder_roll_link", "right_shoulder_roll_link",
-                                          "left_elbow_link",      "right_elbow_link",       "left_wrist_yaw_link",
+constexpr const char* kTrackedBodies[] = {"torso_link",
+                                          "left_hip_roll_link",
+                                          "right_hip_roll_link",
+                                          "left_knee_link",
+                                          "right_knee_link",
+                                          "left_ankle_roll_link",
+                                          "right_ankle_roll_link",
+                                          "left_shoulder_roll_link",
+                                          "right_shoulder_roll_link",
+                                          "left_elbow_link",
+                                          "right_elbow_link",
+                                          "left_wrist_yaw_link",
                                           "right_wrist_yaw_link"};
 // Links allowed to touch things (ankles and wrists), by name.
 constexpr const char* kContactLinks[] = {"left_ankle_roll_link", "right_ankle_roll_link", "left_wrist_yaw_link",
@@ -39,30 +47,37 @@ std::pair<double, double> soft_range(std::size_t j, double factor) {
 
 std::string_view reward_term_name(int term) {
   static constexpr std::string_view kNames[kNumRewardTerms] = {
-      "root_orientation", "root_position", "body_position", "body_orientation", "body_lin_vel", "body_ang_vel",
-      "contact_correct",  "contact_duration", "action_rate", "joint_limit", "undesired_contacts"};
+      "root_orientation", "root_position",    "body_position", "body_orientation", "body_lin_vel",      "body_ang_vel",
+      "contact_correct",  "contact_duration", "action_rate",   "joint_limit",      "undesired_contacts"};
   return term >= 0 && term < kNumRewardTerms ? kNames[term] : "?";
 }
 
 std::string_view termination_name(Termination t) {
   switch (t) {
-    case Termination::kNone: return "none";
-    case Termination::kFall: return "fall";
-    case Termination::kContactMismatch: return "contact mismatch";
-    case Termination::kDrift: return "root drift";
-    case Termination::kTimeOut: return "clip end";
+    case Termination::kNone:
+      return "none";
+    case Termination::kFall:
+      return "fall";
+    case Termination::kContactMismatch:
+      return "contact mismatch";
+    case Termination::kDrift:
+      return "root drift";
+    case Termination::kTimeOut:
+      return "clip end";
   }
   return "?";
 }
 
-std::shared_ptr<const TrackingReference> TrackingReference::make(const mjModel* model, motion::RobotMotion motion,
-                                                                  std::vector<std::array<std::uint8_t, control::kNumLabels>> labels) {
+std::shared_ptr<const TrackingReference> TrackingReference::make(
+    const mjModel* model, motion::RobotMotion motion,
+    std::vector<std::array<std::uint8_t, control::kNumLabels>> labels) {
   auto r = std::make_shared<TrackingReference>();
   r->motion = std::move(motion);
   r->labels = std::move(labels);
   r->motion.validate("tracking reference");
   if (std::abs(r->motion.fps - control::kPolicyHz) > 1e-6) {
-    throw std::invalid_argument("tracking reference: " + std::to_string(r->motion.fps) + " Hz, the policy runs at 50 Hz (resample it)");
+    throw std::invalid_argument("tracking reference: " + std::to_string(r->motion.fps) +
+                                " Hz, the policy runs at 50 Hz (resample it)");
   }
   if (r->motion.num_frames() < 2) throw std::invalid_argument("tracking reference: fewer than 2 frames");
   if (r->labels.empty()) r->labels.assign(static_cast<std::size_t>(r->motion.num_frames()), {});
@@ -82,7 +97,8 @@ TrackingEnv::TrackingEnv(const std::string& scene, motion::RobotMotion reference
   init();
 }
 
-TrackingEnv::TrackingEnv(const std::string& scene, std::shared_ptr<const TrackingReference> reference, EnvOptions options)
+TrackingEnv::TrackingEnv(const std::string& scene, std::shared_ptr<const TrackingReference> reference,
+                         EnvOptions options)
     : robot_(scene), ref_(std::move(reference)), options_(options), layout_(options.ablation) {
   if (!ref_) throw std::invalid_argument("tracking reference: none given");
   init();
@@ -110,7 +126,8 @@ void TrackingEnv::init() {
   }
   set_root_assist(options_.root_assist);
   const int object = mj_name2id(m, mjOBJ_BODY, "object");
-  const std::filesystem::path trajectory = std::filesystem::path(robot_.scene_path()).parent_path() / "object_trajectory.csv";
+  const std::filesystem::path trajectory =
+      std::filesystem::path(robot_.scene_path()).parent_path() / "object_trajectory.csv";
   if (object > 0 && std::filesystem::exists(trajectory)) {
     assist_.emplace(m, object, ObjectTrajectory::read_csv(trajectory.string()));
   }
@@ -149,7 +166,8 @@ void TrackingEnv::set_rng_state(const std::string& state) {
 }
 
 void TrackingEnv::set_root_assist(double scale) {
-  if (!std::isfinite(scale) || scale < 0) throw std::invalid_argument("root assist: scale " + std::to_string(scale) + " (must be >= 0)");
+  if (!std::isfinite(scale) || scale < 0)
+    throw std::invalid_argument("root assist: scale " + std::to_string(scale) + " (must be >= 0)");
   options_.root_assist = scale;
   if (scale == 0) std::fill_n(robot_.mutable_data()->xfrc_applied + 6 * pelvis_, 6, 0.0);
 }
@@ -164,8 +182,10 @@ void TrackingEnv::apply_root_assist(int target_frame) {
   const Vector3d w = q * Vector3d(d->qvel[3], d->qvel[4], d->qvel[5]);  // world frame
   const Eigen::AngleAxisd e(ref_->motion.root_quat_w[f] * q.conjugate());
   const double angle = e.angle() > M_PI ? e.angle() - 2 * M_PI : e.angle();
-  const Vector3d force = s * (g.kp_n_per_m * (ref_->motion.root_pos_w[f] - p) + g.kd_n_s_per_m * (ref_->bodies.lin_vel_w[f][0] - v));
-  const Vector3d torque = s * (g.kp_nm_per_rad * angle * e.axis() + g.kd_nm_s_per_rad * (ref_->bodies.ang_vel_w[f][0] - w));
+  const Vector3d force =
+      s * (g.kp_n_per_m * (ref_->motion.root_pos_w[f] - p) + g.kd_n_s_per_m * (ref_->bodies.lin_vel_w[f][0] - v));
+  const Vector3d torque =
+      s * (g.kp_nm_per_rad * angle * e.axis() + g.kd_nm_s_per_rad * (ref_->bodies.ang_vel_w[f][0] - w));
   // at the pelvis's centre of mass (xfrc_applied's point), world frame
   mjtNum* out = robot_.mutable_data()->xfrc_applied + 6 * pelvis_;
   for (int k = 0; k < 3; ++k) {
@@ -174,9 +194,7 @@ void TrackingEnv::apply_root_assist(int target_frame) {
   }
 }
 
-double TrackingEnv::floor_friction() const {
-  return robot_.model()->geom_friction[0];
-}
+double TrackingEnv::floor_friction() const { return robot_.model()->geom_friction[0]; }
 
 void TrackingEnv::set_state_from_reference(int frame) {
   const mjModel* m = robot_.model();
@@ -190,14 +208,17 @@ void TrackingEnv::set_state_from_reference(int frame) {
     d->qvel[k] = v[k];
     d->qvel[3 + k] = w[k];
   }
-  for (std::size_t j = 0; j < g1::kNumJoints; ++j) d->qvel[m->jnt_dofadr[j + 1]] = ref_->bodies.joint_vel[f][static_cast<Eigen::Index>(j)];
+  for (std::size_t j = 0; j < g1::kNumJoints; ++j)
+    d->qvel[m->jnt_dofadr[j + 1]] = ref_->bodies.joint_vel[f][static_cast<Eigen::Index>(j)];
   if (assist_) assist_->place(m, d, frame / ref_->motion.fps);  // the object starts on its reference too
   robot_.refresh();
 }
 
 Vector3d TrackingEnv::uniform_kick(const std::array<double, 3>& range) {
   Vector3d v;
-  for (int k = 0; k < 3; ++k) v[k] = std::uniform_real_distribution<double>(-range[static_cast<std::size_t>(k)], range[static_cast<std::size_t>(k)])(rng_);
+  for (int k = 0; k < 3; ++k)
+    v[k] = std::uniform_real_distribution<double>(-range[static_cast<std::size_t>(k)],
+                                                  range[static_cast<std::size_t>(k)])(rng_);
   return v;
 }
 
@@ -209,7 +230,8 @@ void TrackingEnv::add_start_noise() {
   const Vector3d dv = uniform_kick(n.lin_vel_m_s), dw = uniform_kick(n.ang_vel_rad_s);
   const Quaterniond q0 = Quaterniond(d->qpos[3], d->qpos[4], d->qpos[5], d->qpos[6]).normalized();
   const Vector3d w_world = q0 * Vector3d(d->qvel[3], d->qvel[4], d->qvel[5]);
-  const Quaterniond turn = Eigen::AngleAxisd(rpy.z(), Vector3d::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Vector3d::UnitY()) *
+  const Quaterniond turn = Eigen::AngleAxisd(rpy.z(), Vector3d::UnitZ()) *
+                           Eigen::AngleAxisd(rpy.y(), Vector3d::UnitY()) *
                            Eigen::AngleAxisd(rpy.x(), Vector3d::UnitX());
   const Quaterniond q = (turn * q0).normalized();
   const Vector3d w_b = q.conjugate() * (w_world + dw);
@@ -234,7 +256,8 @@ void TrackingEnv::add_start_noise() {
 void TrackingEnv::copy_state_from(const TrackingEnv& other) {
   if (this == &other) return;
   if (other.robot_.scene_path() != robot_.scene_path() || other.num_frames() != num_frames()) {
-    throw std::invalid_argument("TrackingEnv::copy_state_from: " + other.robot_.scene_path() + " with " + std::to_string(other.num_frames()) +
+    throw std::invalid_argument("TrackingEnv::copy_state_from: " + other.robot_.scene_path() + " with " +
+                                std::to_string(other.num_frames()) +
                                 " frames is not this environment's scene and reference (" + robot_.scene_path() + ", " +
                                 std::to_string(num_frames()) + " frames)");
   }
@@ -246,6 +269,7 @@ void TrackingEnv::copy_state_from(const TrackingEnv& other) {
   previous_action_ = other.previous_action_;
   contact_time_s_ = other.contact_time_s_;
   missing_time_s_ = other.missing_time_s_;
+  label_time_s_ = other.label_time_s_;
   rng_ = other.rng_;
   next_push_s_ = other.next_push_s_;
   action_delay_ = other.action_delay_;
@@ -262,6 +286,7 @@ void TrackingEnv::reset(int frame) {
   std::fill(action_.begin(), action_.end(), 0.0f);
   contact_time_s_ = {};
   missing_time_s_ = {};
+  label_time_s_ = {};
   const DomainRandomization& dr = options_.randomization;
   pending_actions_.clear();
   if (dr.enabled) action_delay_ = std::uniform_int_distribution<int>(0, dr.max_action_delay_steps)(rng_);
@@ -273,7 +298,8 @@ void TrackingEnv::reset(int frame) {
 }
 
 StepResult TrackingEnv::step(std::span<const float> action) {
-  if (action.size() != g1::kNumJoints) throw std::invalid_argument("step: the action has " + std::to_string(action.size()) + " values, not 29");
+  if (action.size() != g1::kNumJoints)
+    throw std::invalid_argument("step: the action has " + std::to_string(action.size()) + " values, not 29");
   previous_action_ = action_;
   // an action delay of k policy steps: the robot acts on the action of k steps ago
   pending_actions_.emplace_back(action.begin(), action.end());
@@ -302,7 +328,8 @@ StepResult TrackingEnv::step(std::span<const float> action) {
   for (std::size_t j = 0; j < g1::kNumJoints; ++j) {
     auto& mc = cmd.motor_cmd[j];
     mc.mode = 1;
-    mc.q = static_cast<float>(control::action_to_target(options_.action_rule, j, action_[j], q_ref[static_cast<Eigen::Index>(j)]));
+    mc.q = static_cast<float>(
+        control::action_to_target(options_.action_rule, j, action_[j], q_ref[static_cast<Eigen::Index>(j)]));
     mc.kp = static_cast<float>(g1::training_kp(j));
     mc.kd = static_cast<float>(g1::training_kd(j));
   }
@@ -333,7 +360,8 @@ StepResult TrackingEnv::score_reference(int frame) {
 }
 
 StepResult TrackingEnv::score_pose(int frame, const motion::RobotMotion& pose, int pose_frame) {
-  if (pose_frame < 0 || pose_frame >= pose.num_frames()) throw std::invalid_argument("score_pose: no frame " + std::to_string(pose_frame));
+  if (pose_frame < 0 || pose_frame >= pose.num_frames())
+    throw std::invalid_argument("score_pose: no frame " + std::to_string(pose_frame));
   frame_ = std::clamp(frame, 0, num_frames() - 1);
   mjData* d = robot_.mutable_data();
   set_qpos(robot_.model(), d, pose, pose_frame);
@@ -412,14 +440,16 @@ StepResult TrackingEnv::evaluate(std::span<const float> action) {
     const bool in_contact = gt.contacts[i] != 0;
     contact_time_s_[i] = in_contact ? contact_time_s_[i] + dt : 0.0;
     if (!ref_->labels[f][i]) {
-      missing_time_s_[i] = 0;
+      missing_time_s_[i] = label_time_s_[i] = 0;
       continue;
     }
     ++wanted;
     made += in_contact;
     duration += std::min(contact_time_s_[i], 0.5) / 0.5;
-    missing_time_s_[i] = in_contact ? 0.0 : missing_time_s_[i] + dt;
-    if (missing_time_s_[i] > options_.contact_window_s) out.termination = Termination::kContactMismatch;
+    label_time_s_[i] += dt;
+    const double window = options_.contact_window_s(control::contact::link_of(i));
+    missing_time_s_[i] = in_contact || label_time_s_[i] <= window ? 0.0 : missing_time_s_[i] + dt;
+    if (window > 0 && missing_time_s_[i] > window) out.termination = Termination::kContactMismatch;
   }
   if (wanted > 0) {
     out.terms[kContactCorrect] = kRewardSpecs[kContactCorrect].weight * made / wanted;
@@ -428,7 +458,8 @@ StepResult TrackingEnv::evaluate(std::span<const float> action) {
 
   // penalties
   double rate = 0;
-  for (std::size_t j = 0; j < g1::kNumJoints; ++j) rate += (action[j] - previous_action_[j]) * (action[j] - previous_action_[j]);
+  for (std::size_t j = 0; j < g1::kNumJoints; ++j)
+    rate += (action[j] - previous_action_[j]) * (action[j] - previous_action_[j]);
   out.terms[kActionRate] = kRewardSpecs[kActionRate].weight * rate;
   double beyond = 0;
   for (std::size_t j = 0; j < g1::kNumJoints; ++j) {
@@ -460,8 +491,9 @@ StepResult TrackingEnv::evaluate(std::span<const float> action) {
               (g_robot - g_ref).norm() > options_.fall_tilt;
   for (std::size_t i : {std::size_t{5}, std::size_t{6}, std::size_t{11}, std::size_t{12}}) {  // ankles, wrists
     const int b = tracked_bodies_[i];
-    fell = fell || std::abs(d->xpos[3 * b + 2] - ref_->bodies.pos_w[f][static_cast<std::size_t>(tracked_ref_index_[i])].z()) >
-                       options_.fall_height_error_m;
+    fell = fell ||
+           std::abs(d->xpos[3 * b + 2] - ref_->bodies.pos_w[f][static_cast<std::size_t>(tracked_ref_index_[i])].z()) >
+               options_.fall_height_error_m;
   }
   const double drift = (s.root_pos_w - ref_p).head<2>().norm();
   if (fell) {

@@ -5,8 +5,8 @@
 #include <cmath>
 
 #include "scenebot/robot/g1.hpp"
-#include "scenebot/sim/tracking_env.hpp"
 #include "scenebot/sim/start_sampler.hpp"
+#include "scenebot/sim/tracking_env.hpp"
 #include "scenebot/sim/vector_env.hpp"
 
 #include <algorithm>
@@ -84,8 +84,8 @@ TEST(TrackingEnv, TrainingGainsAloneFallAndTheEpisodeEnds) {
   std::printf("zero actions: %s after %d policy steps (%.2f s); first reward %.3f\n",
               end == ss::Termination::kFall ? "fell" : "no fall", steps, steps / 50.0, first_reward);
   EXPECT_EQ(end, ss::Termination::kFall);
-  EXPECT_GT(steps, 5);          // not at once: it starts on the reference
-  EXPECT_GT(first_reward, 4.0); // near the 5.0 tracking maximum at the start
+  EXPECT_GT(steps, 5);           // not at once: it starts on the reference
+  EXPECT_GT(first_reward, 4.0);  // near the 5.0 tracking maximum at the start
 }
 
 TEST(TrackingEnv, TheRootAssistHoldsUpWhatTheTrainingGainsAloneDropAndLetsGoAtZero) {
@@ -116,6 +116,39 @@ TEST(TrackingEnv, TheRootAssistHoldsUpWhatTheTrainingGainsAloneDropAndLetsGoAtZe
   EXPECT_THROW(env.set_root_assist(-1), std::invalid_argument);
 }
 
+// A missed contact ends an episode per link kind: counted once its label has been on for the
+// window, ended when missing for as long again; feet never by default, a window of 0 never.
+TEST(TrackingEnv, AMissedContactEndsTheEpisodeAfterItsLinksWindow) {
+  namespace contact = scenebot::control::contact;
+  const auto run = [](contact::Link link, contact::Scene scene, const ss::EnvOptions& base) {
+    ss::EnvOptions o = base;
+    o.root_assist = 1.0;  // held up: nothing but the label can end it
+    std::vector<std::array<std::uint8_t, 10>> labels(400);
+    for (auto& l : labels) l[contact::label_index(link, scene)] = 1;
+    ss::TrackingEnv env(g1::asset_path("g1_flat.xml"), standing(400), labels, o);
+    env.reset(0);
+    const std::vector<float> zero(29, 0.0f);
+    for (int step = 1; step < 300; ++step) {
+      const ss::StepResult r = env.step(zero);
+      if (r.termination == ss::Termination::kContactMismatch) return step;
+      if (r.termination != ss::Termination::kNone) return -step;
+    }
+    return 0;
+  };
+  const ss::EnvOptions defaults;
+  // the pelvis on a seat that is not there: 1 s to reach it, then 1 s missing (50 steps/s)
+  const int pelvis = run(contact::kPelvis, contact::kTerrain, defaults);
+  EXPECT_NEAR(pelvis, 100, 3);
+  ss::EnvOptions hands = defaults;
+  hands.hand_contact_window_s = 0.4;
+  const int hand = run(contact::kLeftWrist, contact::kObject, hands);
+  EXPECT_NEAR(hand, 40, 3);
+  EXPECT_EQ(run(contact::kLeftFoot, contact::kObject, defaults), 0);  // feet: off by default
+  ss::EnvOptions off = defaults;
+  off.pelvis_contact_window_s = 0;
+  EXPECT_EQ(run(contact::kPelvis, contact::kTerrain, off), 0);
+}
+
 // Also for an environment on the reference of another (training's environments share one per
 // clip): the same rewards and observations, and the reference is the other's, not a copy.
 TEST(TrackingEnv, SameActionsGiveTheSameRewards) {
@@ -130,9 +163,11 @@ TEST(TrackingEnv, SameActionsGiveTheSameRewards) {
     const auto ra = a.step(action), rb = b.step(action), rs = shared.step(action);
     ASSERT_EQ(ra.reward, rb.reward) << "step " << k;
     ASSERT_EQ(ra.reward, rs.reward) << "step " << k;
-    ASSERT_TRUE(std::equal(a.observation().begin(), a.observation().end(), shared.observation().begin())) << "step " << k;
+    ASSERT_TRUE(std::equal(a.observation().begin(), a.observation().end(), shared.observation().begin()))
+        << "step " << k;
   }
-  EXPECT_THROW(ss::TrackingEnv(g1::asset_path("g1_flat.xml"), std::shared_ptr<const ss::TrackingReference>{}, {}), std::invalid_argument);
+  EXPECT_THROW(ss::TrackingEnv(g1::asset_path("g1_flat.xml"), std::shared_ptr<const ss::TrackingReference>{}, {}),
+               std::invalid_argument);
 }
 
 TEST(TrackingEnv, BadInputIsRefusedByName) {
@@ -152,7 +187,8 @@ TEST(TrackingEnv, BadInputIsRefusedByName) {
 
 TEST(VectorEnv, ResultsDoNotDependOnTheThreadCount) {
   auto make = [](int i) {
-    return std::make_unique<ss::TrackingEnv>(g1::asset_path("g1_flat.xml"), standing(120, 0.01 * i), std::vector<std::array<std::uint8_t, 10>>{}, ss::EnvOptions{});
+    return std::make_unique<ss::TrackingEnv>(g1::asset_path("g1_flat.xml"), standing(120, 0.01 * i),
+                                             std::vector<std::array<std::uint8_t, 10>>{}, ss::EnvOptions{});
   };
   ss::VectorEnv one(4, make, 1), two(4, make, 2);
   std::vector<float> actions(4 * 29, 0.0f);
@@ -162,7 +198,8 @@ TEST(VectorEnv, ResultsDoNotDependOnTheThreadCount) {
     const auto& ra = one.step(actions);
     const auto& rb = two.step(actions);
     for (int e = 0; e < 4; ++e) {
-      ASSERT_EQ(ra[static_cast<std::size_t>(e)].reward, rb[static_cast<std::size_t>(e)].reward) << "env " << e << " step " << k;
+      ASSERT_EQ(ra[static_cast<std::size_t>(e)].reward, rb[static_cast<std::size_t>(e)].reward)
+          << "env " << e << " step " << k;
       resets += ra[static_cast<std::size_t>(e)].termination != ss::Termination::kNone;
     }
   }
@@ -171,7 +208,7 @@ TEST(VectorEnv, ResultsDoNotDependOnTheThreadCount) {
 }
 
 TEST(StartSampler, StartsWhereThePolicyFails) {
-  ss::StartSampler sampler(1000, 7);  // 20 bins of 50 frames
+  ss::StartSampler sampler(1000, 7);                                     // 20 bins of 50 frames
   for (double p : sampler.probabilities()) EXPECT_NEAR(p, 0.05, 1e-12);  // uniform before any report
   // episodes fail only around frame 700 (bin 14); everywhere else they time out
   for (int round = 0; round < 5; ++round) {
@@ -184,9 +221,9 @@ TEST(StartSampler, StartsWhereThePolicyFails) {
   }
   const auto& p = sampler.probabilities();
   EXPECT_NEAR(std::accumulate(p.begin(), p.end(), 0.0), 1.0, 1e-9);
-  EXPECT_GT(p[14], 0.3);                   // the failing bin dominates
-  EXPECT_GT(p[13], p[12]);                 // bins just before a failure share its blame
-  EXPECT_NEAR(p[2], 0.1 / 20, 1e-9);       // the rest keep the uniform floor
+  EXPECT_GT(p[14], 0.3);              // the failing bin dominates
+  EXPECT_GT(p[13], p[12]);            // bins just before a failure share its blame
+  EXPECT_NEAR(p[2], 0.1 / 20, 1e-9);  // the rest keep the uniform floor
   int in_hard = 0;
   for (int k = 0; k < 1000; ++k) in_hard += sampler.bin_of(sampler.sample()) >= 11;
   EXPECT_GT(in_hard, 600);
@@ -282,7 +319,8 @@ TEST(TrackingEnv, AClipMovedAndTurnedPlaysTheSame) {
     if (fell_here < 0 && a.termination != ss::Termination::kNone) fell_here = k;
     if (fell_there < 0 && b.termination != ss::Termination::kNone) fell_there = k;
   }
-  std::printf("fell at step %d here, %d moved and turned; largest reward gap %.2e\n", fell_here, fell_there, reward_gap);
+  std::printf("fell at step %d here, %d moved and turned; largest reward gap %.2e\n", fell_here, fell_there,
+              reward_gap);
   ASSERT_GT(fell_here, 0);
   EXPECT_LE(std::abs(fell_here - fell_there), std::max(1, fell_here / 20));  // within 5 %
   EXPECT_LT(reward_gap, 0.02);
@@ -312,7 +350,7 @@ TEST(TrackingEnv, StartNoiseStaysInItsRangesAndFollowsTheSeed) {
       max_joint = std::max(max_joint, dq);
     }
   }
-  EXPECT_GT(max_dx, 0.02);     // the noise is there
+  EXPECT_GT(max_dx, 0.02);  // the noise is there
   EXPECT_GT(max_joint, 0.05);
   ss::TrackingEnv quiet(g1::asset_path("g1_flat.xml"), ref, {});
   quiet.reset(40);
@@ -334,7 +372,8 @@ TEST(Mirror, EveryBodyIsItsPartnersReflection) {
       m.joint_pos[f][static_cast<Eigen::Index>(j)] = in(rng);
     }
     m.root_pos_w[f] = {0.3 * f / 30.0, 0.2, 0.8};
-    m.root_quat_w[f] = Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitX()));
+    m.root_quat_w[f] = Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitZ()) *
+                                          Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitX()));
   }
   const RobotMotion mirrored = scenebot::motion::mirror(m);
   const auto model = ss::load_model(g1::asset_path("g1.xml"));
@@ -344,9 +383,12 @@ TEST(Mirror, EveryBodyIsItsPartnersReflection) {
   int pairs = 0;
   for (std::size_t i = 0; i < a.body_names.size(); ++i) {
     std::string partner = a.body_names[i];
-    if (partner.rfind("left_", 0) == 0) partner = "right_" + partner.substr(5);
-    else if (partner.rfind("right_", 0) == 0) partner = "left_" + partner.substr(6);
-    const auto k = static_cast<std::size_t>(std::find(b.body_names.begin(), b.body_names.end(), partner) - b.body_names.begin());
+    if (partner.rfind("left_", 0) == 0)
+      partner = "right_" + partner.substr(5);
+    else if (partner.rfind("right_", 0) == 0)
+      partner = "left_" + partner.substr(6);
+    const auto k =
+        static_cast<std::size_t>(std::find(b.body_names.begin(), b.body_names.end(), partner) - b.body_names.begin());
     ASSERT_LT(k, b.body_names.size()) << partner;
     for (std::size_t f = 0; f < m.joint_pos.size(); ++f) {
       const Eigen::Vector3d p = a.pos_w[f][i];

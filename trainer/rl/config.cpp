@@ -12,14 +12,18 @@ EnvConfig read_env(const YAML::Node& node, const std::string& path) {
   f.get<bool>("randomization", e.randomization)
       .get<bool>("start_noise", e.start_noise)
       .get<bool>("pushes", e.pushes)
-      .get<std::string>("action_rule", rule, [](const std::string& r) { return control::parse_action_rule(r).has_value(); },
-                        "expected 'default_offset' or 'reference_offset'")
+      .get<std::string>(
+          "action_rule", rule, [](const std::string& r) { return control::parse_action_rule(r).has_value(); },
+          "expected 'default_offset' or 'reference_offset'")
       .get<bool>("local", e.ablation.local)
       .get<bool>("no_labels", e.ablation.no_labels)
       .get<bool>("no_foot_labels", e.ablation.no_foot_labels)
       .get<double>("fall_height_error_m", e.fall_height_error_m, positive, "must be > 0")
       .get<double>("fall_tilt", e.fall_tilt, positive, "must be > 0")
-      .get<double>("max_root_drift_m", e.max_root_drift_m, non_negative, "must be >= 0 (0: off)");
+      .get<double>("max_root_drift_m", e.max_root_drift_m, non_negative, "must be >= 0 (0: off)")
+      .get<double>("foot_contact_window_s", e.foot_contact_window_s, non_negative, "must be >= 0 (0: off)")
+      .get<double>("hand_contact_window_s", e.hand_contact_window_s, non_negative, "must be >= 0 (0: off)")
+      .get<double>("pelvis_contact_window_s", e.pelvis_contact_window_s, non_negative, "must be >= 0 (0: off)");
   f.nested({"root_assist"});
   f.finish();
   e.action_rule = *control::parse_action_rule(rule);
@@ -27,8 +31,10 @@ EnvConfig read_env(const YAML::Node& node, const std::string& path) {
   Fields a(assist, path, "env.root_assist");
   RootAssistSchedule& r = e.root_assist;
   a.get<double>("scale", r.scale, non_negative, "must be >= 0 (1: holds the robot up)")
-      .get<int>("from_iteration", r.from_iteration, [](const int& v) { return v >= 0; }, "must be >= 0")
-      .get<int>("until_iteration", r.until_iteration, [](const int& v) { return v >= 0; }, "must be >= 0");
+      .get<int>(
+          "from_iteration", r.from_iteration, [](const int& v) { return v >= 0; }, "must be >= 0")
+      .get<int>(
+          "until_iteration", r.until_iteration, [](const int& v) { return v >= 0; }, "must be >= 0");
   a.finish();
   if (r.scale > 0 && r.until_iteration <= r.from_iteration) {
     throw ConfigError(a.where(assist) + ": field 'env.root_assist.until_iteration': must exceed from_iteration");
@@ -50,9 +56,11 @@ ClipConfig read_clip(Fields& f, const YAML::Node& node, const fs::path& base, co
       .get<double>("weight", clip.weight, positive, "must be > 0")
       .get<bool>("reconstruct", clip.reconstruct)
       .get<bool>("mirror", clip.mirror)
-      .get<std::string>("generate", clip.generate, [](const std::string& g) { return g == "sit"; }, "expected 'sit'")
-      .get<double>("seat_height_m", clip.seat_height_m, [](const double& h) { return h >= 0.3 && h <= 0.6; },
-                   "must be in 0.3..0.6 m");
+      .get<std::string>(
+          "generate", clip.generate, [](const std::string& g) { return g == "sit"; }, "expected 'sit'")
+      .get<double>(
+          "seat_height_m", clip.seat_height_m, [](const double& h) { return h >= 0.3 && h <= 0.6; },
+          "must be in 0.3..0.6 m");
   f.finish();
   const std::string where = f.where(node);
   if (!clip.generate.empty()) {  // no motion file: load_clips generates it and builds its scene
@@ -76,14 +84,17 @@ ClipConfig read_clip(Fields& f, const YAML::Node& node, const fs::path& base, co
     clip.labels = resolve(clip.labels, base, where, prefix + ".labels");
   }
   if (clip.motion.empty()) throw ConfigError(where + ": field '" + prefix + ".motion': missing (or give 'dir')");
-  if (!fs::is_regular_file(clip.motion)) throw ConfigError(where + ": field '" + prefix + ".motion': no such file " + clip.motion);
+  if (!fs::is_regular_file(clip.motion))
+    throw ConfigError(where + ": field '" + prefix + ".motion': no such file " + clip.motion);
   if (clip.scene.empty()) clip.scene = "flat";
   if (!clip.labels.empty() && !fs::is_regular_file(clip.labels)) {
     throw ConfigError(where + ": field '" + prefix + ".labels': no such file " + clip.labels);
   }
-  if (clip.end_s > 0 && clip.end_s <= clip.start_s) throw ConfigError(where + ": field '" + prefix + ".end_s': must exceed start_s");
+  if (clip.end_s > 0 && clip.end_s <= clip.start_s)
+    throw ConfigError(where + ": field '" + prefix + ".end_s': must exceed start_s");
   if (clip.mirror && (clip.scene != "flat" || clip.reconstruct)) {
-    throw ConfigError(where + ": field '" + prefix + ".mirror': only flat-ground clips can be mirrored (the scene is not)");
+    throw ConfigError(where + ": field '" + prefix +
+                      ".mirror': only flat-ground clips can be mirrored (the scene is not)");
   }
   if (clip.name.empty()) clip.name = fs::path(clip.motion).stem().string();
   return clip;
@@ -105,6 +116,9 @@ sim::EnvOptions EnvConfig::options() const {
   o.fall_height_error_m = fall_height_error_m;
   o.fall_tilt = fall_tilt;
   o.max_root_drift_m = max_root_drift_m;
+  o.foot_contact_window_s = foot_contact_window_s;
+  o.hand_contact_window_s = hand_contact_window_s;
+  o.pelvis_contact_window_s = pelvis_contact_window_s;
   o.randomization.enabled = randomization;
   o.start_noise.enabled = start_noise;
   o.pushes.enabled = pushes;
@@ -113,10 +127,14 @@ sim::EnvOptions EnvConfig::options() const {
 }
 
 void switch_on(control::Ablation& ablation, const std::string& name) {
-  if (name == "local") ablation.local = true;
-  else if (name == "no-label") ablation.no_labels = true;
-  else if (name == "no-foot-label") ablation.no_foot_labels = true;
-  else throw std::invalid_argument("no ablation named '" + name + "' (local, no-label, no-foot-label)");
+  if (name == "local")
+    ablation.local = true;
+  else if (name == "no-label")
+    ablation.no_labels = true;
+  else if (name == "no-foot-label")
+    ablation.no_foot_labels = true;
+  else
+    throw std::invalid_argument("no ablation named '" + name + "' (local, no-label, no-foot-label)");
 }
 
 TrainConfig load_train_config(const std::string& path) {
@@ -126,16 +144,21 @@ TrainConfig load_train_config(const std::string& path) {
   const fs::path base = fs::absolute(path).parent_path();
   Fields top(root, path, "");
   int seed = 1;
-  top.get<int>("seed", seed, [](const int& v) { return v >= 0; }, "must be >= 0")
+  top.get<int>(
+         "seed", seed, [](const int& v) { return v >= 0; }, "must be >= 0")
       .get<int>("iterations", c.iterations, positive_int, "must be >= 1")
       .get<std::string>("output", c.output)
       .get<std::string>("init_from", c.init_from)
       .get<int>("checkpoint_every", c.checkpoint_every, positive_int, "must be >= 1")
-      .get<int>("eval_every", c.eval_every, [](const int& v) { return v >= 0; }, "must be >= 0 (0: never)")
+      .get<int>(
+          "eval_every", c.eval_every, [](const int& v) { return v >= 0; }, "must be >= 0 (0: never)")
       .get<int>("envs", c.envs, positive_int, "must be >= 1")
-      .get<int>("threads", c.threads, [](const int& v) { return v >= 1 && v <= 256; }, "must be 1..256")
-      .get<int>("steps_per_env", c.steps_per_env, [](const int& v) { return v >= 2; }, "must be >= 2")
-      .get<int>("workers", c.workers, [](const int& v) { return v >= 0; }, "must be >= 0")
+      .get<int>(
+          "threads", c.threads, [](const int& v) { return v >= 1 && v <= 256; }, "must be 1..256")
+      .get<int>(
+          "steps_per_env", c.steps_per_env, [](const int& v) { return v >= 2; }, "must be >= 2")
+      .get<int>(
+          "workers", c.workers, [](const int& v) { return v >= 0; }, "must be >= 0")
       .get<double>("worker_timeout_s", c.worker_timeout_s, positive, "must be > 0");
   c.seed = static_cast<std::uint64_t>(seed);
   if (c.eval_every % c.checkpoint_every != 0) {
@@ -151,9 +174,12 @@ TrainConfig load_train_config(const std::string& path) {
   {
     Fields f(root["ppo"], path, "ppo");
     PpoConfig& p = c.ppo;
-    f.get<std::vector<int>>("hidden", p.hidden, [](const std::vector<int>& v) {
-       return !v.empty() && std::all_of(v.begin(), v.end(), [](int x) { return x > 0 && x <= 4096; });
-     }, "expected 1..4096 units per layer")
+    f.get<std::vector<int>>(
+         "hidden", p.hidden,
+         [](const std::vector<int>& v) {
+           return !v.empty() && std::all_of(v.begin(), v.end(), [](int x) { return x > 0 && x <= 4096; });
+         },
+         "expected 1..4096 units per layer")
         .get<double>("learning_rate", p.learning_rate, positive, "must be > 0")
         .get<double>("desired_kl", p.desired_kl, non_negative, "must be >= 0")
         .get<double>("clip", p.clip, unit, "must be in (0, 1]")
@@ -183,7 +209,8 @@ TrainConfig load_train_config(const std::string& path) {
     c.motions.push_back(read_clip(f, motions[i], base, prefix));
   }
   if (const YAML::Node validation = root["validation"]) {
-    if (!validation.IsSequence()) throw ConfigError(top.where(validation) + ": field 'validation': expected a list of clips");
+    if (!validation.IsSequence())
+      throw ConfigError(top.where(validation) + ": field 'validation': expected a list of clips");
     for (std::size_t i = 0; i < validation.size(); ++i) {
       const std::string prefix = "validation[" + std::to_string(i) + "]";
       Fields f(validation[i], path, prefix);

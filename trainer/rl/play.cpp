@@ -15,6 +15,8 @@ constexpr std::size_t kSeatLabel = control::contact::label_index(control::contac
 sim::EnvOptions play_options(const EnvConfig& env, control::ActionRule rule) {
   sim::EnvOptions o = env.options();
   o.max_root_drift_m = 0;  // a drift is measured here (root error), not a reason to stop
+  o.foot_contact_window_s = o.hand_contact_window_s = o.pelvis_contact_window_s =
+      0;                          // nor a missed contact (contact_accuracy)
   o.start_noise.enabled = false;  // deterministic: the clip's own first frame, no kicks
   o.pushes.enabled = false;
   o.action_rule = rule;
@@ -25,10 +27,13 @@ PlayResult play(const Clip& clip, const control::Policy& policy, const EnvConfig
                 const StepObserver& observer) {
   const int obs_dim = static_cast<int>(control::Layout(env.ablation).dim());
   if (policy.obs_dim() != obs_dim) {
-    throw std::invalid_argument("policy takes " + std::to_string(policy.obs_dim()) + " observations, the environment gives " +
-                                std::to_string(obs_dim) + " (an ablation mismatch?)");
+    throw std::invalid_argument("policy takes " + std::to_string(policy.obs_dim()) +
+                                " observations, the environment gives " + std::to_string(obs_dim) +
+                                " (an ablation mismatch?)");
   }
-  const Controller act = [&policy](const sim::TrackingEnv& e, std::span<float> action) { policy.act(e.observation(), action); };
+  const Controller act = [&policy](const sim::TrackingEnv& e, std::span<float> action) {
+    policy.act(e.observation(), action);
+  };
   return play(clip, act, policy.action_rule(), env, start_frame, observer);
 }
 
@@ -96,7 +101,8 @@ PlayResult play(const Clip& clip, const Controller& controller, control::ActionR
     const double root = (root_pos - clip.motion.root_pos_w[f]).norm();
     const Eigen::Quaterniond root_quat(d->qpos[3], d->qpos[4], d->qpos[5], d->qpos[6]);
     r.root_orientation_error_rad += root_quat.normalized().angularDistance(clip.motion.root_quat_w[f]);
-    r.max_root_height_error_m = std::max(r.max_root_height_error_m, std::abs(root_pos.z() - clip.motion.root_pos_w[f].z()));
+    r.max_root_height_error_m =
+        std::max(r.max_root_height_error_m, std::abs(root_pos.z() - clip.motion.root_pos_w[f].z()));
     if (!clip.labels.empty()) {
       const auto truth = e.robot().ground_truth();
       const auto& want = clip.labels[std::min(f, clip.labels.size() - 1)];

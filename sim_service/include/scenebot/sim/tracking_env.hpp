@@ -30,8 +30,18 @@ namespace scenebot::sim {
 
 /// Reward terms in the paper's Table 2 order; values are weighted (their sum is the reward).
 enum RewardTerm : int {
-  kRootOrientation, kRootPosition, kBodyPosition, kBodyOrientation, kBodyLinVel, kBodyAngVel,
-  kContactCorrect, kContactDuration, kActionRate, kJointLimit, kUndesiredContacts, kNumRewardTerms
+  kRootOrientation,
+  kRootPosition,
+  kBodyPosition,
+  kBodyOrientation,
+  kBodyLinVel,
+  kBodyAngVel,
+  kContactCorrect,
+  kContactDuration,
+  kActionRate,
+  kJointLimit,
+  kUndesiredContacts,
+  kNumRewardTerms
 };
 std::string_view reward_term_name(int term);
 
@@ -40,9 +50,17 @@ struct RewardSpec {
   double sigma;  ///< for the tracking terms: exp(-err^2 / sigma^2)
 };
 /// Table 2: tracking terms exp(-err^2/sigma^2) with their weights; contact terms; penalties.
-inline constexpr std::array<RewardSpec, kNumRewardTerms> kRewardSpecs{{
-    {0.5, 0.4}, {0.5, 0.3}, {1.0, 0.3}, {1.0, 0.4}, {1.0, 1.0}, {1.0, 3.14},
-    {0.5, 0.0}, {0.5, 0.0}, {-0.1, 0.0}, {-10.0, 0.0}, {-0.1, 0.0}}};
+inline constexpr std::array<RewardSpec, kNumRewardTerms> kRewardSpecs{{{0.5, 0.4},
+                                                                       {0.5, 0.3},
+                                                                       {1.0, 0.3},
+                                                                       {1.0, 0.4},
+                                                                       {1.0, 1.0},
+                                                                       {1.0, 3.14},
+                                                                       {0.5, 0.0},
+                                                                       {0.5, 0.0},
+                                                                       {-0.1, 0.0},
+                                                                       {-10.0, 0.0},
+                                                                       {-0.1, 0.0}}};
 
 enum class Termination { kNone, kFall, kContactMismatch, kDrift, kTimeOut };
 std::string_view termination_name(Termination t);
@@ -52,10 +70,10 @@ std::string_view termination_name(Termination t);
 struct DomainRandomization {
   bool enabled = false;
   std::uint64_t seed = 1;
-  std::array<double, 2> friction_scale{0.6, 1.2};    ///< every geom's sliding friction
-  std::array<double, 2> mass_scale{0.9, 1.1};        ///< every robot body's mass
-  double torso_com_offset_m = 0.025;                 ///< each axis, uniform in +-
-  int max_action_delay_steps = 1;                    ///< policy steps an action waits, 0..max
+  std::array<double, 2> friction_scale{0.6, 1.2};  ///< every geom's sliding friction
+  std::array<double, 2> mass_scale{0.9, 1.1};      ///< every robot body's mass
+  double torso_com_offset_m = 0.025;               ///< each axis, uniform in +-
+  int max_action_delay_steps = 1;                  ///< policy steps an action waits, 0..max
 };
 
 /// Reference-state starts with noise, BeyondMimic's ranges (its MotionCommand pose_range,
@@ -98,18 +116,28 @@ struct EnvOptions {
   Pushes pushes{};
   /// How an action becomes PD targets (control::ActionRule; stored in the policy file).
   control::ActionRule action_rule = control::ActionRule::kDefaultOffset;
-  double root_assist = 0;             ///< scale of RootAssistGains, 0 = off (set_root_assist changes it)
+  double root_assist = 0;  ///< scale of RootAssistGains, 0 = off (set_root_assist changes it)
   RootAssistGains root_assist_gains{};
   control::Ablation ablation{};
-  double fall_height_error_m = 0.25;   ///< BeyondMimic's root / key-link height error
-  double fall_tilt = 0.8;              ///< |projected gravity - reference's|
+  double fall_height_error_m = 0.25;  ///< BeyondMimic's root / key-link height error
+  double fall_tilt = 0.8;             ///< |projected gravity - reference's|
   /// Horizontal root position error that ends the episode (kDrift); 0 = never. Without it a
   /// policy that keeps its balance but lags the reference loses only the small root term.
   double max_root_drift_m = 0;
-  double contact_window_s = 0.5;       ///< a desired contact not made within this ends the episode
-  double soft_limit_factor = 0.95;     ///< joint-limit penalty outside this share of the range
-  double undesired_contact_n = 1.0;    ///< forces above this on links other than ankles and wrists
-                                       ///< (and the pelvis while its own label is on)
+  /// A labelled contact missing for longer than its link's window ends the episode (kContactMismatch),
+  /// counted once the label has been on for that window (the time to reach it); 0 = never. Feet are
+  /// off by default: their tracking terms and the height termination cover them.
+  double foot_contact_window_s = 0;
+  double hand_contact_window_s = 1.0;
+  double pelvis_contact_window_s = 1.0;
+  double contact_window_s(control::contact::Link link) const {
+    return control::contact::is_foot(link)   ? foot_contact_window_s
+           : control::contact::is_hand(link) ? hand_contact_window_s
+                                             : pelvis_contact_window_s;
+  }
+  double soft_limit_factor = 0.95;   ///< joint-limit penalty outside this share of the range
+  double undesired_contact_n = 1.0;  ///< forces above this on links other than ankles and wrists
+                                     ///< (and the pelvis while its own label is on)
 };
 
 struct StepResult {
@@ -130,8 +158,9 @@ struct TrackingReference {
   /// `labels` has one row per frame (empty: free-space tracking, all zeros); the motion must be at
   /// the policy rate (50 Hz); `model` is the G1 (any scene's). Throws std::invalid_argument
   /// naming the problem.
-  static std::shared_ptr<const TrackingReference> make(const mjModel* model, motion::RobotMotion motion,
-                                                       std::vector<std::array<std::uint8_t, control::kNumLabels>> labels);
+  static std::shared_ptr<const TrackingReference> make(
+      const mjModel* model, motion::RobotMotion motion,
+      std::vector<std::array<std::uint8_t, control::kNumLabels>> labels);
 };
 
 class TrackingEnv final {
@@ -159,7 +188,8 @@ class TrackingEnv final {
   std::span<const float> observation() const { return observation_; }
   /// The critic's extra inputs (asymmetric actor-critic), kPrivilegedDim floats: root linear
   /// velocity in the root frame (3), root height error (1), tracked-body position errors against
-  /// the anchor-aligned reference, in the robot's heading frame (13 x 3), ground-truth contacts in label order (10), floor friction (1).
+  /// the anchor-aligned reference, in the robot's heading frame (13 x 3), ground-truth contacts in label order (10),
+  /// floor friction (1).
   std::span<const float> privileged() const { return privileged_; }
   static constexpr std::size_t kPrivilegedDim = 54;
   /// The randomization generator's state, for checkpoints that resume exactly.
@@ -196,19 +226,20 @@ class TrackingEnv final {
   std::shared_ptr<const TrackingReference> ref_;
   EnvOptions options_;
   control::Layout layout_;
-  std::vector<int> tracked_bodies_;      ///< model body ids of the bodies scored
-  std::vector<int> tracked_ref_index_;   ///< their index in ref_->bodies
+  std::vector<int> tracked_bodies_;     ///< model body ids of the bodies scored
+  std::vector<int> tracked_ref_index_;  ///< their index in ref_->bodies
   int frame_ = 0;
   std::vector<float> observation_, privileged_, action_, previous_action_;
   std::array<double, control::kNumLabels> contact_time_s_{};
   std::array<double, control::kNumLabels> missing_time_s_{};
+  std::array<double, control::kNumLabels> label_time_s_{};  ///< how long each label has been on
   // domain randomization
   std::mt19937_64 rng_;
   double next_push_s_ = 0;
   int action_delay_ = 0;
   int pushes_ = 0;
   std::optional<ObjectAssist> assist_;
-  int pelvis_ = 0;  ///< the robot's root body
+  int pelvis_ = 0;                     ///< the robot's root body
   std::vector<char> contact_allowed_;  ///< per body: may touch anything (ankles, wrists)
   std::vector<std::vector<float>> pending_actions_;
 };

@@ -75,22 +75,26 @@ struct EnvConfig {
   double fall_height_error_m = 0.25;
   double fall_tilt = 0.8;
   double max_root_drift_m = 0;
+  /// sim::EnvOptions' contact windows per link kind (0: a missed contact never ends an episode)
+  double foot_contact_window_s = 0;
+  double hand_contact_window_s = 1.0;
+  double pelvis_contact_window_s = 1.0;
   /// The environment options these give (randomization seeded by the caller). Evaluation
-  /// (rl::play) turns the start noise and the pushes off.
+  /// (rl::play) turns the start noise, the pushes and the contact windows off.
   sim::EnvOptions options() const;
 };
 
 struct ClipConfig {
-  std::string name;     ///< for logs and the policy's metadata
-  std::string motion;   ///< a robot motion file (G1 CSV, npz) or a human one (retargeted at load)
-  std::string scene;    ///< a scene.xml; "flat" or empty = our G1 on a plane
-  std::string labels;   ///< a labels.csv (scenebot reconstruct's); empty = free space (all zeros)
-  double fps = 0;       ///< for CSV motions (0: the format's default)
+  std::string name;    ///< for logs and the policy's metadata
+  std::string motion;  ///< a robot motion file (G1 CSV, npz) or a human one (retargeted at load)
+  std::string scene;   ///< a scene.xml; "flat" or empty = our G1 on a plane
+  std::string labels;  ///< a labels.csv (scenebot reconstruct's); empty = free space (all zeros)
+  double fps = 0;      ///< for CSV motions (0: the format's default)
   double start_s = 0;
-  double end_s = 0;     ///< 0: to the end
+  double end_s = 0;  ///< 0: to the end
   double weight = 1;
-  bool reconstruct = false;   ///< build scene and labels from the motion first (hindsight reconstruction)
-  std::string generate;       ///< "sit": a generated sitting clip (no motion file), its seat reconstructed
+  bool reconstruct = false;  ///< build scene and labels from the motion first (hindsight reconstruction)
+  std::string generate;      ///< "sit": a generated sitting clip (no motion file), its seat reconstructed
   double seat_height_m = 0.45;
   /// Also train on the clip mirrored left/right (motion::mirror; name NAME_mirror). Flat clips only:
   /// a scene would have to be mirrored too.
@@ -98,7 +102,7 @@ struct ClipConfig {
 };
 
 struct TrainConfig {
-  std::string source;   ///< the config file
+  std::string source;  ///< the config file
   std::uint64_t seed = 1;
   int iterations = 100;
   std::string output = "runs/train";
@@ -116,8 +120,8 @@ struct TrainConfig {
   int threads = 2;
   int steps_per_env = 24;
   int workers = 0;
-  double worker_timeout_s = 30;  ///< an iteration re-requests rollouts after this long without enough
-  transport::TransportConfig transport{};  ///< by the one rule (config::choose_transport): environment over the file
+  double worker_timeout_s = 30;               ///< an iteration re-requests rollouts after this long without enough
+  transport::TransportConfig transport{};     ///< by the one rule (config::choose_transport): environment over the file
   std::string transport_summary = "default";  ///< where vendor and domain came from, for the start line
   PpoConfig ppo{};
   EnvConfig env{};
