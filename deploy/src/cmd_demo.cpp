@@ -18,16 +18,17 @@
 #include "scenebot/core/config.hpp"
 #include "scenebot/core/data.hpp"
 #include "scenebot/core/image.hpp"
+#include "scenebot/motion/resample.hpp"
+#include "scenebot/retarget/motion_io.hpp"
+#include "scenebot/retarget/retargeter.hpp"
 #include "scenebot/rl/config.hpp"
 #include "scenebot/rl/eval.hpp"
 #include "scenebot/rl/play.hpp"
-#include "scenebot/motion/resample.hpp"
-#include "scenebot/retarget/motion_io.hpp"
-#include "scenebot/scene/scene.hpp"
-#include "scenebot/retarget/retargeter.hpp"
-#include "scenebot/sim/mujoco.hpp"
 #include "scenebot/robot/crc.hpp"
 #include "scenebot/robot/g1.hpp"
+#include "scenebot/scene/reference_check.hpp"
+#include "scenebot/scene/scene.hpp"
+#include "scenebot/sim/mujoco.hpp"
 #include "scenebot/sim/stand_controller.hpp"
 #include "scenebot/transport/topics.hpp"
 #include "scenebot/transport/transport.hpp"
@@ -71,9 +72,9 @@ void fill_low_state(const mjModel* m, const mjData* d, std::uint32_t tick_ms, un
 }
 
 struct DemoOptions {
-  std::string dds;   ///< empty: by the one rule (environment, --config's transport:, default)
+  std::string dds;  ///< empty: by the one rule (environment, --config's transport:, default)
   std::string peer_dds;
-  int domain = -1;   ///< -1: likewise
+  int domain = -1;  ///< -1: likewise
   double seconds = 10.0;
   std::string out = "demo_out";
   std::string config;
@@ -86,8 +87,9 @@ bool demo_retarget(const std::string& out_dir) {
     const char* relative;
     const char* output;
   };
-  const Clip clips[] = {{"lafan1_bvh/walk1_subject1_excerpt18.bvh", "walk1_excerpt_g1.npz"},
-                        {"holosoma/climb/mocap_climb_seq_1/mocap_climb_seq_1_joint_positions_f0-2422.npy", "climb_g1.csv"}};
+  const Clip clips[] = {
+      {"lafan1_bvh/walk1_subject1_excerpt18.bvh", "walk1_excerpt_g1.npz"},
+      {"holosoma/climb/mocap_climb_seq_1/mocap_climb_seq_1_joint_positions_f0-2422.npy", "climb_g1.csv"}};
   const auto model = scenebot::sim::load_model(g1::asset_path("g1.xml"));
   bool ok = true;
   for (const Clip& c : clips) {
@@ -102,10 +104,11 @@ bool demo_retarget(const std::string& out_dir) {
     const auto robot = retargeter.retarget(*in.human, &r);
     const std::string out = (fs::path(out_dir) / c.output).string();
     rt::save_robot_motion(robot, out, model.get());
-    std::printf("[4/8] Retargeted %s (%s) -> %s: %d frames at 50 Hz in %.0f ms, scale %.3f, %d joint-limit violations,\n"
-                "      planted feet slide %.2f mm/frame (max %.2f), lowest sole %+.1f mm\n",
-                c.relative, rt::to_string(r.skeleton), out.c_str(), r.frames, r.seconds * 1000, r.scale,
-                r.joint_limit_violations, r.mean_stance_slide_m * 1000, r.max_stance_slide_m * 1000, r.lowest_sole_m * 1000);
+    std::printf(
+        "[4/8] Retargeted %s (%s) -> %s: %d frames at 50 Hz in %.0f ms, scale %.3f, %d joint-limit violations,\n"
+        "      planted feet slide %.2f mm/frame (max %.2f), lowest sole %+.1f mm\n",
+        c.relative, rt::to_string(r.skeleton), out.c_str(), r.frames, r.seconds * 1000, r.scale,
+        r.joint_limit_violations, r.mean_stance_slide_m * 1000, r.max_stance_slide_m * 1000, r.lowest_sole_m * 1000);
     ok = ok && r.joint_limit_violations == 0 && r.max_stance_slide_m < 0.01;
   }
   return ok;
@@ -118,8 +121,9 @@ bool demo_reconstruct(const std::string& out_dir) {
     const char* relative;
     const char* folder;
   };
-  const Clip clips[] = {{"holosoma/climb/mocap_climb_seq_1/mocap_climb_seq_1_joint_positions_f0-2422.npy", "climb_scene"},
-                        {"holosoma/g1_wbt_npz/sub3_largebox_003_mj_w_obj.npz", "box_carry_scene"}};
+  const Clip clips[] = {
+      {"holosoma/climb/mocap_climb_seq_1/mocap_climb_seq_1_joint_positions_f0-2422.npy", "climb_scene"},
+      {"holosoma/g1_wbt_npz/sub3_largebox_003_mj_w_obj.npz", "box_carry_scene"}};
   const auto model = scenebot::sim::load_model(g1::asset_path("g1.xml"));
   bool ok = true;
   for (const Clip& c : clips) {
@@ -138,7 +142,12 @@ bool demo_reconstruct(const std::string& out_dir) {
     std::printf("[5/8] Reconstructed the scene of %s -> %s/: %d contacts, %zu terrain box(es)%s%s, %.1f ms\n",
                 c.relative, dir.c_str(), contacts, r.terrain.size(), r.object ? ", an object of width " : "",
                 r.object ? (std::to_string(r.object->size_m.y()).substr(0, 4) + " m").c_str() : "", r.seconds * 1000);
-    for (const auto& b : r.terrain) std::printf("      box %.2f x %.2f m, top %.3f m\n", b.max.x() - b.min.x(), b.max.y() - b.min.y(), b.top_m);
+    for (const auto& b : r.terrain)
+      std::printf("      box %.2f x %.2f m, top %.3f m\n", b.max.x() - b.min.x(), b.max.y() - b.min.y(), b.top_m);
+    // can a body follow it in that scene? (scenebot check; the picture beside the scene)
+    const sc::ReferenceCheck check = sc::check_reference(model.get(), robot, r.labels, sc::scene_geometry(r));
+    sc::write_check_plot(check, c.folder, (fs::path(dir) / "check.png").string());
+    std::printf("      reference check: %s\n", check.summary().c_str());
     ok = ok && (in.human ? !r.terrain.empty() : r.object.has_value());
   }
   return ok;
@@ -161,24 +170,27 @@ bool demo_policy(const std::string& out) {
     return true;
   }
   if (!fs::exists(policy_path)) {
-    std::printf("[6/8] policy: %s not found, skipped (train one: scenebot train %s)\n", policy_path.c_str(), config_path.c_str());
+    std::printf("[6/8] policy: %s not found, skipped (train one: scenebot train %s)\n", policy_path.c_str(),
+                config_path.c_str());
     return true;
   }
   const auto config = scenebot::rl::load_train_config(config_path.string());
   const auto policy = scenebot::control::Policy::load(policy_path.string());
   const auto clips = scenebot::rl::load_clips(config);
   const auto r = scenebot::rl::play(clips.front(), policy, config.env);
-  std::printf("[6/8] Played %s (PPO iteration %s) on %s in MuJoCo: %.2f of %.2f s (%s), body error %.1f cm,\n"
-              "      joint error %.3f rad, root error %.1f cm\n",
-              policy_path.filename().c_str(), policy.metadata().count("iteration") ? policy.metadata().at("iteration").c_str() : "?",
-              r.clip.c_str(), r.survived_s, r.duration_s, r.ended_by.c_str(), 100 * r.body_error_m, r.joint_error_rad,
-              100 * r.root_error_m);
+  std::printf(
+      "[6/8] Played %s (PPO iteration %s) on %s in MuJoCo: %.2f of %.2f s (%s), body error %.1f cm,\n"
+      "      joint error %.3f rad, root error %.1f cm\n",
+      policy_path.filename().c_str(),
+      policy.metadata().count("iteration") ? policy.metadata().at("iteration").c_str() : "?", r.clip.c_str(),
+      r.survived_s, r.duration_s, r.ended_by.c_str(), 100 * r.body_error_m, r.joint_error_rad, 100 * r.root_error_m);
   std::vector<double> err(r.body_error_per_step_m);
   for (double& v : err) v *= 10;
   const std::string png = (fs::path(out) / "policy_walk.png").string();
-  scenebot::core::write_png(scenebot::core::plot_curves(r.time_s, {{"pelvis height (m)", r.pelvis_height_m},
-                                                                   {"reference pelvis height (m)", r.reference_height_m},
-                                                                   {"body position error (dm)", err}},
+  scenebot::core::write_png(scenebot::core::plot_curves(r.time_s,
+                                                        {{"pelvis height (m)", r.pelvis_height_m},
+                                                         {"reference pelvis height (m)", r.reference_height_m},
+                                                         {"body position error (dm)", err}},
                                                         "Committed policy on " + r.clip, "time (s)", ""),
                             png);
   std::printf("      wrote %s\n", png.c_str());
@@ -201,7 +213,8 @@ bool demo_evaluate(const std::string& out, const st::TransportConfig& transport)
   const auto iteration = [](const scenebot::control::Policy& p) {
     return p.metadata().count("iteration") ? p.metadata().at("iteration") : std::string("?");
   };
-  std::vector<rl::MethodResult> m{rl::evaluate("SceneBot walk policy (iteration " + iteration(policy) + ")", policy, clips, suite.env)};
+  std::vector<rl::MethodResult> m{
+      rl::evaluate("SceneBot walk policy (iteration " + iteration(policy) + ")", policy, clips, suite.env)};
   // the four-category policy and its ablations (trainer/configs/scenes.yaml), where committed
   const std::pair<const char*, const char*> kScenes[] = {{"scenes", "SceneBot four-category policy"},
                                                          {"scenes_no_label", "No label"},
@@ -215,11 +228,12 @@ bool demo_evaluate(const std::string& out, const st::TransportConfig& transport)
     env.ablation = p.ablation();
     m.push_back(rl::evaluate(std::string(name) + " (iteration " + iteration(p) + ")", p, clips, env));
   }
-  std::printf("[7/8] Evaluated %zu policies on %zu sequences of %s (scenes rebuilt in %s/eval/scenes):\n\n%s\n", m.size(),
-              clips.size(), suite_path.c_str(), out.c_str(), rl::table_markdown(m).c_str());
+  std::printf("[7/8] Evaluated %zu policies on %zu sequences of %s (scenes rebuilt in %s/eval/scenes):\n\n%s\n",
+              m.size(), clips.size(), suite_path.c_str(), out.c_str(), rl::table_markdown(m).c_str());
   std::ofstream((fs::path(out) / "eval" / "table.md")) << rl::table_markdown(m);
   std::ofstream((fs::path(out) / "eval" / "table.csv")) << rl::table_csv(m);
-  scenebot::core::write_png(rl::radar_plot(m, "SceneBot sim-to-sim evaluation"), (fs::path(out) / "eval" / "radar.png").string());
+  scenebot::core::write_png(rl::radar_plot(m, "SceneBot sim-to-sim evaluation"),
+                            (fs::path(out) / "eval" / "radar.png").string());
   std::printf("      wrote %s/eval/table.md, table.csv, radar.png\n", out.c_str());
   try {
     const std::string mp4 = (fs::path(out) / "rollout_walk.mp4").string();
@@ -243,22 +257,26 @@ bool demo_evaluate(const std::string& out, const st::TransportConfig& transport)
   d.dds = std::string(st::to_string(transport.vendor));
   d.domain = transport.domain_id;
   d.work_dir = (fs::path(out) / "dds").string();
-  const auto r = scenebot::cli::evaluate_via_dds("standing policy via DDS", (root / "trainer/policies/stand/policy.safetensors").string(),
+  const auto r = scenebot::cli::evaluate_via_dds("standing policy via DDS",
+                                                 (root / "trainer/policies/stand/policy.safetensors").string(),
                                                  stand_clips, stand.env, d);
   const auto& p = r.sequences.front().play;
-  std::printf("[8/8] Deployment loop on loopback DDS (%s, domain %d): scenebot-sim, -robot, -odometry, -fusion,\n"
-              "      -reference, -policy under scenebot-launch, the standing policy on the policy's fused state:\n"
-              "      %.2f of %.2f s (%s), root error %.1f cm, joint error %.3f rad (logs in %s/dds)\n",
-              d.dds.c_str(), d.domain, p.survived_s, p.duration_s, p.ended_by.c_str(), 100 * p.root_error_m, p.joint_error_rad,
-              out.c_str());
+  std::printf(
+      "[8/8] Deployment loop on loopback DDS (%s, domain %d): scenebot-sim, -robot, -odometry, -fusion,\n"
+      "      -reference, -policy under scenebot-launch, the standing policy on the policy's fused state:\n"
+      "      %.2f of %.2f s (%s), root error %.1f cm, joint error %.3f rad (logs in %s/dds)\n",
+      d.dds.c_str(), d.domain, p.survived_s, p.duration_s, p.ended_by.c_str(), 100 * p.root_error_m, p.joint_error_rad,
+      out.c_str());
   return !p.fell;
 }
 
 int run_demo(const DemoOptions& o) {
   // the one rule: the flags, then SCENEBOT_DDS / SCENEBOT_DOMAIN, then --config's transport:, then the default
   const YAML::Node section = o.config.empty() ? YAML::Node()
-                                              : scenebot::config::yaml_section(scenebot::config::load_yaml_file(o.config), "transport", o.config);
-  const scenebot::config::TransportChoice choice = scenebot::config::choose_transport(section, o.config, o.dds, o.domain);
+                                              : scenebot::config::yaml_section(
+                                                    scenebot::config::load_yaml_file(o.config), "transport", o.config);
+  const scenebot::config::TransportChoice choice =
+      scenebot::config::choose_transport(section, o.config, o.dds, o.domain);
   const st::TransportConfig transport = choice.config;
   std::printf("scenebot demo: transport %s\n", choice.summary().c_str());
   st::TransportConfig peer = transport;
@@ -267,9 +285,10 @@ int run_demo(const DemoOptions& o) {
                     : st::parse_vendor(o.peer_dds);
   fs::create_directories(o.out);
 
-  std::printf("SceneBot demo: the wire types on both DDS vendors with Unitree's CRC, our G1 model, retargeting,\n"
-              "hindsight scene reconstruction, the committed walking policy, the sim-to-sim evaluation with a\n"
-              "video, and the deployment services on loopback DDS.\n\n");
+  std::printf(
+      "SceneBot demo: the wire types on both DDS vendors with Unitree's CRC, our G1 model, retargeting,\n"
+      "hindsight scene reconstruction, the committed walking policy, the sim-to-sim evaluation with a\n"
+      "video, and the deployment services on loopback DDS.\n\n");
 
   // 1. the model
   const std::string model_path = g1::asset_path("g1_flat.xml");
@@ -281,8 +300,9 @@ int run_demo(const DemoOptions& o) {
   mj_forward(model.get(), data.get());
   double mass = 0;
   for (int b = 0; b < model->nbody; ++b) mass += model->body_mass[b];
-  std::printf("[1/8] G1 model %s\n      %d hinge joints in Unitree motor order, %d actuators, %.2f kg, pelvis at %.3f m\n",
-              model_path.c_str(), model->njnt - 1, model->nu, mass, data->qpos[2]);
+  std::printf(
+      "[1/8] G1 model %s\n      %d hinge joints in Unitree motor order, %d actuators, %.2f kg, pelvis at %.3f m\n",
+      model_path.c_str(), model->njnt - 1, model->nu, mass, data->qpos[2]);
 
   // 2 + 3. stand under the balance-PD hold while the "robot" publishes rt/lowstate on one vendor
   // and a bridge on the other vendor checks every sample's CRC and joint angles.
@@ -328,7 +348,8 @@ int run_demo(const DemoOptions& o) {
               transport.domain_id, received.load(), steps, crc_ok.load());
   std::printf("\nWrote %s (pelvis height and left knee angle over time, CSV).\n",
               (fs::path(o.out) / "stand_pelvis.csv").c_str());
-  const bool retarget_ok = demo_retarget(o.out) && demo_reconstruct(o.out) && demo_policy(o.out) && demo_evaluate(o.out, transport);
+  const bool retarget_ok =
+      demo_retarget(o.out) && demo_reconstruct(o.out) && demo_policy(o.out) && demo_evaluate(o.out, transport);
   const bool ok = max_dz < 0.03 && received.load() == steps && crc_ok.load() == steps && retarget_ok;
   std::printf("demo: %s\n", ok ? "ok" : "FAILED");
   return ok ? 0 : 1;
@@ -345,8 +366,10 @@ void add_demo_command(CLI::App& app, int& exit_code) {
       ->check(CLI::IsMember({"fastdds", "cyclonedds"}));
   cmd->add_option("--peer-dds", o->peer_dds, "DDS vendor of the bridge side (default: the other one)")
       ->check(CLI::IsMember({"fastdds", "cyclonedds"}));
-  cmd->add_option("--domain", o->domain, "DDS domain id (then $SCENEBOT_DOMAIN, --config, 0)")->check(CLI::Range(0, 232));
-  cmd->add_option("--seconds", o->seconds, "simulated (and wall-clock) seconds to stand")->check(CLI::Range(0.1, 600.0));
+  cmd->add_option("--domain", o->domain, "DDS domain id (then $SCENEBOT_DOMAIN, --config, 0)")
+      ->check(CLI::Range(0, 232));
+  cmd->add_option("--seconds", o->seconds, "simulated (and wall-clock) seconds to stand")
+      ->check(CLI::Range(0.1, 600.0));
   cmd->add_option("-o,--out", o->out, "output folder");
   cmd->add_option("--config", o->config, "YAML file with a `transport:` section")->check(CLI::ExistingFile);
   cmd->callback([o, &exit_code] { exit_code = run_demo(*o); });

@@ -200,9 +200,13 @@ ReferenceCheck check_reference(const mjModel* g1, const motion::RobotMotion& mot
                                ? Vector3d((t.com[hi] - 2 * t.com[mid] + t.com[lo]) /
                                           (static_cast<double>((hi - mid) * (hi - mid)) * dt * dt))
                                : Vector3d::Zero();
-    const double lever = (com.z() - support_z) / std::max(kGravity + accel.z(), 1.0);
-    fc.zmp_outside_m = signed_distance(com.head<2>() - lever * accel.head<2>(), hull);
     fc.com_outside_m = signed_distance(com.head<2>(), hull);
+    if (kGravity + accel.z() < 0.25 * kGravity) {  // falling near freely: the supports carry (almost) nothing
+      fc.zmp_outside_m = kNaN;
+      continue;
+    }
+    const double lever = (com.z() - support_z) / (kGravity + accel.z());
+    fc.zmp_outside_m = signed_distance(com.head<2>() - lever * accel.head<2>(), hull);
   }
   // stretches no controller can follow
   const auto frames_of = [&](double s) { return static_cast<int>(std::lround(s * motion.fps)); };

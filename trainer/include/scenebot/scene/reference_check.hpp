@@ -57,9 +57,10 @@ SceneGeometry scene_geometry(const Reconstruction& r);
 SceneGeometry read_scene_geometry(const std::string& scene_xml);
 
 struct FrameCheck {
-  double zmp_outside_m = 0;       ///< signed distance to the support polygon: > 0 outside, < 0 inside; NaN: no support
-  double com_outside_m = 0;       ///< the same for the centre of mass straight down
-  std::uint8_t supports = 0;      ///< bit per link (contact::Link) that holds the body up
+  double zmp_outside_m = 0;   ///< signed distance to the support polygon: > 0 outside, < 0 inside; NaN: flight (nothing
+                              ///< touches, or the centre of mass falls at over 3/4 g)
+  double com_outside_m = 0;   ///< the same for the centre of mass straight down
+  std::uint8_t supports = 0;  ///< bit per link (contact::Link) that holds the body up
   std::uint16_t unreachable = 0;  ///< bit per label that is on and out of reach
 };
 
