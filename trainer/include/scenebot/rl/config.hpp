@@ -19,7 +19,8 @@
 //         torch_threads: 2}
 //   env: {randomization: false, start_noise: true, pushes: true, action_rule: default_offset,
 //         local: false, no_labels: false, no_foot_labels: false,
-//         fall_height_error_m: 0.25, fall_tilt: 0.8, max_root_drift_m: 0}   # 0: no drift end
+//         fall_height_error_m: 0.25, fall_tilt: 0.8, max_root_drift_m: 0,   # 0: no drift end
+//         foot_contact_window_s: 0, hand_contact_window_s: 1.0, pelvis_contact_window_s: 1.0}  # 0: off
 //   motions:
 //     - {motion: data:g1_lafan1_csv/walk1_subject1.csv, fps: 30, start_s: 0, end_s: 12,
 //        scene: flat, labels: "", weight: 1, mirror: false}   # mirror: its left/right mirror too
