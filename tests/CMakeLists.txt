@@ -135,9 +135,13 @@ endif()
 find_package(nlohmann_json 3 REQUIRED)
 scenebot_gtest(scene_test SOURCES scene/scene_test.cpp LIBS scenebot::trainer nlohmann_json::nlohmann_json)
 target_compile_definitions(scene_test PRIVATE SCENEBOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-# reference_check_test: scenebot check (balance and the labels' reach) on the generated sit and edits of it
-scenebot_gtest(reference_check_test SOURCES scene/reference_check_test.cpp LIBS scenebot::trainer)
-add_dependencies(reference_check_test scenebot)
+# reference_check_test: scenebot check (balance and the labels' reach) on the generated sit and edits of it;
+# the case that runs the `scenebot` command (it links libtorch) is its own binary, out of the ASan stage
+scenebot_gtest(reference_check_test SOURCES scene/reference_check_test.cpp LIBS scenebot::trainer
+               FILTER "-ReferenceCheck.TheCommand*")
+scenebot_gtest(reference_check_cli_test SOURCES scene/reference_check_test.cpp LIBS scenebot::trainer TORCH
+               FILTER "ReferenceCheck.TheCommand*")
+add_dependencies(reference_check_cli_test scenebot)
 # scene_folder_test: object_trajectory.csv against rows the magic force cannot use (fuzz_scene_folder's findings)
 scenebot_gtest(scene_folder_test SOURCES scene/scene_folder_test.cpp LIBS scenebot::sim)
 
