@@ -66,10 +66,6 @@ scene::ReferenceCheck check_clip(const mjModel* g1, const Clip& clip, int first)
   return scene::check_reference(g1, clip.motion, clip.labels, geometry);
 }
 
-}  // namespace
-
-namespace {
-
 /// A G1 pose in the sagittal plane: the root at (x, 0, z) pitched forward by `lean`, both legs
 /// alike (hip pitch, knee; the ankle keeps the sole flat), the arms swung forward by `reach`,
 /// every other joint at its default.
@@ -189,9 +185,9 @@ double solve(SitKinematics& k, SagittalPose& p, const SitGoal& g) {
 }  // namespace
 
 motion::RobotMotion generate_sit_motion(double seat_height_m) {
-  if (!(seat_height_m >= 0.3 && seat_height_m <= 0.6)) {
+  if (!(seat_height_m >= 0.3 && seat_height_m <= 0.45)) {
     throw std::invalid_argument("generate_sit_motion: seat height " + std::to_string(seat_height_m) +
-                                " m is outside 0.3..0.6 m");
+                                " m is outside 0.3..0.45 m");
   }
   // Off the seat (going down, getting up) the soles stay where they stand and the whole-body
   // centre of mass stays over them (kHeelward behind the sole centre at the seat) while the root

@@ -59,8 +59,9 @@ ClipConfig read_clip(Fields& f, const YAML::Node& node, const fs::path& base, co
       .get<std::string>(
           "generate", clip.generate, [](const std::string& g) { return g == "sit"; }, "expected 'sit'")
       .get<double>(
-          "seat_height_m", clip.seat_height_m, [](const double& h) { return h >= 0.3 && h <= 0.6; },
-          "must be in 0.3..0.6 m");
+          "seat_height_m", clip.seat_height_m, [](const double& h) { return h >= 0.3 && h <= 0.45; },
+          "must be in 0.3..0.45 m (a higher seat point is more than 0.45 m over the soles: no seat to the "
+          "reconstruction)");
   f.finish();
   const std::string where = f.where(node);
   if (!clip.generate.empty()) {  // no motion file: load_clips generates it and builds its scene

@@ -44,10 +44,12 @@ std::vector<Clip> load_clips(const TrainConfig& config, const std::string& scene
 std::vector<Clip> load_clips(const TrainConfig& config, const std::vector<ClipConfig>& clips, const std::string& field,
                              const std::string& scene_dir = "");
 
-/// A G1 sitting clip at 50 Hz: 1 s standing, 1.5 s down, 2 s seated, 1.5 s up, 1 s standing; the
-/// thighs end level at `seat_height_m` (pelvis over a seat behind the feet), feet planted (the
-/// root follows from forward kinematics). Throws std::invalid_argument for a seat out of
-/// 0.3..0.6 m.
+/// A G1 sitting clip at 50 Hz a body can follow (scenebot check: 0 frames outside the support):
+/// 1 s standing, 1.5 s down with the centre of mass over the soles (trunk leaned, arms forward,
+/// shins inclined) until the pelvis is over a seat `seat_height_m` high, 0.5 s sitting back (the
+/// feet slide 10 cm forward, the trunk straightens), 1 s seated, the same back, 1.5 s up, 1 s
+/// standing. Throws std::invalid_argument for a seat out of 0.3..0.45 m, or one the G1 cannot sit
+/// on this way (naming the phase and the joint at its limit).
 motion::RobotMotion generate_sit_motion(double seat_height_m);
 
 /// Chooses clips (by weight and recent failure rate) and start frames (StartSampler per clip).
