@@ -65,6 +65,13 @@ int run_check(const CheckArgs& a) {
   for (const std::string& input : a.inputs) checked.push_back(check_input(g1.get(), input, a.input_fps));
   const fs::path work = a.output.empty() ? fs::temp_directory_path() / ("scenebot_check_" + std::to_string(::getpid()))
                                          : fs::path(a.output);
+  struct RemoveScratch {  // the scenes built for --train/--suite without -o go, also when a load throws
+    fs::path dir;
+    ~RemoveScratch() {
+      std::error_code ignored;
+      if (!dir.empty()) fs::remove_all(dir, ignored);
+    }
+  } scratch{a.output.empty() ? work : fs::path()};
   if (!a.train.empty()) {
     const scenebot::rl::TrainConfig config = scenebot::rl::load_train_config(a.train);
     for (const auto* list : {&config.motions, &config.validation}) {
@@ -79,7 +86,6 @@ int run_check(const CheckArgs& a) {
     for (auto& s : scenebot::rl::prepare_suite(suite, work.string()))
       checked.push_back({s.clip.name, std::move(s.clip.check)});
   }
-  if (a.output.empty()) fs::remove_all(work);
   int infeasible = 0;
   std::printf("%-28s %7s %8s %9s %7s %8s  %s\n", "clip", "frames", "outside", "worst (m)", "flight", "labels",
               "verdict");

@@ -179,6 +179,15 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
   }
   std::vector<double> sole_z(nn);
   for (std::size_t f = 0; f < nn; ++f) sole_z[f] = std::min(p[kLeftFoot][f].z(), p[kRightFoot][f].z());
+  // how far the centre of mass is off the polygon of both soles (> 0: outside; a seat holds it up)
+  std::vector<double> com_off_soles(nn);
+  for (std::size_t f = 0; f < nn; ++f) {
+    std::vector<Vector2d> soles;
+    for (const auto& foot_corners : t.sole_corners[f]) {
+      for (const Vector3d& q : foot_corners) soles.push_back(q.head<2>());
+    }
+    com_off_soles[f] = signed_distance(t.com[f].head<2>(), convex_hull(soles));
+  }
 
   auto in_grasp = [&](int link, int f) {
     return r.object.has_value() && (link == kLeftWrist || link == kRightWrist) && f >= r.object->grasp_begin &&
@@ -215,13 +224,9 @@ Reconstruction reconstruct(const mjModel* m, const motion::RobotMotion& motion, 
       if (l == kPelvisLink) {  // sitting: the pelvis low over the feet and behind them (a squat is above them), or
         const auto ff = static_cast<std::size_t>(f);  // the body's weight behind the soles (the seat holds it up)
         const Vector2d feet = 0.5 * (p[kLeftFoot][ff].head<2>() + p[kRightFoot][ff].head<2>());
-        std::vector<Vector2d> soles;
-        for (const auto& foot_corners : t.sole_corners[ff]) {
-          for (const Vector3d& q : foot_corners) soles.push_back(q.head<2>());
-        }
         return p[ll][ff].z() - sole_z[ff] < c.seat_max_pelvis_over_feet_m &&
                ((p[ll][ff].head<2>() - feet).norm() > c.seat_min_pelvis_behind_feet_m ||
-                signed_distance(t.com[ff].head<2>(), convex_hull(soles)) > c.seat_min_com_off_feet_m);
+                com_off_soles[ff] > c.seat_min_com_off_feet_m);
       }
       return true;
     };
