@@ -8,9 +8,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <stdexcept>
 #include <vector>
-#include <filesystem>
 
 #include "commands.hpp"
 #include "scenebot/core/image.hpp"
@@ -25,6 +25,7 @@ struct PlayArgs {
   std::string policy, config, plot, only;
   std::vector<double> move{0, 0};
   double turn_deg = 0;
+  bool joints = false;
 };
 
 // The clip moved rigidly in the world: turned by `turn_deg` about z through the origin, then
@@ -38,7 +39,8 @@ void move_clip(scenebot::rl::Clip& clip, const std::vector<double>& move, double
 }
 
 // The config's clips, only the one named when `only` is set.
-std::vector<scenebot::rl::Clip> selected_clips(const scenebot::rl::TrainConfig& c, const std::string& config, const std::string& only) {
+std::vector<scenebot::rl::Clip> selected_clips(const scenebot::rl::TrainConfig& c, const std::string& config,
+                                               const std::string& only) {
   auto clips = scenebot::rl::load_clips(c);
   if (!only.empty()) {
     std::erase_if(clips, [&](const scenebot::rl::Clip& clip) { return clip.name != only; });
@@ -48,20 +50,37 @@ std::vector<scenebot::rl::Clip> selected_clips(const scenebot::rl::TrainConfig& 
 }
 
 constexpr const char* kTableHeader =
-    "| clip | survived | ended by | body error | joint error | root error (max) | reward/step |\n|---|---|---|---|---|---|---|\n";
+    "| clip | survived | ended by | body error | joint error | legs / waist / arms / wrists | root error (max) | "
+    "reward/step |\n"
+    "|---|---|---|---|---|---|---|---|\n";
 
 void print_row(const scenebot::rl::PlayResult& r) {
-  std::printf("| %s | %.2f of %.2f s | %s | %.1f cm | %.3f rad | %.1f cm (%.1f) | %.3f |\n", r.clip.c_str(), r.survived_s,
-              r.duration_s, r.ended_by.c_str(), 100 * r.body_error_m, r.joint_error_rad, 100 * r.root_error_m,
-              100 * r.max_root_error_m, r.mean_reward);
+  const auto g = scenebot::rl::joint_group_errors(r);
+  std::printf("| %s | %.2f of %.2f s | %s | %.1f cm | %.3f rad | %.3f / %.3f / %.3f / %.3f | %.1f cm (%.1f) | %.3f |\n",
+              r.clip.c_str(), r.survived_s, r.duration_s, r.ended_by.c_str(), 100 * r.body_error_m, r.joint_error_rad,
+              g[0], g[1], g[2], g[3], 100 * r.root_error_m, 100 * r.max_root_error_m, r.mean_reward);
+}
+
+// Every joint's mean error, largest first: which joints a policy lets go.
+void print_joints(const scenebot::rl::PlayResult& r) {
+  std::vector<std::size_t> order(scenebot::robot::g1::kNumJoints);
+  for (std::size_t j = 0; j < order.size(); ++j) order[j] = j;
+  std::ranges::sort(order, [&](std::size_t x, std::size_t y) {
+    return r.joint_error_per_joint_rad[x] > r.joint_error_per_joint_rad[y];
+  });
+  std::printf("  %s, mean joint error (rad):", r.clip.c_str());
+  for (std::size_t j : order)
+    std::printf(" %s %.3f", scenebot::robot::g1::kJoints[j].name.data(), r.joint_error_per_joint_rad[j]);
+  std::printf("\n");
 }
 
 void write_plot(const scenebot::rl::PlayResult& r, const std::string& title, const std::string& path) {
   std::vector<double> err(r.body_error_per_step_m);
   for (double& v : err) v *= 10;  // dm, to share the axis with the heights
-  scenebot::core::write_png(scenebot::core::plot_curves(r.time_s, {{"pelvis height (m)", r.pelvis_height_m},
-                                                                   {"reference pelvis height (m)", r.reference_height_m},
-                                                                   {"body position error (dm)", err}},
+  scenebot::core::write_png(scenebot::core::plot_curves(r.time_s,
+                                                        {{"pelvis height (m)", r.pelvis_height_m},
+                                                         {"reference pelvis height (m)", r.reference_height_m},
+                                                         {"body position error (dm)", err}},
                                                         title, "time (s)", ""),
                             path);
   std::printf("wrote %s\n", path.c_str());
@@ -75,19 +94,23 @@ int run_play(const PlayArgs& a) {
   for (auto& clip : clips) {
     if (!moved) break;
     if (clip.scene != scenebot::robot::g1::asset_path("g1_flat.xml")) {
-      throw std::invalid_argument(clip.name + ": --move/--turn need a flat-ground clip (its scene would have to move too)");
+      throw std::invalid_argument(clip.name +
+                                  ": --move/--turn need a flat-ground clip (its scene would have to move too)");
     }
     move_clip(clip, a.move, a.turn_deg);
   }
-  if (moved) std::printf("every clip moved by (%.2f, %.2f) m and turned %.1f deg about z\n", a.move[0], a.move[1], a.turn_deg);
+  if (moved)
+    std::printf("every clip moved by (%.2f, %.2f) m and turned %.1f deg about z\n", a.move[0], a.move[1], a.turn_deg);
   std::printf("%s (iteration %s) on %zu clip(s) of %s\n", a.policy.c_str(),
-              policy.metadata().count("iteration") ? policy.metadata().at("iteration").c_str() : "?", clips.size(), a.config.c_str());
+              policy.metadata().count("iteration") ? policy.metadata().at("iteration").c_str() : "?", clips.size(),
+              a.config.c_str());
   std::printf("%s", kTableHeader);
   int completed = 0;
   for (std::size_t i = 0; i < clips.size(); ++i) {
     const auto r = scenebot::rl::play(clips[i], policy, c.env);
     completed += r.ended_by == "clip end";
     print_row(r);
+    if (a.joints) print_joints(r);
     if (!a.plot.empty() && i == 0) write_plot(r, "Policy on " + r.clip, a.plot);
   }
   std::printf("%d of %zu clip(s) tracked to the end\n", completed, clips.size());
@@ -103,22 +126,27 @@ int run_mpc(const MpcArgs& a) {
   const scenebot::rl::TrainConfig c = scenebot::rl::load_train_config(a.config);
   const auto clips = selected_clips(c, a.config, a.only);
   const auto& o = a.mpc;
-  std::printf("sampling MPC: %d rollouts x %.2f s (%d knots, noise %.2f, temperature %.2f), %d thread(s), seed %llu; %zu clip(s) of %s\n",
-              o.rollouts, o.horizon_s, o.knots, o.noise, o.temperature, o.threads, static_cast<unsigned long long>(o.seed), clips.size(), a.config.c_str());
+  std::printf(
+      "sampling MPC: %d rollouts x %.2f s (%d knots, noise %.2f, temperature %.2f), %d thread(s), seed %llu; %zu "
+      "clip(s) of %s\n",
+      o.rollouts, o.horizon_s, o.knots, o.noise, o.temperature, o.threads, static_cast<unsigned long long>(o.seed),
+      clips.size(), a.config.c_str());
   std::printf("%s", kTableHeader);
   int completed = 0;
   for (std::size_t i = 0; i < clips.size(); ++i) {
     scenebot::core::ProgressBar bar("mpc " + clips[i].name, clips[i].motion.num_frames() - 1);
     scenebot::sim::MpcStats stats;
     const auto start = std::chrono::steady_clock::now();
-    const auto r = scenebot::rl::play_mpc(clips[i], o, c.env, 0, {}, [&](int done, int) { bar.update(done); }, &stats);
+    const auto r = scenebot::rl::play_mpc(
+        clips[i], o, c.env, 0, {}, [&](int done, int) { bar.update(done); }, &stats);
     bar.finish();
     const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     completed += r.ended_by == "clip end";
     print_row(r);
-    std::printf("  %ld replans, %.1f ms each, %.1fx slower than real time; best plan: shifted %ld, zero %ld, noisy %ld\n", stats.replans,
-                1000 * wall_s / static_cast<double>(std::max(1L, stats.replans)), wall_s / std::max(r.survived_s, 1e-9),
-                stats.best_counts[0], stats.best_counts[1], stats.best_counts[2]);
+    std::printf(
+        "  %ld replans, %.1f ms each, %.1fx slower than real time; best plan: shifted %ld, zero %ld, noisy %ld\n",
+        stats.replans, 1000 * wall_s / static_cast<double>(std::max(1L, stats.replans)),
+        wall_s / std::max(r.survived_s, 1e-9), stats.best_counts[0], stats.best_counts[1], stats.best_counts[2]);
     if (!a.plot.empty() && i == 0) write_plot(r, "MPC on " + r.clip, a.plot);
   }
   std::printf("%d of %zu clip(s) tracked to the end\n", completed, clips.size());
@@ -131,29 +159,41 @@ namespace scenebot::cli {
 
 void add_play_command(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<PlayArgs>();
-  CLI::App* cmd = app.add_subcommand("play", "Run a trained policy on a training config's clips and report its tracking");
-  cmd->add_option("policy", args->policy, "policy file (.safetensors, from scenebot train)")->required()->check(CLI::ExistingFile);
+  CLI::App* cmd =
+      app.add_subcommand("play", "Run a trained policy on a training config's clips and report its tracking");
+  cmd->add_option("policy", args->policy, "policy file (.safetensors, from scenebot train)")
+      ->required()
+      ->check(CLI::ExistingFile);
   cmd->add_option("config", args->config, "training config naming the clips")->required()->check(CLI::ExistingFile);
   cmd->add_option("--plot", args->plot, "PNG of pelvis height and body error over time (first clip)");
   cmd->add_option("--clip", args->only, "play only the clip of this name");
   cmd->add_option("--move", args->move, "move every clip by X Y metres (flat clips; an invariance check)")->expected(2);
   cmd->add_option("--turn", args->turn_deg, "turn every clip by this many degrees about z through the origin");
+  cmd->add_flag("--joints", args->joints, "also print every joint's mean error, largest first");
   cmd->callback([args, &exit_code] { exit_code = run_play(*args); });
 }
 
 void add_mpc_command(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<MpcArgs>();
-  CLI::App* cmd = app.add_subcommand("mpc", "Track a training config's clips with the sampling MPC (no policy): can they be tracked?");
+  CLI::App* cmd = app.add_subcommand(
+      "mpc", "Track a training config's clips with the sampling MPC (no policy): can they be tracked?");
   cmd->add_option("config", args->config, "training config naming the clips")->required()->check(CLI::ExistingFile);
   cmd->add_option("--clip", args->only, "only the clip of this name");
   cmd->add_option("--plot", args->plot, "PNG of pelvis height and body error over time (first clip)");
-  cmd->add_option("--rollouts", args->mpc.rollouts, "candidate plans per replan")->check(CLI::Range(2, 4096))->capture_default_str();
-  cmd->add_option("--horizon", args->mpc.horizon_s, "lookahead, s")->check(CLI::Range(0.02, 5.0))->capture_default_str();
-  cmd->add_option("--knots", args->mpc.knots, "spline knots over the horizon")->check(CLI::Range(2, 50))->capture_default_str();
+  cmd->add_option("--rollouts", args->mpc.rollouts, "candidate plans per replan")
+      ->check(CLI::Range(2, 4096))
+      ->capture_default_str();
+  cmd->add_option("--horizon", args->mpc.horizon_s, "lookahead, s")
+      ->check(CLI::Range(0.02, 5.0))
+      ->capture_default_str();
+  cmd->add_option("--knots", args->mpc.knots, "spline knots over the horizon")
+      ->check(CLI::Range(2, 50))
+      ->capture_default_str();
   cmd->add_option("--noise", args->mpc.noise, "std of the knots' perturbations (action units)")
       ->check(CLI::Range(0.0, 10.0))
       ->capture_default_str();
-  cmd->add_option("--temperature", args->mpc.temperature, "0: the best plan (predictive sampling); > 0: MPPI's return-weighted mean")
+  cmd->add_option("--temperature", args->mpc.temperature,
+                  "0: the best plan (predictive sampling); > 0: MPPI's return-weighted mean")
       ->check(CLI::Range(0.0, 1e6))
       ->capture_default_str();
   cmd->add_option("--threads", args->mpc.threads, "rollout threads")->check(CLI::Range(1, 256))->capture_default_str();

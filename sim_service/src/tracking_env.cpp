@@ -47,8 +47,9 @@ std::pair<double, double> soft_range(std::size_t j, double factor) {
 
 std::string_view reward_term_name(int term) {
   static constexpr std::string_view kNames[kNumRewardTerms] = {
-      "root_orientation", "root_position",    "body_position", "body_orientation", "body_lin_vel",      "body_ang_vel",
-      "contact_correct",  "contact_duration", "action_rate",   "joint_limit",      "undesired_contacts"};
+      "root_orientation", "root_position", "body_position",  "body_orientation",
+      "body_lin_vel",     "body_ang_vel",  "joint_position", "contact_correct",
+      "contact_duration", "action_rate",   "joint_limit",    "undesired_contacts"};
   return term >= 0 && term < kNumRewardTerms ? kNames[term] : "?";
 }
 
@@ -430,6 +431,7 @@ StepResult TrackingEnv::evaluate(std::span<const float> action) {
   track(kBodyOrientation, ori2 / nb);
   track(kBodyLinVel, lin2 / nb);
   track(kBodyAngVel, ang2 / nb);
+  track(kJointPosition, (s.q - ref_->motion.joint_pos[f]).squaredNorm() / static_cast<double>(g1::kNumJoints));
 
   // contact terms, over the labels that ask for a contact
   const auto gt = robot_.ground_truth();

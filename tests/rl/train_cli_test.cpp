@@ -77,6 +77,19 @@ int column(const Table& t, const std::string& name) {
   return 0;
 }
 
+// The metrics file as a run from before the column `name` existed wrote it.
+void drop_column(const fs::path& path, const std::string& name) {
+  const Table t = read_csv(path);
+  const auto c = static_cast<std::size_t>(column(t, name));
+  std::ofstream out(path, std::ios::trunc);
+  for (const auto& row : t) {
+    for (std::size_t i = 0; i < row.size(); ++i) {
+      if (i != c) out << (i == 0 || (c == 0 && i == 1) ? "" : ",") << row[i];
+    }
+    out << "\n";
+  }
+}
+
 std::optional<std::string> walk_clip() { return scenebot::data::shared_data_file("g1_lafan1_csv/walk1_subject1.csv"); }
 
 }  // namespace
@@ -129,6 +142,8 @@ TEST(TrainCli, ResumesExactlyAfterSigkill) {
   }
   // it died between its first checkpoint and its second: 2 iterations on record
   ASSERT_EQ(read_csv(b / "out" / "metrics.csv").size(), 3u);
+  // written by a build from before the joint-position reward term: its rows are kept, by name
+  drop_column(b / "out" / "metrics.csv", "joint_position");
   Process resumed({scenebot_exe(), "train", cfg, "--iterations", "8"});
   ASSERT_EQ(resumed.wait(300s), 0) << resumed.output();
   EXPECT_NE(resumed.output().find("resumed"), std::string::npos) << resumed.output();
@@ -148,6 +163,11 @@ TEST(TrainCli, ResumesExactlyAfterSigkill) {
     }
   }
   EXPECT_EQ(compared, 120);
+  const auto joint = static_cast<std::size_t>(column(tb, "joint_position"));
+  EXPECT_EQ(tb[1][joint], "0");  // the rows from the older file: 0 for the column they lacked
+  EXPECT_EQ(tb[2][joint], "0");
+  EXPECT_GT(std::stod(tb[3][joint]), 0.0);
+  EXPECT_EQ(tb[3][joint], ta[3][joint]);
   // evaluated after iterations 1, 3, 5 and 7: a survival within the 3 s clip, carried to the next
   // rows; judged (the worst share of the last 4) only from the 4th on
   const auto survived = static_cast<std::size_t>(column(ta, "eval_survived_s"));

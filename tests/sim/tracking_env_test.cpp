@@ -41,7 +41,7 @@ TEST(TrackingEnv, TheReferenceItselfScoresEveryTrackingTermAtItsMaximum) {
   EXPECT_EQ(env.observation().size(), env.layout().dim());
   for (int f : {1, 37, 98}) {  // inside the clip: central differences on both sides
     const ss::StepResult r = env.score_reference(f);
-    for (int t = ss::kRootOrientation; t <= ss::kBodyAngVel; ++t) {
+    for (int t = ss::kRootOrientation; t <= ss::kJointPosition; ++t) {
       // velocities come from finite differences of the same reference: equal up to their error
       EXPECT_NEAR(r.terms[static_cast<std::size_t>(t)], ss::kRewardSpecs[static_cast<std::size_t>(t)].weight, 1e-4)
           << ss::reward_term_name(t) << " at frame " << f;
@@ -298,6 +298,38 @@ TEST(TrackingEnv, BodyRewardsSeeLeaningAndSinkingButNotADisplacedRobot) {
   for (auto& p : sunk.root_pos_w) p.z() -= 0.15;
   const ss::StepResult low = env.score_pose(30, sunk, 30);
   EXPECT_NEAR(body(low), std::exp(-0.15 * 0.15 / (0.3 * 0.3)), 1e-6);  // every body 15 cm low
+}
+
+// Both arms twisted far off (shoulder yaw and wrist roll, as a walking policy held them 1-2 rad
+// off): the body-orientation kernel (sigma 0.4 rad) has saturated there, flat, so a first step
+// back gains nothing from it; the wide joint-position kernel (sigma 1 rad) pays for that step.
+TEST(TrackingEnv, ArmsFarOffTheReferenceAreStillPulledBackByTheJointTerm) {
+  const RobotMotion ref = standing(60);
+  ss::TrackingEnv env(g1::asset_path("g1_flat.xml"), ref, {});
+  const auto twisted = [&](double rad) {
+    RobotMotion m = ref;
+    for (auto& q : m.joint_pos) {
+      for (int j : {17, 24}) q[j] += rad;        // shoulder yaw
+      for (int j : {19, 26}) q[j] -= 1.2 * rad;  // wrist roll
+    }
+    return m;
+  };
+  const ss::StepResult far = env.score_pose(30, twisted(1.5), 30), half = env.score_pose(30, twisted(0.75), 30);
+  const ss::StepResult step_back = env.score_pose(30, twisted(1.4), 30);
+  std::printf(
+      "arms twisted 1.5 / 0.75 rad: body orientation %.3f / %.3f (max 1), joint position %.3f / %.3f (max 0.5)\n",
+      far.terms[ss::kBodyOrientation], half.terms[ss::kBodyOrientation], far.terms[ss::kJointPosition],
+      half.terms[ss::kJointPosition]);
+  const auto joint_term = [](double rad) {  // closed form: exp(-mean squared joint error / 1 rad^2)
+    return 0.5 * std::exp(-2 * (rad * rad + 1.44 * rad * rad) / 29.0);
+  };
+  EXPECT_NEAR(far.terms[ss::kJointPosition], joint_term(1.5), 1e-6);
+  EXPECT_NEAR(half.terms[ss::kJointPosition], joint_term(0.75), 1e-6);
+  EXPECT_LT(far.terms[ss::kBodyOrientation], 0.01);
+  const double body_gain = step_back.terms[ss::kBodyOrientation] - far.terms[ss::kBodyOrientation];
+  const double joint_gain = step_back.terms[ss::kJointPosition] - far.terms[ss::kJointPosition];
+  std::printf("0.1 rad back: body orientation +%.4f, joint position +%.4f\n", body_gain, joint_gain);
+  EXPECT_GT(joint_gain, 5 * body_gain);
 }
 
 // The invariance a user relies on: the same clip moved 3 m and turned 90 degrees plays the same.

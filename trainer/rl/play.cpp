@@ -23,6 +23,22 @@ sim::EnvOptions play_options(const EnvConfig& env, control::ActionRule rule) {
   return o;
 }
 
+std::array<double, 4> joint_group_errors(const PlayResult& r) {
+  // kJoints: left leg 0-5, right leg 6-11, waist 12-14, left arm 15-18 + wrist 19-21, right arm 22-25 + wrist 26-28
+  auto group = [](std::size_t j) -> std::size_t {
+    if (j < 12) return 0;
+    if (j < 15) return 1;
+    return (j - 15) % 7 < 4 ? 2 : 3;
+  };
+  std::array<double, 4> sum{}, count{};
+  for (std::size_t j = 0; j < robot::g1::kNumJoints; ++j) {
+    sum[group(j)] += r.joint_error_per_joint_rad[j];
+    count[group(j)] += 1;
+  }
+  for (std::size_t g = 0; g < 4; ++g) sum[g] /= count[g];
+  return sum;
+}
+
 PlayResult play(const Clip& clip, const control::Policy& policy, const EnvConfig& env, int start_frame,
                 const StepObserver& observer) {
   const int obs_dim = static_cast<int>(control::Layout(env.ablation).dim());
@@ -94,7 +110,10 @@ PlayResult play(const Clip& clip, const Controller& controller, control::ActionR
     body /= 13;
     double joint = 0;
     for (std::size_t j = 0; j < robot::g1::kNumJoints; ++j) {
-      joint += std::abs(d->qpos[m->jnt_qposadr[j + 1]] - clip.motion.joint_pos[f][static_cast<Eigen::Index>(j)]);
+      const double err =
+          std::abs(d->qpos[m->jnt_qposadr[j + 1]] - clip.motion.joint_pos[f][static_cast<Eigen::Index>(j)]);
+      r.joint_error_per_joint_rad[j] += err;
+      joint += err;
     }
     joint /= robot::g1::kNumJoints;
     const Eigen::Vector3d root_pos(d->qpos[0], d->qpos[1], d->qpos[2]);
@@ -141,6 +160,7 @@ PlayResult play(const Clip& clip, const Controller& controller, control::ActionR
   r.mean_reward /= steps;
   r.body_error_m /= steps;
   r.joint_error_rad /= steps;
+  for (double& err : r.joint_error_per_joint_rad) err /= steps;
   r.root_error_m /= steps;
   r.root_orientation_error_rad /= steps;
   r.contact_accuracy = labelled > 0 ? static_cast<double>(matched) / static_cast<double>(labelled) : std::nan("");

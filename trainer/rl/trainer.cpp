@@ -349,19 +349,39 @@ std::string csv_header() {
   return h;
 }
 
-/// The metrics file up to `iteration` (rows of a killed run beyond its checkpoint are dropped).
+std::vector<std::string> split_csv_row(const std::string& row) {
+  std::vector<std::string> cells;
+  std::stringstream in(row);
+  for (std::string cell; std::getline(in, cell, ',');) cells.push_back(cell);
+  if (!row.empty() && row.back() == ',') cells.emplace_back();
+  return cells;
+}
+
+/// The metrics file up to `iteration` (rows of a killed run beyond its checkpoint are dropped), in
+/// today's columns: a file from before columns were added or inserted (a new reward term) keeps
+/// its rows, matched by column name, with 0 for the columns it lacks.
 std::vector<std::string> metrics_rows(const std::string& path, int iteration) {
   std::vector<std::string> rows;
   std::ifstream in(path);
   std::string line;
   if (!std::getline(in, line)) return rows;
-  // a file from before the last columns were added: its rows get 0 for them
-  const std::string header = csv_header();
-  if (header.rfind(line, 0) != 0) return rows;
-  std::string padding;
-  for (std::size_t i = line.size(); i < header.size(); ++i) padding += header[i] == ',' ? ",0" : "";
+  const std::vector<std::string> have = split_csv_row(line), want = split_csv_row(csv_header());
+  std::vector<int> source(want.size(), -1);  // per column of today's header: its index in the file's
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    const auto at = std::ranges::find(have, want[i]);
+    if (at != have.end()) source[i] = static_cast<int>(at - have.begin());
+  }
+  if (source.front() != 0) return rows;  // no iteration column: not a metrics file
   while (std::getline(in, line)) {
-    if (std::atoi(line.c_str()) < iteration) rows.push_back(line + padding);
+    if (std::atoi(line.c_str()) >= iteration) continue;
+    const std::vector<std::string> cells = split_csv_row(line);
+    std::string row;
+    for (std::size_t i = 0; i < want.size(); ++i) {
+      const int k = source[i];
+      row += (i ? "," : "") +
+             (k >= 0 && static_cast<std::size_t>(k) < cells.size() ? cells[static_cast<std::size_t>(k)] : "0");
+    }
+    rows.push_back(row);
   }
   return rows;
 }
@@ -541,9 +561,7 @@ TrainSummary train(const TrainConfig& c, const TrainOptions& options) {
     if (recent.size() > kJudgedEvaluations) recent.pop_front();
   };
   for (const std::string& row : rows) {
-    std::vector<std::string> cells;
-    std::stringstream in(row);
-    for (std::string cell; std::getline(in, cell, ',');) cells.push_back(cell);
+    const std::vector<std::string> cells = split_csv_row(row);
     if (cells.size() < kEvalColumn + 5) continue;
     last_length = std::atof(cells[4 + sim::kNumRewardTerms].c_str());  // episode_length_s, success: carried on
     last_success = std::atof(cells[5 + sim::kNumRewardTerms].c_str());

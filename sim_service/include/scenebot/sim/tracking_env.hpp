@@ -36,6 +36,7 @@ enum RewardTerm : int {
   kBodyOrientation,
   kBodyLinVel,
   kBodyAngVel,
+  kJointPosition,  ///< ours, not Table 2: the body terms cannot see an arm's twist (below)
   kContactCorrect,
   kContactDuration,
   kActionRate,
@@ -50,12 +51,17 @@ struct RewardSpec {
   double sigma;  ///< for the tracking terms: exp(-err^2 / sigma^2)
 };
 /// Table 2: tracking terms exp(-err^2/sigma^2) with their weights; contact terms; penalties.
+/// kJointPosition (exp of minus the mean squared joint error over 1 rad^2) is not in the paper: the
+/// body-orientation kernel (sigma 0.4 rad) saturates once an arm is 1-2 rad off and then gives no
+/// gradient back (a walking policy drifted into holding both shoulder yaws and wrist rolls there,
+/// body orientation 0.08 of 1); the joint term's wide kernel still pays for every step back.
 inline constexpr std::array<RewardSpec, kNumRewardTerms> kRewardSpecs{{{0.5, 0.4},
                                                                        {0.5, 0.3},
                                                                        {1.0, 0.3},
                                                                        {1.0, 0.4},
                                                                        {1.0, 1.0},
                                                                        {1.0, 3.14},
+                                                                       {0.5, 1.0},
                                                                        {0.5, 0.0},
                                                                        {0.5, 0.0},
                                                                        {-0.1, 0.0},

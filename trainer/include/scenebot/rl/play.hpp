@@ -3,6 +3,7 @@
 // the clip's first frame to its end or the first termination: how long it survives and how well it
 // tracks. `scenebot play POLICY CONFIG` prints this; the demo runs it on the committed policy.
 
+#include <array>
 #include <functional>
 #include <span>
 #include <string>
@@ -10,20 +11,23 @@
 
 #include "scenebot/control/policy.hpp"
 #include "scenebot/rl/rollout.hpp"
+#include "scenebot/robot/g1.hpp"
 #include "scenebot/sim/tracking_mpc.hpp"
 
 namespace scenebot::rl {
 
 struct PlayResult {
   std::string clip;
-  double duration_s = 0;     ///< the clip's length
-  double survived_s = 0;     ///< until the end or the termination
-  std::string ended_by;      ///< sim::termination_name(): "clip end", "fall", "contact mismatch"
-  bool fell = false;         ///< ended by anything but the clip's end
-  double mean_reward = 0;    ///< per step (Table 2 terms, unscaled)
-  double body_error_m = 0;   ///< mean over steps of the mean tracked-body position error, root frame
+  double duration_s = 0;       ///< the clip's length
+  double survived_s = 0;       ///< until the end or the termination
+  std::string ended_by;        ///< sim::termination_name(): "clip end", "fall", "contact mismatch"
+  bool fell = false;           ///< ended by anything but the clip's end
+  double mean_reward = 0;      ///< per step (Table 2 terms, unscaled)
+  double body_error_m = 0;     ///< mean over steps of the mean tracked-body position error, root frame
   double joint_error_rad = 0;  ///< mean absolute joint-angle error over steps and joints
-  double root_error_m = 0;   ///< mean global root position error
+  /// The same per joint (robot::g1::kJoints order), mean over steps.
+  std::array<double, robot::g1::kNumJoints> joint_error_per_joint_rad{};
+  double root_error_m = 0;  ///< mean global root position error
   double max_root_error_m = 0;
   double root_orientation_error_rad = 0;  ///< mean angle between the root orientations
   double max_root_height_error_m = 0;     ///< terrain success: under 0.2 m
@@ -39,9 +43,13 @@ struct PlayResult {
   double object_max_error_m = 0;  ///< over the frames after the release, up to the grasp's end
   // sitting (a pelvis-on-terrain label)
   bool wants_seat = false;
-  bool seat_touched = false;     ///< the pelvis touched the terrain while its label asked for it
+  bool seat_touched = false;  ///< the pelvis touched the terrain while its label asked for it
   std::vector<double> time_s, pelvis_height_m, reference_height_m, body_error_per_step_m;
 };
+
+/// Mean joint error of the joint groups a reader asks about first: legs (hips, knees, ankles),
+/// waist, arms (shoulders, elbows) and wrists, in that order.
+std::array<double, 4> joint_group_errors(const PlayResult& r);
 
 /// Called after every policy step with the environment's new state (for videos).
 using StepObserver = std::function<void(const sim::TrackingEnv& env)>;
