@@ -236,9 +236,11 @@ bool demo_evaluate(const std::string& out, const st::TransportConfig& transport)
                             (fs::path(out) / "eval" / "radar.png").string());
   std::printf("      wrote %s/eval/table.md, table.csv, radar.png\n", out.c_str());
   try {
-    const std::string mp4 = (fs::path(out) / "rollout_walk.mp4").string();
-    const auto v = scenebot::cli::render_rollout(clips.front(), policy, suite.env, {mp4, 640, 480});
-    std::printf("      wrote %s (%d frames, %s)\n", mp4.c_str(), v.frames, clips.front().clip.name.c_str());
+    const std::string mp4 = (fs::path(out) / "rollout_walk.mp4").string(),
+                      png = (fs::path(out) / "rollout_walk.png").string();
+    const auto v = scenebot::cli::render_rollout(clips.front(), policy, suite.env, {mp4, 640, 480, true, png});
+    std::printf("      wrote %s (%d frames, %s; the reference as a blue ghost) and %s\n", mp4.c_str(), v.frames,
+                clips.front().clip.name.c_str(), png.c_str());
   } catch (const std::exception& e) {
     std::printf("      video skipped: %s\n", e.what());
   }

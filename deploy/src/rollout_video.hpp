@@ -1,6 +1,7 @@
 #pragma once
-// A rollout as an MP4 (offscreen MuJoCo, frames piped to ffmpeg), with the active contact labels
-// drawn on their links: `scenebot render` and the demo.
+// A rollout as an MP4 (offscreen MuJoCo, frames piped to ffmpeg): the reference as a translucent
+// blue ghost over the robot, the active contact labels drawn on their links, the camera following
+// the pelvis: `scenebot render` and the demo.
 #include <string>
 
 #include "scenebot/rl/eval.hpp"
@@ -10,6 +11,8 @@ namespace scenebot::cli {
 struct VideoOptions {
   std::string out = "rollout.mp4";
   int width = 640, height = 480;  ///< even; at most the scene's offscreen buffer
+  bool ghost = true;              ///< draw the reference pose
+  std::string still;              ///< if set, a PNG of the frame at 1 s (or the last, if shorter)
 };
 
 struct VideoResult {

@@ -132,7 +132,7 @@ struct OffscreenRenderer::Impl {
   mjrContext gl{};
   bool gl_made = false;
   bool scene_made = false;
-  std::vector<std::uint8_t> flipped, alpha;  // as OpenGL reads them: bottom row first
+  std::vector<std::uint8_t> flipped, alpha, ghost_alpha;  // as OpenGL reads them: bottom row first
   // Two plain OpenGL calls of our own, for the coverage (alpha) of the resolved picture.
   void (*bind_framebuffer)(unsigned target, unsigned fbo) = nullptr;
   void (*read_pixels)(int x, int y, int w, int h, unsigned format, unsigned type, void* out) = nullptr;
@@ -257,6 +257,11 @@ void OffscreenRenderer::render(const mjData* data, const RenderCamera& camera, s
 
 void OffscreenRenderer::render(const mjData* data, const RenderCamera& camera, const std::vector<Marker>& markers,
                                std::vector<std::uint8_t>& rgb) {
+  render(data, camera, markers, Ghost{}, rgb);
+}
+
+void OffscreenRenderer::render(const mjData* data, const RenderCamera& camera, const std::vector<Marker>& markers,
+                               const Ghost& ghost, std::vector<std::uint8_t>& rgb) {
   if (data == nullptr) throw std::invalid_argument("OffscreenRenderer::render: null data");
   Impl& p = *impl_;
   mjvCamera cam;
@@ -269,6 +274,30 @@ void OffscreenRenderer::render(const mjData* data, const RenderCamera& camera, c
 
   // mjv_updateScene takes a mutable mjData for its scratch stack; it leaves the state as it is.
   mjv_updateScene(model_, const_cast<mjData*>(data), &p.option, nullptr, &cam, mjCAT_ALL, &p.scene);
+  // the ghost's moving geoms, only its tree's, tinted and translucent (added after a first pass, below)
+  std::vector<mjvGeom> ghost_geoms;
+  if (ghost.data != nullptr) {
+    if (ghost.root_body < 0 || ghost.root_body >= model_->nbody)
+      throw std::invalid_argument("OffscreenRenderer::render: ghost root body " + std::to_string(ghost.root_body) +
+                                  " is not a body of the model");
+    const int first = p.scene.ngeom;
+    mjv_addGeoms(model_, const_cast<mjData*>(ghost.data), &p.option, nullptr, mjCAT_DYNAMIC, &p.scene);
+    for (int i = first; i < p.scene.ngeom; ++i) {
+      mjvGeom g = p.scene.geoms[i];
+      if (g.objtype != mjOBJ_GEOM || g.objid < 0 ||
+          model_->body_rootid[model_->geom_bodyid[g.objid]] != ghost.root_body)
+        continue;
+      for (int c = 0; c < 4; ++c) g.rgba[c] = ghost.rgba[static_cast<std::size_t>(c)];
+      g.emission = 0.4f;
+      g.specular = 0.0f;
+      g.reflectance = 0.0f;
+      g.texid = -1;
+      g.transparent = ghost.rgba[3] < 1.0f;  // (mjv_addGeoms set it from the model's own colour)
+      g.segid = -1;                          // absent from segmentation pictures
+      ghost_geoms.push_back(g);
+    }
+    p.scene.ngeom = first;
+  }
   for (const Marker& mk : markers) {
     if (p.scene.ngeom >= p.scene.maxgeom) break;
     mjvGeom* g = p.scene.geoms + p.scene.ngeom;
@@ -283,33 +312,51 @@ void OffscreenRenderer::render(const mjData* data, const RenderCamera& camera, c
 
   const std::size_t pixels = static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_);
   p.flipped.resize(pixels * 3);
+  p.alpha.resize(pixels);
+  p.ghost_alpha.resize(ghost_geoms.empty() ? 0 : pixels);
   struct Args {
     mjvScene* scn;
     mjrContext* con;
     std::uint8_t* out;
     int w, h;
   } args{&p.scene, &p.gl, p.flipped.data(), width_, height_};
-  p.make_current();
+  const bool can_read_alpha = sky_background_ && p.bind_framebuffer && p.read_pixels && p.pixel_store;
   std::string error;
-  const bool ok = guarded(
-      [](void* a) {
-        auto* r = static_cast<Args*>(a);
-        const mjrRect viewport{0, 0, r->w, r->h};
-        mjr_setBuffer(mjFB_OFFSCREEN, r->con);
-        mjr_render(viewport, r->scn, r->con);
-        mjr_readPixels(r->out, nullptr, viewport, r->con);
-      },
-      &args, error);
-  // MuJoCo clears to transparent black and draws opaque geometry with alpha 1, so the resolved
-  // alpha is each pixel's coverage: what lets the sky go in behind antialiased edges.
-  bool have_alpha = false;
-  if (ok && sky_background_ && p.bind_framebuffer && p.read_pixels && p.pixel_store) {
-    p.alpha.resize(pixels);
-    p.pixel_store(0x0D05 /* GL_PACK_ALIGNMENT */, 1);  // rows of width_ bytes, no padding
-    p.bind_framebuffer(0x8CA8 /* GL_READ_FRAMEBUFFER */, p.gl.offSamples ? p.gl.offFBO_r : p.gl.offFBO);
-    p.read_pixels(0, 0, width_, height_, 0x1906 /* GL_ALPHA */, 0x1401 /* GL_UNSIGNED_BYTE */, p.alpha.data());
-    mjr_restoreBuffer(&p.gl);
-    have_alpha = true;
+  // One pass: MuJoCo draws the scene, the (resolved) colours go to p.flipped and, if asked, the
+  // alpha to `alpha`. MuJoCo clears to transparent black and draws opaque geometry with alpha 1,
+  // so the resolved alpha is each pixel's coverage: what lets the sky go in behind antialiased edges.
+  const auto pass = [&](std::uint8_t* alpha) {
+    const bool drawn = guarded(
+        [](void* a) {
+          auto* r = static_cast<Args*>(a);
+          const mjrRect viewport{0, 0, r->w, r->h};
+          mjr_setBuffer(mjFB_OFFSCREEN, r->con);
+          mjr_render(viewport, r->scn, r->con);
+          mjr_readPixels(r->out, nullptr, viewport, r->con);
+        },
+        &args, error);
+    if (drawn && alpha != nullptr) {
+      p.pixel_store(0x0D05 /* GL_PACK_ALIGNMENT */, 1);  // rows of width_ bytes, no padding
+      p.bind_framebuffer(0x8CA8 /* GL_READ_FRAMEBUFFER */, p.gl.offSamples ? p.gl.offFBO_r : p.gl.offFBO);
+      p.read_pixels(0, 0, width_, height_, 0x1906 /* GL_ALPHA */, 0x1401 /* GL_UNSIGNED_BYTE */, alpha);
+      mjr_restoreBuffer(&p.gl);
+    }
+    return drawn;
+  };
+  p.make_current();
+  bool ok = true;
+  const bool have_alpha = can_read_alpha;
+  if (!ghost_geoms.empty()) {
+    // Blending a translucent geom also blends the alpha channel (over the floor 1 becomes 0.77 at
+    // alpha 0.35), which would let the sky in over the floor: the coverage comes from a pass
+    // without the ghost; where the pass with it differs, the ghost covers the sky by its alpha.
+    if (can_read_alpha) ok = pass(p.alpha.data());
+    const int room = std::min(static_cast<int>(ghost_geoms.size()), p.scene.maxgeom - p.scene.ngeom);
+    std::copy_n(ghost_geoms.begin(), room, p.scene.geoms + p.scene.ngeom);
+    p.scene.ngeom += room;
+    ok = ok && pass(can_read_alpha ? p.ghost_alpha.data() : nullptr);
+  } else {
+    ok = pass(can_read_alpha ? p.alpha.data() : nullptr);
   }
   p.release();
   if (!ok) throw std::runtime_error("OffscreenRenderer::render: MuJoCo: " + error);
@@ -326,8 +373,11 @@ void OffscreenRenderer::render(const mjData* data, const RenderCamera& camera, c
     const double t = static_cast<double>(y) / std::max(1, height_ - 1);
     const std::array<double, 3> sky{170 + 62 * t, 196 + 42 * t, 226 + 18 * t};
     const std::uint8_t* a = p.alpha.data() + src * static_cast<std::size_t>(width_);
+    const std::uint8_t* ga =
+        p.ghost_alpha.empty() ? nullptr : p.ghost_alpha.data() + src * static_cast<std::size_t>(width_);
     for (int x = 0; x < width_; ++x) {
-      const double uncovered = 1.0 - a[x] / 255.0;
+      double uncovered = 1.0 - a[x] / 255.0;
+      if (ga != nullptr && std::abs(ga[x] - a[x]) > 2) uncovered *= 1.0 - ghost.rgba[3];  // seen through the ghost
       if (uncovered <= 0.0) continue;
       for (std::size_t c = 0; c < 3; ++c) {
         std::uint8_t& v = out[static_cast<std::size_t>(x) * 3 + c];

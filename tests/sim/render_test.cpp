@@ -174,6 +174,57 @@ TEST_F(Render, MarkerAppearsWhereItsPointProjects) {
   EXPECT_EQ(changed_far, 0);
 }
 
+TEST_F(Render, GhostIsDrawnTranslucentWhereItsPoseIs) {
+  // The same robot 0.6 m to the camera's right as a ghost: pixels change there (tinted blue, the
+  // floor seen through it), not over the robot on the left; an opaque ghost changes them more.
+  const double deg = 3.14159265358979323846 / 180.0;
+  const double az = camera_.azimuth_deg * deg;
+  sim::DataPtr ghost_data = sim::make_data(model_.get(), "default");
+  ghost_data->qpos[0] += 0.6 * std::sin(az);
+  ghost_data->qpos[1] -= 0.6 * std::cos(az);
+  mj_kinematics(model_.get(), ghost_data.get());
+  const int root = model_->body_rootid[mj_name2id(model_.get(), mjOBJ_BODY, "pelvis")];
+  const auto ghost_x =
+      project(camera_, {ghost_data->qpos[0], ghost_data->qpos[1], ghost_data->qpos[2]}, model_->vis.global.fovy)[0];
+  ASSERT_GT(ghost_x, kW / 2.0 + 30);
+
+  renderer_->scene().flags[mjRND_SHADOW] = 0;
+  std::vector<std::uint8_t> plain, ghosted, opaque;
+  renderer_->render(data_.get(), camera_, plain);
+  renderer_->render(data_.get(), camera_, {}, sim::Ghost{ghost_data.get(), root}, ghosted);
+  renderer_->render(data_.get(), camera_, {}, sim::Ghost{ghost_data.get(), root, {0.30f, 0.62f, 1.00f, 1.0f}}, opaque);
+  int changed = 0, changed_left = 0;
+  double sx = 0, shift = 0, shift_opaque = 0, blue = 0, red = 0;
+  for (int y = 0; y < kH; ++y)
+    for (int x = 0; x < kW; ++x) {
+      const std::size_t i = (static_cast<std::size_t>(y) * kW + static_cast<std::size_t>(x)) * 3;
+      int d = 0, d_opaque = 0;
+      for (std::size_t c = 0; c < 3; ++c) {
+        d += std::abs(plain[i + c] - ghosted[i + c]);
+        d_opaque += std::abs(plain[i + c] - opaque[i + c]);
+      }
+      if (d < 30) continue;
+      if (x < kW / 2 - 30) ++changed_left;
+      ++changed;
+      sx += x;
+      shift += d;
+      shift_opaque += d_opaque;
+      blue += ghosted[i + 2];
+      red += ghosted[i];
+    }
+  std::printf("ghost: %d pixels changed, centre x %.0f (expected about %.0f), mean change %.0f (opaque %.0f)\n",
+              changed, changed ? sx / changed : 0.0, ghost_x, changed ? shift / changed : 0.0,
+              changed ? shift_opaque / changed : 0.0);
+  ASSERT_GT(changed, 500);
+  EXPECT_NEAR(sx / changed, ghost_x, 20.0);
+  EXPECT_EQ(changed_left, 0);
+  EXPECT_GT(blue, red);                  // the tint
+  EXPECT_GT(shift_opaque, 1.3 * shift);  // translucent: less change than an opaque ghost
+
+  sim::Ghost bad{ghost_data.get(), model_->nbody};
+  EXPECT_THROW(renderer_->render(data_.get(), camera_, {}, bad, ghosted), std::invalid_argument);
+}
+
 TEST(RenderSize, BeyondTheModelsOffscreenBufferIsRefused) {
   const auto model = sim::load_model(g1::asset_path("g1_flat.xml"));
   ASSERT_EQ(model->vis.global.offwidth, 1280);

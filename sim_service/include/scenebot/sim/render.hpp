@@ -51,6 +51,15 @@ struct Marker {
   std::array<float, 4> rgba{1.0f, 0.1f, 0.1f, 1.0f};
 };
 
+/// A second state of the same model drawn translucent into the scene: the reference pose beside
+/// the robot that tracks it, so a viewer sees how far off it is. Only the bodies of one kinematic
+/// tree are drawn (the robot: not the terrain, nor an object), flat-tinted, without shadows.
+struct Ghost {
+  const mjData* data = nullptr;  ///< positions computed (mj_kinematics); null: no ghost
+  int root_body = -1;            ///< the tree drawn: the bodies whose body_rootid is this
+  std::array<float, 4> rgba{0.30f, 0.62f, 1.00f, 0.35f};
+};
+
 class OffscreenRenderer {
  public:
   /// Creates the EGL context and MuJoCo's GPU resources for `model` (which must outlive the
@@ -70,6 +79,9 @@ class OffscreenRenderer {
   void render(const mjData* data, const RenderCamera& camera, std::vector<std::uint8_t>& rgb);
   /// Same, with `markers` added to the scene (those beyond the scene's free geom slots are dropped).
   void render(const mjData* data, const RenderCamera& camera, const std::vector<Marker>& markers,
+              std::vector<std::uint8_t>& rgb);
+  /// Same, with `ghost` drawn over it (geoms beyond the scene's free slots are dropped).
+  void render(const mjData* data, const RenderCamera& camera, const std::vector<Marker>& markers, const Ghost& ghost,
               std::vector<std::uint8_t>& rgb);
 
   /// The scene flags (mjRND_SHADOW, mjRND_REFLECTION, ...) and visual options used by render().
