@@ -26,6 +26,8 @@ packages=(
   libegl-dev libopengl-dev libegl-mesa0 libgl1-mesa-dri libpng-dev
   # rollout videos (scenebot render): frames piped to ffmpeg's H.264 encoder
   ffmpeg
+  # the evaluation report's test opens report.html in headless Chromium
+  chromium
 )
 
 sudo=""

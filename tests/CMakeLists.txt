@@ -202,6 +202,8 @@ foreach(case RewardRisesOnATinyTask ResumesExactlyAfterSigkill AKilledWorkerCost
   set_tests_properties(train.${case} PROPERTIES ENVIRONMENT "SCENEBOT_TEST_DOMAIN=${domain}" LABELS "integration" TIMEOUT 900)
 endforeach()
 
+# eval_report_test: the HTML report, and headless Chromium reading it
+scenebot_gtest(eval_report_test SOURCES rl/eval_report_test.cpp LIBS scenebot::trainer)
 # eval_test: the evaluation suite, tables and plots in-process; `scenebot eval` and `scenebot render`.
 add_executable(eval_test rl/eval_test.cpp)
 target_link_libraries(eval_test PRIVATE scenebot::trainer GTest::gtest_main scenebot_test_support)

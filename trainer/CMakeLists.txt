@@ -2,7 +2,7 @@
 # evaluation (eval/). scenebot_trainer has no libtorch (rollout workers link it alone);
 # scenebot_learner holds PPO and the training loop on libtorch.
 add_library(scenebot_trainer STATIC retarget/skeletons.cpp retarget/retargeter.cpp retarget/motion_io.cpp
-            scene/tracks.cpp scene/reconstruct.cpp scene/reference_check.cpp scene/scene_export.cpp scene/truth.cpp rl/config.cpp rl/clips.cpp rl/rollout.cpp rl/wire.cpp rl/play.cpp rl/eval.cpp)
+            scene/tracks.cpp scene/reconstruct.cpp scene/reference_check.cpp scene/scene_export.cpp scene/truth.cpp rl/config.cpp rl/clips.cpp rl/rollout.cpp rl/wire.cpp rl/play.cpp rl/eval.cpp rl/eval_report.cpp)
 add_library(scenebot::trainer ALIAS scenebot_trainer)
 target_include_directories(scenebot_trainer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 find_package(nlohmann_json 3 REQUIRED)

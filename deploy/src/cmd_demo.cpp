@@ -235,15 +235,22 @@ bool demo_evaluate(const std::string& out, const st::TransportConfig& transport)
   scenebot::core::write_png(rl::radar_plot(m, "SceneBot sim-to-sim evaluation"),
                             (fs::path(out) / "eval" / "radar.png").string());
   std::printf("      wrote %s/eval/table.md, table.csv, radar.png\n", out.c_str());
+  rl::ReportInputs report;
+  report.subtitle = "scenebot demo: the committed policies on " + suite_path;
+  report.radar_png = (fs::path(out) / "eval" / "radar.png").string();
+  report.plot_dir = (fs::path(out) / "eval" / "plots").string();
   try {
     const std::string mp4 = (fs::path(out) / "rollout_walk.mp4").string(),
                       png = (fs::path(out) / "rollout_walk.png").string();
     const auto v = scenebot::cli::render_rollout(clips.front(), policy, suite.env, {mp4, 640, 480, true, png});
     std::printf("      wrote %s (%d frames, %s; the reference as a blue ghost) and %s\n", mp4.c_str(), v.frames,
                 clips.front().clip.name.c_str(), png.c_str());
+    report.videos[clips.front().clip.name] = mp4;
   } catch (const std::exception& e) {
     std::printf("      video skipped: %s\n", e.what());
   }
+  std::ofstream((fs::path(out) / "eval" / "report.html")) << rl::report_html(m, report);
+  std::printf("      wrote %s/eval/report.html\n", out.c_str());
 
   // 8. the same scoring through the deployment path: six services under scenebot-launch
   rl::EvalSuite stand;

@@ -1,5 +1,6 @@
 // `scenebot eval --policy P --suite S`: the paper's sim-to-sim table (trainer/include/scenebot/rl/eval.hpp)
-// for a policy and its ablations, as Markdown, CSV and a radar plot.
+// for a policy and its ablations, as Markdown, CSV, a radar plot and one HTML report (with a ghost
+// video per sequence under --videos).
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -7,6 +8,7 @@
 
 #include "commands.hpp"
 #include "eval_dds.hpp"
+#include "rollout_video.hpp"
 #include "scenebot/core/image.hpp"
 #include "scenebot/rl/eval.hpp"
 
@@ -19,7 +21,7 @@ struct EvalArgs {
   std::string policy, suite, out = "eval_out", method = "SceneBot (ours)";
   std::vector<std::string> ablations;  // NAME=POLICY
   bool zeroed_row = true;
-  bool via_dds = false;
+  bool via_dds = false, videos = false;
   std::string dds = "cyclonedds";
   int domain = 60;
 };
@@ -54,16 +56,20 @@ int run_eval(const EvalArgs& a) {
     const auto eq = spec.find('=');
     const std::string name = spec.substr(0, eq);
     if (eq == std::string::npos || !kAblations.count(name)) {
-      throw std::invalid_argument("--ablation '" + spec + "': expected NAME=POLICY with NAME one of no-label, no-foot-label, local");
+      throw std::invalid_argument("--ablation '" + spec +
+                                  "': expected NAME=POLICY with NAME one of no-label, no-foot-label, local");
     }
     Method m{kAblations.at(name), spec.substr(eq + 1), suite.env};
-    if (!fs::is_regular_file(m.policy)) throw std::invalid_argument("--ablation " + name + ": no such policy file " + m.policy);
+    if (!fs::is_regular_file(m.policy))
+      throw std::invalid_argument("--ablation " + name + ": no such policy file " + m.policy);
     rl::switch_on(m.env.ablation, name);
     methods.push_back(m);
   }
   fs::create_directories(a.out);
-  std::printf("suite %s: %zu sequence(s); preparing scenes in %s/scenes\n", a.suite.c_str(), suite.sequences.size(), a.out.c_str());
-  const auto clips = rl::prepare_suite(suite, a.out, [](const std::string& line) { std::printf("  %s\n", line.c_str()); });
+  std::printf("suite %s: %zu sequence(s); preparing scenes in %s/scenes\n", a.suite.c_str(), suite.sequences.size(),
+              a.out.c_str());
+  const auto clips =
+      rl::prepare_suite(suite, a.out, [](const std::string& line) { std::printf("  %s\n", line.c_str()); });
   for (const auto& c : clips) {
     std::printf("  %-8s %-28s %5.2f s  %s\n", rl::category_name(c.category), c.clip.name.c_str(),
                 c.clip.motion.duration_s(), c.clip.origin.c_str());
@@ -93,9 +99,32 @@ int run_eval(const EvalArgs& a) {
   std::printf("\n%s\n", md.c_str());
   write_file((fs::path(a.out) / "table.md").string(), md);
   write_file((fs::path(a.out) / "table.csv").string(), rl::table_csv(results));
-  scenebot::core::write_png(rl::radar_plot(results, "SceneBot sim-to-sim evaluation" + std::string(a.via_dds ? " (via DDS)" : "")),
-                            (fs::path(a.out) / "radar.png").string());
+  scenebot::core::write_png(
+      rl::radar_plot(results, "SceneBot sim-to-sim evaluation" + std::string(a.via_dds ? " (via DDS)" : "")),
+      (fs::path(a.out) / "radar.png").string());
   std::printf("wrote %s/table.md, table.csv, radar.png\n", a.out.c_str());
+
+  rl::ReportInputs report;
+  report.title = "SceneBot sim-to-sim evaluation" + std::string(a.via_dds ? " (via DDS)" : "");
+  report.subtitle = "policy " + a.policy + ", suite " + a.suite + ", " + std::to_string(clips.size()) + " sequence(s)";
+  report.radar_png = (fs::path(a.out) / "radar.png").string();
+  report.plot_dir = (fs::path(a.out) / "plots").string();
+  if (a.videos) {
+    const scenebot::control::Policy policy = scenebot::control::Policy::load(methods.front().policy);
+    for (const rl::EvalClip& clip : clips) {
+      const std::string mp4 = (fs::path(a.out) / "videos" / (clip.clip.name + ".mp4")).string();
+      try {
+        const auto v = scenebot::cli::render_rollout(clip, policy, methods.front().env, {mp4, 640, 480, true, ""});
+        std::printf("  video %s (%d frames)\n", mp4.c_str(), v.frames);
+        report.videos[clip.clip.name] = mp4;
+      } catch (const std::runtime_error& e) {
+        std::printf("  video of %s skipped: %s\n", clip.clip.name.c_str(), e.what());
+      }
+      std::fflush(stdout);
+    }
+  }
+  write_file((fs::path(a.out) / "report.html").string(), rl::report_html(results, report));
+  std::printf("wrote %s/report.html\n", a.out.c_str());
   return 0;
 }
 
@@ -105,18 +134,30 @@ namespace scenebot::cli {
 
 void add_eval_command(CLI::App& app, int& exit_code) {
   auto a = std::make_shared<EvalArgs>();
-  CLI::App* cmd = app.add_subcommand("eval", "Sim-to-sim evaluation of a policy (and its ablations) over a suite: the paper's table");
-  cmd->add_option("--policy", a->policy, "policy file (.safetensors, from scenebot train)")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--suite", a->suite, "evaluation suite (YAML; trainer/configs/eval_suite.yaml)")->required()->check(CLI::ExistingFile);
-  cmd->add_option("-o,--out", a->out, "output folder: table.md, table.csv, radar.png, scenes/")->capture_default_str();
+  CLI::App* cmd = app.add_subcommand(
+      "eval", "Sim-to-sim evaluation of a policy (and its ablations) over a suite: the paper's table");
+  cmd->add_option("--policy", a->policy, "policy file (.safetensors, from scenebot train)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--suite", a->suite, "evaluation suite (YAML; trainer/configs/eval_suite.yaml)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("-o,--out", a->out, "output folder: table.md, table.csv, radar.png, report.html, plots/, scenes/")
+      ->capture_default_str();
+  cmd->add_flag(
+      "--videos", a->videos,
+      "also render the policy's rollout on every sequence (the reference as a ghost) into videos/ and the report");
   cmd->add_option("--method", a->method, "the policy's row name")->capture_default_str();
-  cmd->add_option("--ablation", a->ablations,
-                  "NAME=POLICY, a policy trained with an ablation switch (NAME: no-label, no-foot-label, local); repeatable");
+  cmd->add_option(
+      "--ablation", a->ablations,
+      "NAME=POLICY, a policy trained with an ablation switch (NAME: no-label, no-foot-label, local); repeatable");
   cmd->add_flag("!--no-zeroed-row", a->zeroed_row, "leave out the row with the contact labels zeroed at test time");
   cmd->add_flag("--via-dds", a->via_dds,
                 "run each sequence through the deployment services over loopback DDS (scenebot-sim, -robot, -odometry, "
                 "-fusion, -reference, -policy under scenebot-launch) instead of in-process");
-  cmd->add_option("--dds", a->dds, "DDS vendor for --via-dds")->check(CLI::IsMember({"fastdds", "cyclonedds"}))->capture_default_str();
+  cmd->add_option("--dds", a->dds, "DDS vendor for --via-dds")
+      ->check(CLI::IsMember({"fastdds", "cyclonedds"}))
+      ->capture_default_str();
   cmd->add_option("--domain", a->domain, "DDS domain for --via-dds")->check(CLI::Range(0, 232))->capture_default_str();
   cmd->callback([a, &exit_code] { exit_code = run_eval(*a); });
 }

@@ -44,6 +44,9 @@ std::string self_dir() {
 class Launch {
  public:
   Launch(const std::string& launch_file, const std::string& log, const std::string& dds, int domain) {
+    // the child's freopen flushes the stdio buffers it inherits: with output to a file, what the
+    // parent had not written yet would appear twice
+    std::fflush(nullptr);
     pid_ = fork();
     if (pid_ < 0) throw std::runtime_error("fork failed");
     if (pid_ == 0) {
@@ -77,7 +80,8 @@ struct Listener {
   std::map<std::string, msg::Health> health;
   std::optional<unitree_hg::msg::LowState> low_state;
   std::optional<msg::ReferenceFrame> reference;
-  std::vector<std::pair<msg::GroundTruth, std::pair<std::uint32_t, unitree_hg::msg::LowState>>> samples;  // truth, (frame, state)
+  std::vector<std::pair<msg::GroundTruth, std::pair<std::uint32_t, unitree_hg::msg::LowState>>>
+      samples;  // truth, (frame, state)
   bool recording = false;
   long last_frame = -1;
 
@@ -110,16 +114,18 @@ rl::PlayResult run_sequence(const rl::EvalClip& c, const std::string& policy_pat
   const std::string launch_file = (fs::path(dir) / "launch.yaml").string();
   {
     std::ofstream l(launch_file);
-    l << "# written by scenebot eval --via-dds for " << clip.name << "\nname: eval\nlog_dir: " << fs::absolute(dir).string()
-      << "/logs\nservices:\n"
-      << "  - {name: sim, restart: false, command: [scenebot-sim, --scene, '" << clip.scene << "', --band, --start-pose, '" << pose << "']}\n"
+    l << "# written by scenebot eval --via-dds for " << clip.name
+      << "\nname: eval\nlog_dir: " << fs::absolute(dir).string() << "/logs\nservices:\n"
+      << "  - {name: sim, restart: false, command: [scenebot-sim, --scene, '" << clip.scene
+      << "', --band, --start-pose, '" << pose << "']}\n"
       << "  - {name: robot, restart: false, command: [scenebot-robot, --arm, --auto-active]}\n"
       << "  - {name: odometry, restart: false, command: [scenebot-odometry, --config, '" << SCENEBOT_SOURCE_DIR
       << "/services/odometry/config/odometry_sim.yaml']}\n"
       << "  - {name: fusion, restart: false, command: [scenebot-fusion]}\n"
       << "  - {name: reference, restart: false, command: [scenebot-reference, '" << reference_csv
       << "', --wait-start]}\n"
-      << "  - {name: policy, restart: false, command: [scenebot-policy, '" << fs::absolute(policy_path).string() << "']}\n";
+      << "  - {name: policy, restart: false, command: [scenebot-policy, '" << fs::absolute(policy_path).string()
+      << "']}\n";
   }
 
   st::TransportConfig tc = st::TransportConfig::from_environment();
@@ -136,10 +142,11 @@ rl::PlayResult run_sequence(const rl::EvalClip& c, const std::string& policy_pat
                                                   std::lock_guard lock(listener.mutex);
                                                   listener.low_state = s;
                                                 });
-  st::Subscriber<msg::ReferenceFrame> ref(*participant, topics::kReference, st::Qos::sensor(), [&](const msg::ReferenceFrame& f) {
-    std::lock_guard lock(listener.mutex);
-    listener.reference = f;
-  });
+  st::Subscriber<msg::ReferenceFrame> ref(*participant, topics::kReference, st::Qos::sensor(),
+                                          [&](const msg::ReferenceFrame& f) {
+                                            std::lock_guard lock(listener.mutex);
+                                            listener.reference = f;
+                                          });
   st::Subscriber<msg::GroundTruth> truth(*participant, topics::kGroundTruth, st::Qos::sensor(),
                                          [&](const msg::GroundTruth& t) { listener.on_truth(t); });
   st::Publisher<msg::ContactCommand> command(*participant, topics::kContactCommand, st::Qos::command(8));
@@ -228,9 +235,13 @@ rl::PlayResult run_sequence(const rl::EvalClip& c, const std::string& policy_pat
       r.max_root_height_error_m = std::max(r.max_root_height_error_m, std::abs(p.z() - ref_p.z()));
       double joint = 0;
       for (std::size_t j = 0; j < robot::g1::kNumJoints; ++j) {
-        joint += std::abs(s.motor_state[j].q - clip.motion.joint_pos[static_cast<std::size_t>(f)][static_cast<Eigen::Index>(j)]);
+        joint += std::abs(s.motor_state[j].q -
+                          clip.motion.joint_pos[static_cast<std::size_t>(f)][static_cast<Eigen::Index>(j)]);
       }
       r.joint_error_rad += joint / robot::g1::kNumJoints;
+      r.time_s.push_back(steps / control::kPolicyHz);
+      r.root_error_per_step_m.push_back(root);
+      r.joint_error_per_step_rad.push_back(joint / robot::g1::kNumJoints);
       if (!clip.labels.empty()) {
         const auto& want = clip.labels[static_cast<std::size_t>(f)];
         for (std::size_t i = 0; i < control::kNumLabels; ++i) {
@@ -241,14 +252,17 @@ rl::PlayResult run_sequence(const rl::EvalClip& c, const std::string& policy_pat
         }
       }
       if (r.has_object && f >= grasp_begin && f <= grasp_end && grasp_begin >= 0) {
-        const auto k = static_cast<std::size_t>(std::clamp(static_cast<int>(std::lround(f / control::kPolicyHz * object.fps)), 0,
-                                                           static_cast<int>(object.pos_w.size()) - 1));
-        const double err = (Eigen::Vector3d(t.object_pos_w[0], t.object_pos_w[1], t.object_pos_w[2]) - object.pos_w[k]).norm();
+        const auto k =
+            static_cast<std::size_t>(std::clamp(static_cast<int>(std::lround(f / control::kPolicyHz * object.fps)), 0,
+                                                static_cast<int>(object.pos_w.size()) - 1));
+        const double err =
+            (Eigen::Vector3d(t.object_pos_w[0], t.object_pos_w[1], t.object_pos_w[2]) - object.pos_w[k]).norm();
         r.object_max_error_m = std::max(r.object_max_error_m, err);
         object_ok = object_ok && err < 0.2;
       }
       // the training environment's fall rule on the root (height and tilt)
-      const Eigen::Vector3d g_robot = q.conjugate() * Eigen::Vector3d(0, 0, -1), g_ref = ref_q.conjugate() * Eigen::Vector3d(0, 0, -1);
+      const Eigen::Vector3d g_robot = q.conjugate() * Eigen::Vector3d(0, 0, -1),
+                            g_ref = ref_q.conjugate() * Eigen::Vector3d(0, 0, -1);
       if (std::abs(p.z() - ref_p.z()) > env.fall_height_error_m || (g_robot - g_ref).norm() > env.fall_tilt) {
         r.fell = true;
         r.ended_by = "fall";

@@ -12,6 +12,7 @@
 
 #include "scenebot/core/config.hpp"
 #include "scenebot/core/data.hpp"
+#include "scenebot/core/image.hpp"
 #include "scenebot/rl/eval.hpp"
 #include "scenebot/robot/g1.hpp"
 #include "scenebot/scene/reference_check.hpp"
@@ -212,7 +213,12 @@ TEST(Eval, CommandsWriteTheTableAndTheVideo) {
   Process eval({scenebot_exe(), "eval", "--policy", stand_policy(), "--suite", suite, "-o", (dir / "out").string()});
   ASSERT_EQ(eval.wait(300s), 0) << eval.output();
   std::printf("%s\n", eval.output().c_str());
-  for (const char* f : {"table.md", "table.csv", "radar.png"}) EXPECT_TRUE(fs::is_regular_file(dir / "out" / f)) << f;
+  for (const char* f : {"table.md", "table.csv", "radar.png", "report.html"})
+    EXPECT_TRUE(fs::is_regular_file(dir / "out" / f)) << f;
+  std::stringstream report;
+  report << std::ifstream(dir / "out/report.html").rdbuf();
+  EXPECT_NE(report.str().find("<section id=\"seq-stand\">"), std::string::npos);
+  EXPECT_EQ(report.str().find("<video"), std::string::npos);  // no --videos
   std::ifstream csv(dir / "out/table.csv");
   std::stringstream text;
   text << csv.rdbuf();
@@ -227,16 +233,29 @@ TEST(Eval, CommandsWriteTheTableAndTheVideo) {
   if (std::system("command -v ffmpeg >/dev/null 2>&1") != 0)
     GTEST_SKIP() << "ffmpeg not installed (scripts/setup.sh installs it)";
   const std::string mp4 = (dir / "stand.mp4").string();
+  const std::string still = (dir / "stand.png").string();
   Process render({scenebot_exe(), "render", stand_policy(), suite, "--sequence", "stand", "-o", mp4, "--work",
-                  (dir / "work").string(), "--width", "320", "--height", "240"});
+                  (dir / "work").string(), "--width", "320", "--height", "240", "--still", still});
   ASSERT_EQ(render.wait(300s), 0) << render.output();
   ASSERT_TRUE(fs::is_regular_file(mp4)) << render.output();
+  const auto picture = scenebot::core::read_png(still);
+  EXPECT_EQ(picture.width, 320);
+  EXPECT_EQ(picture.height, 240);
   // the clip is 2.96 s (90 frames at 30 Hz, 149 at 50 Hz): 148 policy steps, 74 video frames at 25 fps
   Process probe({"/usr/bin/ffprobe", "-v", "error", "-count_frames", "-select_streams", "v:0", "-show_entries",
                  "stream=nb_read_frames,width,height", "-of", "csv=p=0", mp4});
   ASSERT_EQ(probe.wait(60s), 0) << probe.output();
   std::printf("ffprobe: %s", probe.output().c_str());
   EXPECT_NE(probe.output().find("320,240,74"), std::string::npos) << probe.output();
+
+  // --videos: a ghost video per sequence, inlined in the report
+  Process videos({scenebot_exe(), "eval", "--policy", stand_policy(), "--suite", suite, "-o", (dir / "out2").string(),
+                  "--no-zeroed-row", "--videos"});
+  ASSERT_EQ(videos.wait(600s), 0) << videos.output();
+  EXPECT_TRUE(fs::is_regular_file(dir / "out2/videos/stand.mp4")) << videos.output();
+  std::stringstream with_videos;
+  with_videos << std::ifstream(dir / "out2/report.html").rdbuf();
+  EXPECT_NE(with_videos.str().find("<video"), std::string::npos);
   fs::remove_all(dir);
 }
 

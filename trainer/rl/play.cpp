@@ -150,6 +150,8 @@ PlayResult play(const Clip& clip, const Controller& controller, control::ActionR
     r.pelvis_height_m.push_back(d->qpos[2]);
     r.reference_height_m.push_back(clip.motion.root_pos_w[f].z());
     r.body_error_per_step_m.push_back(body);
+    r.root_error_per_step_m.push_back(root);
+    r.joint_error_per_step_rad.push_back(joint);
     if (s.termination != sim::Termination::kNone) {
       r.ended_by = sim::termination_name(s.termination);
       r.fell = s.termination != sim::Termination::kTimeOut;

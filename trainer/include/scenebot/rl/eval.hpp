@@ -25,6 +25,7 @@
 
 #include <array>
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -53,7 +54,6 @@ struct EvalSuite {
 
 /// Throws config::ConfigError naming the file, line and field.
 EvalSuite load_eval_suite(const std::string& path);
-
 
 struct EvalClip {
   Category category = Category::kFree;
@@ -97,8 +97,8 @@ MethodResult evaluate(const std::string& method, const control::Policy& policy, 
 struct PaperFigures {
   double success, root_position_error_m, joint_error_rad;
 };
-inline constexpr std::array<PaperFigures, kNumCategories> kPaperOurs{{
-    {1.00, 0.089, 0.098}, {1.00, 0.147, 0.141}, {0.95, 0.122, 0.184}, {1.00, 0.070, 0.134}}};
+inline constexpr std::array<PaperFigures, kNumCategories> kPaperOurs{
+    {{1.00, 0.089, 0.098}, {1.00, 0.147, 0.141}, {0.95, 0.122, 0.184}, {1.00, 0.070, 0.134}}};
 
 /// The table in the paper's layout: a row per method, per category success / E_root / E_ori /
 /// E_joint; categories without sequences are "-". With `paper`, the paper's row comes first.
@@ -109,5 +109,18 @@ std::string table_csv(const std::vector<MethodResult>& methods);
 /// (success as is, errors as 1 - min(err / worst, 1) with fixed worst values); one polygon per
 /// method.
 core::Image radar_plot(const std::vector<MethodResult>& methods, const std::string& title);
+
+/// What the HTML report shows beside the results.
+struct ReportInputs {
+  std::string title = "SceneBot sim-to-sim evaluation", subtitle;
+  std::string radar_png;                      ///< radar_plot()'s file; empty or absent: left out
+  std::map<std::string, std::string> videos;  ///< sequence name -> MP4 (scenebot render's, with the ghost)
+  std::string plot_dir;                       ///< where the per-sequence plots go (empty: no plots)
+};
+/// One self-contained HTML page (every image and video inlined as a data URI): the table beside
+/// the paper's row, the radar, every method's outcome per sequence, and per sequence of the first
+/// method its figures, a plot of root and joint error over time and its video. Absent files are
+/// left out (a skipped render); throws std::runtime_error when one that exists cannot be read.
+std::string report_html(const std::vector<MethodResult>& methods, const ReportInputs& inputs);
 
 }  // namespace scenebot::rl

@@ -44,7 +44,8 @@ struct PlayResult {
   // sitting (a pelvis-on-terrain label)
   bool wants_seat = false;
   bool seat_touched = false;  ///< the pelvis touched the terrain while its label asked for it
-  std::vector<double> time_s, pelvis_height_m, reference_height_m, body_error_per_step_m;
+  std::vector<double> time_s, pelvis_height_m, reference_height_m, body_error_per_step_m, root_error_per_step_m,
+      joint_error_per_step_rad;
 };
 
 /// Mean joint error of the joint groups a reader asks about first: legs (hips, knees, ankles),
