@@ -113,9 +113,10 @@ fs::path write_temp(const std::string& name, const std::string& text) {
 
 TEST(OdometryConfig, YamlSetsFieldsAndErrorsNameFileLineAndField) {
   {
-    const auto p = write_temp("good.yaml",
-                              "odometry:\n  extrinsic: fixed\n  scan_voxel_m: 0.3\n  map_voxel_m: 1.0\n"
-                              "  map_search_voxels: 27\n  level_floor: false\n  publish_propagated_every: 4\n  deskew: false\n");
+    const auto p =
+        write_temp("good.yaml",
+                   "odometry:\n  extrinsic: fixed\n  scan_voxel_m: 0.3\n  map_voxel_m: 1.0\n"
+                   "  map_search_voxels: 27\n  level_floor: false\n  publish_propagated_every: 4\n  deskew: false\n");
     const auto c = od::odometry_config_from_yaml(scenebot::config::load_yaml_file(p)["odometry"], p.string());
     EXPECT_FALSE(c.waist_extrinsic);
     EXPECT_DOUBLE_EQ(c.lio.scan_voxel_m, 0.3);
@@ -132,7 +133,7 @@ TEST(OdometryConfig, YamlSetsFieldsAndErrorsNameFileLineAndField) {
   };
   const Case cases[] = {
       {"odometry:\n  scan_voxel: 0.2\n", "2: unknown field 'odometry.scan_voxel'"},
-      {"odometry:\n  max_iterations: many\n", "2: field 'odometry.max_iterations': expected a number"},
+      {"odometry:\n  max_iterations: many\n", "2: field 'odometry.max_iterations': expected an integer"},
       {"odometry:\n  extrinsic: head\n", "2: field 'odometry.extrinsic': must be 'waist' or 'fixed'"},
       {"odometry:\n  level_floor: 3\n", "2: field 'odometry.level_floor': expected true or false"},
       {"odometry:\n  publish_propagated_every: 0\n", "2: field 'odometry.publish_propagated_every': must be >= 1"},
@@ -143,8 +144,8 @@ TEST(OdometryConfig, YamlSetsFieldsAndErrorsNameFileLineAndField) {
   };
   for (const Case& k : cases) {
     const auto p = write_temp("bad.yaml", k.yaml);
-    const std::string e = error_of(
-        [&] { od::odometry_config_from_yaml(scenebot::config::load_yaml_file(p)["odometry"], p.string()); });
+    const std::string e =
+        error_of([&] { od::odometry_config_from_yaml(scenebot::config::load_yaml_file(p)["odometry"], p.string()); });
     EXPECT_TRUE(contains_regex(e, std::regex_replace(p.string(), std::regex("[.]"), "\\.") + ":" + k.error))
         << k.yaml << " -> " << e;
     fs::remove(p);
@@ -419,11 +420,12 @@ TEST(LioEstimator, WalkOntoPlatformWithinPaperErrors) {
   od::LioCounters counters;
   const Errors e = run_walk(WalkOptions{}, od::LioConfig{}, &counters);
   print("walk onto a platform, 30 s", e);
-  std::printf("scans: %llu registered, %llu unmatched, %llu skipped; last scan %d points, %d used, %d matched, %d iterations\n",
-              static_cast<unsigned long long>(counters.scans_registered),
-              static_cast<unsigned long long>(counters.scans_unmatched),
-              static_cast<unsigned long long>(counters.scans_skipped), counters.last_points,
-              counters.last_downsampled, counters.last_matched, counters.last_iterations);
+  std::printf(
+      "scans: %llu registered, %llu unmatched, %llu skipped; last scan %d points, %d used, %d matched, %d iterations\n",
+      static_cast<unsigned long long>(counters.scans_registered),
+      static_cast<unsigned long long>(counters.scans_unmatched),
+      static_cast<unsigned long long>(counters.scans_skipped), counters.last_points, counters.last_downsampled,
+      counters.last_matched, counters.last_iterations);
   EXPECT_GE(e.samples, 290);  // 300 scans less the IMU average at the start
   EXPECT_EQ(counters.scans_unmatched, 0u);
   EXPECT_LE(e.pos_rms, 0.032);
@@ -494,9 +496,9 @@ TEST(LioEstimator, DeskewMatchesHowTheScanWasTaken) {
 }
 
 // The sim's own sensor stream, in process (no DDS): SimRobot held by the elastic band, limp, in the
-// yard and on the flat floor; rt/lowstate's IMU and waist angles every step, the LiDAR as scenebot-sim casts it (pose held
-// per scan, so deskew off) every 20 steps. The limp torso falls for the first ~1.2 s: the start
-// waits until the IMU is still. Errors against the sim's ground truth.
+// yard and on the flat floor; rt/lowstate's IMU and waist angles every step, the LiDAR as scenebot-sim casts it (pose
+// held per scan, so deskew off) every 20 steps. The limp torso falls for the first ~1.2 s: the start waits until the
+// IMU is still. Errors against the sim's ground truth.
 struct SimRun {
   int updates = 0, still_updates = 0;
   double start_t_s = -1, pos_rms = 0, rot_rms = 0, pos_last = 0;
@@ -523,8 +525,9 @@ SimRun run_sim_robot(const std::string& scene, double seconds, od::LioConfig con
       imu.gyro_rad_s[k] = s.imu_state.gyroscope[static_cast<std::size_t>(k)];
       imu.accel_m_s2[k] = s.imu_state.accelerometer[static_cast<std::size_t>(k)];
     }
-    imu.lidar_in_pelvis = od::g1_lidar_in_pelvis(s.motor_state[od::kWaistYawMotor].q, s.motor_state[od::kWaistRollMotor].q,
-                                                 s.motor_state[od::kWaistPitchMotor].q);
+    imu.lidar_in_pelvis =
+        od::g1_lidar_in_pelvis(s.motor_state[od::kWaistYawMotor].q, s.motor_state[od::kWaistRollMotor].q,
+                               s.motor_state[od::kWaistPitchMotor].q);
     lio.add_imu(imu);
     if (step % 20 == 0) {
       caster.update(robot.data());
@@ -564,9 +567,10 @@ TEST(LioEstimator, TracksSimRobotOnTheBandFromItsOwnSensors) {
   const std::string dir = WalkSequence::write_scene_dir(yard);
   const SimRun run = run_sim_robot(dir + "/scene.xml", 8.0);
   fs::remove_all(dir);
-  std::printf("SimRobot on the band in the yard: started at t %.3f s, %d updates, RMS position %.4f m, "
-              "orientation %.4f rad, last %.4f m\n",
-              run.start_t_s, run.updates, run.pos_rms, run.rot_rms, run.pos_last);
+  std::printf(
+      "SimRobot on the band in the yard: started at t %.3f s, %d updates, RMS position %.4f m, "
+      "orientation %.4f rad, last %.4f m\n",
+      run.start_t_s, run.updates, run.pos_rms, run.rot_rms, run.pos_last);
   EXPECT_GT(run.start_t_s, 1.0);  // not while the torso falls
   EXPECT_LT(run.start_t_s, 3.0);
   EXPECT_GE(run.updates, 50);
@@ -579,10 +583,11 @@ TEST(LioEstimator, TracksSimRobotOnTheBandFromItsOwnSensors) {
   od::LioConfig no_zupt;
   no_zupt.zero_velocity_sigma_m_s = 0;
   const SimRun flat_no_zupt = run_sim_robot(scenebot::robot::g1::asset_path("g1_flat.xml"), 8.0, no_zupt);
-  std::printf("SimRobot on the band on the flat floor: started at t %.3f s, %d updates (%d still), RMS position "
-              "%.4f m, orientation %.4f rad, last %.4f m; without the zero-velocity update RMS %.4f m, last %.4f m\n",
-              flat.start_t_s, flat.updates, flat.still_updates, flat.pos_rms, flat.rot_rms, flat.pos_last,
-              flat_no_zupt.pos_rms, flat_no_zupt.pos_last);
+  std::printf(
+      "SimRobot on the band on the flat floor: started at t %.3f s, %d updates (%d still), RMS position "
+      "%.4f m, orientation %.4f rad, last %.4f m; without the zero-velocity update RMS %.4f m, last %.4f m\n",
+      flat.start_t_s, flat.updates, flat.still_updates, flat.pos_rms, flat.rot_rms, flat.pos_last, flat_no_zupt.pos_rms,
+      flat_no_zupt.pos_last);
   EXPECT_GE(flat.still_updates, 40);
   EXPECT_LT(flat.pos_rms, 0.01);
   EXPECT_LT(flat.rot_rms, 0.005);

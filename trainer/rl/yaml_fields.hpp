@@ -1,6 +1,6 @@
 #pragma once
-// YAML field reading for the trainer's config files (training config, evaluation suite): every
-// error names the file, line and field. Private to trainer/rl.
+// The trainer's config files (training config, evaluation suite): the clip and env readers, on
+// config::Fields (scenebot/core/yaml_fields.hpp). Private to trainer/rl.
 
 #include <algorithm>
 #include <cmath>
@@ -12,75 +12,27 @@
 
 #include "scenebot/core/config.hpp"
 #include "scenebot/core/data.hpp"
+#include "scenebot/core/yaml_fields.hpp"
 #include "scenebot/rl/config.hpp"
 
 namespace scenebot::rl::yaml {
 
 namespace fs = std::filesystem;
 using config::ConfigError;
+using config::Fields;
+using config::non_negative;
+using config::positive;
+using config::positive_int;
+using config::unit;
 
-/// Reads one mapping's fields by name; unknown keys and bad values are errors naming file:line.
-class Fields {
- public:
-  Fields(const YAML::Node& node, std::string path, std::string prefix) : node_(node), path_(std::move(path)), prefix_(std::move(prefix)) {
-    if (node_ && !node_.IsNull() && !node_.IsMap()) throw ConfigError(where(node_) + ": field '" + prefix_ + "': expected a mapping");
-  }
-  template <class T>
-  Fields& get(const std::string& key, T& out, std::function<bool(const T&)> ok = {}, const std::string& rule = "") {
-    known_.push_back(key);
-    if (!node_ || node_.IsNull() || !node_[key]) return *this;
-    const YAML::Node v = node_[key];
-    try {
-      out = v.as<T>();
-    } catch (const YAML::Exception&) {
-      throw ConfigError(where(v) + ": field '" + name(key) + "': expected " + kind<T>());
-    }
-    if constexpr (std::is_floating_point_v<T>) {
-      if (!std::isfinite(out)) throw ConfigError(where(v) + ": field '" + name(key) + "': not a finite number");
-    }
-    if (ok && !ok(out)) throw ConfigError(where(v) + ": field '" + name(key) + "': " + rule);
-    return *this;
-  }
-  /// Keys read elsewhere (nested mappings).
-  void nested(std::initializer_list<const char*> keys) { known_.insert(known_.end(), keys.begin(), keys.end()); }
-  void finish() const {
-    if (!node_ || node_.IsNull()) return;
-    for (const auto& kv : node_) {
-      const std::string key = config::yaml_key(kv.first, path_, prefix_);
-      if (std::find(known_.begin(), known_.end(), key) == known_.end()) {
-        throw ConfigError(where(kv.first) + ": unknown field '" + name(key) + "'");
-      }
-    }
-  }
-  std::string where(const YAML::Node& n) const {
-    return n.Mark().line >= 0 ? path_ + ":" + std::to_string(n.Mark().line + 1) : path_;
-  }
-  std::string name(const std::string& key) const { return prefix_.empty() ? key : prefix_ + "." + key; }
-
- private:
-  template <class T>
-  static std::string kind() {
-    if constexpr (std::is_same_v<T, bool>) return "true or false";
-    else if constexpr (std::is_same_v<T, std::string>) return "a string";
-    else if constexpr (std::is_integral_v<T>) return "an integer";
-    else if constexpr (std::is_floating_point_v<T>) return "a number";
-    else return "a list of integers";
-  }
-  YAML::Node node_;
-  std::string path_, prefix_;
-  std::vector<std::string> known_;
-};
-
-inline const auto positive_int = [](const int& v) { return v > 0; };
-inline const auto positive = [](const double& v) { return v > 0; };
-inline const auto non_negative = [](const double& v) { return v >= 0; };
-inline const auto unit = [](const double& v) { return v > 0 && v <= 1; };
-
-inline std::string resolve(const std::string& value, const fs::path& base, const std::string& where, const std::string& field) {
+inline std::string resolve(const std::string& value, const fs::path& base, const std::string& where,
+                           const std::string& field) {
   if (value.empty() || value == "flat") return value;
   if (value.rfind("data:", 0) == 0) {
     const auto dir = data::shared_data_dir();
-    if (!dir) throw ConfigError(where + ": field '" + field + "': '" + value + "' is in the shared data folder, which is absent (set SCENEBOT_DATA)");
+    if (!dir)
+      throw ConfigError(where + ": field '" + field + "': '" + value +
+                        "' is in the shared data folder, which is absent (set SCENEBOT_DATA)");
     return (fs::path(*dir) / value.substr(5)).string();
   }
   const fs::path p(value);

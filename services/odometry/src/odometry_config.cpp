@@ -1,105 +1,59 @@
 #include "scenebot/odometry/odometry_config.hpp"
 
-#include <cmath>
-#include <functional>
-#include <map>
 #include <stdexcept>
+#include <string>
 
-#include "scenebot/core/config.hpp"
+#include "scenebot/core/yaml_fields.hpp"
 
 namespace scenebot::odometry {
-namespace {
 
 using config::ConfigError;
-
-std::string where(const std::string& path, const YAML::Node& node) {
-  const YAML::Mark mark = node.Mark();
-  return mark.line >= 0 ? path + ":" + std::to_string(mark.line + 1) : path;
-}
-
-template <class T>
-T scalar(const YAML::Node& node, const std::string& path, const std::string& field) {
-  if (!node.IsScalar()) throw ConfigError(where(path, node) + ": field '" + field + "': expected a scalar");
-  try {
-    return node.as<T>();
-  } catch (const YAML::Exception&) {
-    const char* what = std::is_same_v<T, bool> ? "true or false" : std::is_same_v<T, std::string> ? "a string" : "a number";
-    throw ConfigError(where(path, node) + ": field '" + field + "': expected " + what);
-  }
-}
-
-}  // namespace
 
 OdometryServiceConfig odometry_config_from_yaml(const YAML::Node& node, const std::string& path,
                                                 OdometryServiceConfig c) {
   if (!node || node.IsNull()) return c;
-  if (!node.IsMap()) throw ConfigError(where(path, node) + ": field 'odometry': expected a mapping");
+  config::Fields f(node, path, "odometry");
   LioConfig& l = c.lio;
-  using Setter = std::function<void(const YAML::Node&, const std::string&)>;
-  const auto num = [&](double& v) -> Setter {
-    return [&v, &path](const YAML::Node& n, const std::string& f) { v = scalar<double>(n, path, f); };
-  };
-  const auto integer = [&](int& v) -> Setter {
-    return [&v, &path](const YAML::Node& n, const std::string& f) { v = scalar<int>(n, path, f); };
-  };
-  const std::map<std::string, Setter> fields{
-      {"extrinsic",
-       [&](const YAML::Node& n, const std::string& f) {
-         const auto v = scalar<std::string>(n, path, f);
-         if (v != "waist" && v != "fixed") throw std::invalid_argument("must be 'waist' or 'fixed'");
-         c.waist_extrinsic = v == "waist";
-       }},
-      {"lidar_time_offset_s", num(c.lidar_time_offset_s)},
-      {"publish_propagated_every", integer(c.publish_propagated_every)},
-      {"gravity_m_s2", num(l.gravity_m_s2)},
-      {"gyro_noise_rad_s_per_sqrt_hz", num(l.gyro_noise_rad_s_per_sqrt_hz)},
-      {"accel_noise_m_s2_per_sqrt_hz", num(l.accel_noise_m_s2_per_sqrt_hz)},
-      {"gyro_bias_walk_rad_s2_per_sqrt_hz", num(l.gyro_bias_walk_rad_s2_per_sqrt_hz)},
-      {"accel_bias_walk_m_s3_per_sqrt_hz", num(l.accel_bias_walk_m_s3_per_sqrt_hz)},
-      {"init_duration_s", num(l.init_duration_s)},
-      {"init_max_gyro_rad_s", num(l.init_max_gyro_rad_s)},
-      {"init_max_accel_std_m_s2", num(l.init_max_accel_std_m_s2)},
-      {"init_require_still",
-       [&](const YAML::Node& n, const std::string& f) { l.init_require_still = scalar<bool>(n, path, f); }},
-      {"floor_fraction", num(l.floor_fraction)},
-      {"level_floor", [&](const YAML::Node& n, const std::string& f) { l.level_floor = scalar<bool>(n, path, f); }},
-      {"deskew", [&](const YAML::Node& n, const std::string& f) { l.deskew = scalar<bool>(n, path, f); }},
-      {"min_range_m", num(l.min_range_m)},
-      {"max_range_m", num(l.max_range_m)},
-      {"scan_voxel_m", num(l.scan_voxel_m)},
-      {"max_scan_points", integer(l.max_scan_points)},
-      {"map_voxel_m", num(l.map.voxel_m)},
-      {"map_max_points_per_voxel", integer(l.map.max_points_per_voxel)},
-      {"map_min_point_spacing_m", num(l.map.min_point_spacing_m)},
-      {"map_radius_m", num(l.map.radius_m)},
-      {"map_search_voxels", integer(l.map.search_voxels)},
-      {"max_iterations", integer(l.max_iterations)},
-      {"neighbours", integer(l.neighbours)},
-      {"max_neighbour_distance_m", num(l.max_neighbour_distance_m)},
-      {"plane_max_residual_m", num(l.plane_max_residual_m)},
-      {"point_sigma_m", num(l.point_sigma_m)},
-      {"min_matches", integer(l.min_matches)},
-      {"max_imu_gap_s", num(l.max_imu_gap_s)},
-      {"clock_jump_s", num(l.clock_jump_s)},
-      {"zero_velocity_sigma_m_s", num(l.zero_velocity_sigma_m_s)},
-      {"still_max_gyro_rad_s", num(l.still_max_gyro_rad_s)},
-      {"still_max_accel_dev_m_s2", num(l.still_max_accel_dev_m_s2)},
-  };
-  for (const auto& kv : node) {
-    const auto key = config::yaml_key(kv.first, path, "odometry");
-    const std::string field = "odometry." + key;
-    const auto it = fields.find(key);
-    if (it == fields.end()) throw ConfigError(where(path, kv.first) + ": unknown field '" + field + "'");
-    try {
-      it->second(kv.second, field);
-      if (key == "publish_propagated_every" && c.publish_propagated_every < 1) throw std::invalid_argument("must be >= 1");
-      if (key == "lidar_time_offset_s" && !std::isfinite(c.lidar_time_offset_s)) {
-        throw std::invalid_argument("must be finite");
-      }
-    } catch (const std::invalid_argument& e) {
-      throw ConfigError(where(path, kv.second) + ": field '" + field + "': " + e.what());
-    }
-  }
+  std::string extrinsic = c.waist_extrinsic ? "waist" : "fixed";
+  f.get<std::string>(
+       "extrinsic", extrinsic, [](const std::string& v) { return v == "waist" || v == "fixed"; },
+       "must be 'waist' or 'fixed'")
+      .get("lidar_time_offset_s", c.lidar_time_offset_s)
+      .get<int>("publish_propagated_every", c.publish_propagated_every, config::positive_int, "must be >= 1")
+      .get("gravity_m_s2", l.gravity_m_s2)
+      .get("gyro_noise_rad_s_per_sqrt_hz", l.gyro_noise_rad_s_per_sqrt_hz)
+      .get("accel_noise_m_s2_per_sqrt_hz", l.accel_noise_m_s2_per_sqrt_hz)
+      .get("gyro_bias_walk_rad_s2_per_sqrt_hz", l.gyro_bias_walk_rad_s2_per_sqrt_hz)
+      .get("accel_bias_walk_m_s3_per_sqrt_hz", l.accel_bias_walk_m_s3_per_sqrt_hz)
+      .get("init_duration_s", l.init_duration_s)
+      .get("init_max_gyro_rad_s", l.init_max_gyro_rad_s)
+      .get("init_max_accel_std_m_s2", l.init_max_accel_std_m_s2)
+      .get("init_require_still", l.init_require_still)
+      .get("floor_fraction", l.floor_fraction)
+      .get("level_floor", l.level_floor)
+      .get("deskew", l.deskew)
+      .get("min_range_m", l.min_range_m)
+      .get("max_range_m", l.max_range_m)
+      .get("scan_voxel_m", l.scan_voxel_m)
+      .get("max_scan_points", l.max_scan_points)
+      .get("map_voxel_m", l.map.voxel_m)
+      .get("map_max_points_per_voxel", l.map.max_points_per_voxel)
+      .get("map_min_point_spacing_m", l.map.min_point_spacing_m)
+      .get("map_radius_m", l.map.radius_m)
+      .get("map_search_voxels", l.map.search_voxels)
+      .get("max_iterations", l.max_iterations)
+      .get("neighbours", l.neighbours)
+      .get("max_neighbour_distance_m", l.max_neighbour_distance_m)
+      .get("plane_max_residual_m", l.plane_max_residual_m)
+      .get("point_sigma_m", l.point_sigma_m)
+      .get("min_matches", l.min_matches)
+      .get("max_imu_gap_s", l.max_imu_gap_s)
+      .get("clock_jump_s", l.clock_jump_s)
+      .get("zero_velocity_sigma_m_s", l.zero_velocity_sigma_m_s)
+      .get("still_max_gyro_rad_s", l.still_max_gyro_rad_s)
+      .get("still_max_accel_dev_m_s2", l.still_max_accel_dev_m_s2)
+      .finish();
+  c.waist_extrinsic = extrinsic == "waist";
   // the values together (ranges that depend on each other): the error points at the field's line
   try {
     l.validate();
@@ -110,10 +64,10 @@ OdometryServiceConfig odometry_config_from_yaml(const YAML::Node& node, const st
     const std::string name = b == std::string::npos ? "" : what.substr(a + 7, b - a - 7);
     for (const std::string& key : {name, "map_" + name}) {
       if (!key.empty() && node[key]) {
-        throw ConfigError(where(path, node[key]) + ": field 'odometry." + key + "': " + what);
+        throw ConfigError(f.where(node[key]) + ": field 'odometry." + key + "': " + what);
       }
     }
-    throw ConfigError(where(path, node) + ": field 'odometry': " + what);
+    throw ConfigError(f.where(node) + ": field 'odometry': " + what);
   }
   return c;
 }
