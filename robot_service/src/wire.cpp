@@ -1,10 +1,10 @@
 #include "scenebot/robot_service/wire.hpp"
 
+#include <chrono>
 #include <cmath>
-#include <set>
 #include <stdexcept>
 
-#include "scenebot/core/config.hpp"
+#include "scenebot/core/yaml_fields.hpp"
 #include "scenebot/robot/crc.hpp"
 
 namespace scenebot::robot_service {
@@ -16,21 +16,6 @@ scenebot::msg::ImuSample sample_from(const unitree_hg::msg::IMUState& imu) {
   s.gyro_rad_s = imu.gyroscope;
   s.accel_m_s2 = imu.accelerometer;
   return s;
-}
-
-std::string where(const std::string& path, const YAML::Node& node) {
-  const YAML::Mark mark = node.Mark();
-  return mark.line >= 0 ? path + ":" + std::to_string(mark.line + 1) : path;
-}
-
-template <class T>
-T scalar(const YAML::Node& node, const std::string& path, const std::string& field) {
-  try {
-    return node.as<T>();
-  } catch (const YAML::Exception&) {
-    throw config::ConfigError(where(path, node) + ": field '" + field + "': expected " +
-                              (std::is_same_v<T, bool> ? "true or false" : "a number"));
-  }
 }
 
 Time milliseconds(double ms) { return Time(static_cast<Time::rep>(std::llround(ms * 1e6))); }
@@ -109,49 +94,35 @@ std::uint8_t health_state(SafetyState state, Fault fault) {
 
 SafetyConfig safety_from_yaml(const YAML::Node& node, const std::string& path, SafetyConfig c) {
   if (!node || node.IsNull()) return c;
-  if (!node.IsMap()) throw config::ConfigError(where(path, node) + ": field 'safety': expected a mapping");
-  static const std::set<std::string> known{
-      "control_period_ms", "watchdog_periods", "lowstate_timeout_ms", "ramp_s",
-      "soft_limit_factor", "damping_kd",       "max_tilt_rad",        "joint_velocity_factor",
-      "gain_limit_factor", "auto_active"};
-  for (const auto& kv : node) {
-    const auto key = config::yaml_key(kv.first, path, "safety");
-    const std::string field = "safety." + key;
-    if (!known.count(key)) throw config::ConfigError(where(path, kv.first) + ": unknown field '" + field + "'");
-    const YAML::Node& v = kv.second;
-    auto number = [&] {
-      const double x = scalar<double>(v, path, field);
-      if (!std::isfinite(x)) throw config::ConfigError(where(path, v) + ": field '" + field + "': not finite");
-      return x;
-    };
-    if (key == "control_period_ms") {
-      c.control_period = milliseconds(number());
-    } else if (key == "watchdog_periods") {
-      c.watchdog_periods = scalar<int>(v, path, field);
-    } else if (key == "lowstate_timeout_ms") {
-      c.lowstate_timeout = milliseconds(number());
-    } else if (key == "ramp_s") {
-      c.ramp_duration = milliseconds(number() * 1000.0);
-    } else if (key == "soft_limit_factor") {
-      c.soft_limit_factor = number();
-    } else if (key == "damping_kd") {
-      c.damping_kd = number();
-    } else if (key == "max_tilt_rad") {
-      c.max_tilt_rad = number();
-    } else if (key == "joint_velocity_factor") {
-      c.joint_velocity_factor = number();
-    } else if (key == "gain_limit_factor") {
-      c.gain_limit_factor = number();
-    } else if (key == "auto_active") {
-      c.auto_active = scalar<bool>(v, path, field);
-    }
-    try {
-      c.validate();
-    } catch (const std::invalid_argument& e) {
-      // validate() names the struct field; the message names the YAML key and where it is
-      const std::string what = e.what();
-      throw config::ConfigError(where(path, v) + ": field '" + field + "': " + what.substr(what.find(": ") + 2));
-    }
+  config::Fields f(node, path, "safety");
+  const auto ms = [](Time t) { return std::chrono::duration<double, std::milli>(t).count(); };
+  double control_period_ms = ms(c.control_period), lowstate_timeout_ms = ms(c.lowstate_timeout),
+         ramp_s = ms(c.ramp_duration) / 1000.0;
+  f.get("control_period_ms", control_period_ms)
+      .get("watchdog_periods", c.watchdog_periods)
+      .get("lowstate_timeout_ms", lowstate_timeout_ms)
+      .get("ramp_s", ramp_s)
+      .get("soft_limit_factor", c.soft_limit_factor)
+      .get("damping_kd", c.damping_kd)
+      .get("max_tilt_rad", c.max_tilt_rad)
+      .get("joint_velocity_factor", c.joint_velocity_factor)
+      .get("gain_limit_factor", c.gain_limit_factor)
+      .get("auto_active", c.auto_active)
+      .finish();
+  c.control_period = milliseconds(control_period_ms);
+  c.lowstate_timeout = milliseconds(lowstate_timeout_ms);
+  c.ramp_duration = milliseconds(ramp_s * 1000.0);
+  try {
+    c.validate();
+  } catch (const std::invalid_argument& e) {
+    // validate() says "safety.<struct field>: why"; the error names the YAML key and its line
+    const std::string what = e.what();
+    const std::size_t colon = what.find(": ");
+    std::string key = what.substr(std::string("safety.").size(), colon - std::string("safety.").size());
+    if (key == "control_period" || key == "lowstate_timeout") key += "_ms";
+    if (key == "ramp_duration") key = "ramp_s";
+    const YAML::Node v = node[key];
+    throw config::ConfigError(f.where(v ? v : node) + ": field 'safety." + key + "': " + what.substr(colon + 2));
   }
   return c;
 }

@@ -674,7 +674,8 @@ TEST(RobotWire, SafetyYamlReadsEveryKeyAndNamesBadOnes) {
       {"safety:\n  damping_kd: -1\n", ":2: field 'safety.damping_kd': must be in"},
       {"safety:\n  max_tilt_rad: fast\n", ":2: field 'safety.max_tilt_rad': expected a number"},
       {"safety:\n  auto_active: 3\n", ":2: field 'safety.auto_active': expected true or false"},
-      {"safety:\n  control_period_ms: .nan\n", ":2: field 'safety.control_period_ms': not finite"},
+      {"safety:\n  control_period_ms: .nan\n", ":2: field 'safety.control_period_ms': not a finite number"},
+      {"safety:\n  ramp_s: 0\n", ":2: field 'safety.ramp_s': must be positive"},
       {"safety: [1, 2]\n", ":1: field 'safety': expected a mapping"},
   };
   for (const auto& k : cases) {
