@@ -3,7 +3,7 @@
 #include <cstdlib>
 #include <filesystem>
 
-#include "scenebot/core/config.hpp"
+#include "scenebot/core/yaml_fields.hpp"
 
 namespace scenebot::deploy {
 namespace {
@@ -60,51 +60,48 @@ LaunchFile load_launch_file(const std::string& path, const std::string& dds, int
   if (!root.IsMap()) throw ConfigError(where(path, root) + ": expected a mapping with 'services'");
   LaunchFile f;
   f.name = fs::path(path).stem().string();
-  for (const auto& kv : root) {
-    const std::string key = config::yaml_key(kv.first, path, "");
-    if (key != "name" && key != "log_dir" && key != "transport" && key != "services") {
-      throw ConfigError(where(path, kv.first) + ": unknown field '" + key + "'");
-    }
-  }
-  try {
-    if (root["name"]) f.name = root["name"].as<std::string>();
-    if (root["log_dir"]) f.log_dir = root["log_dir"].as<std::string>();
-  } catch (const YAML::Exception&) {
-    throw ConfigError(path + ": fields 'name' and 'log_dir' are strings");
-  }
-  const config::TransportChoice transport = config::choose_transport(config::yaml_section(root, "transport", path), path, dds, domain);
+  config::Fields top(root, path, "");
+  top.get("name", f.name).get("log_dir", f.log_dir);
+  top.nested({"transport", "services"});
+  top.finish();
+  const config::TransportChoice transport =
+      config::choose_transport(config::yaml_section(root, "transport", path), path, dds, domain);
   f.transport = transport.config;
   f.transport_summary = transport.summary();
   const YAML::Node services = root["services"];
-  if (!services || !services.IsSequence() || services.size() == 0) throw ConfigError(where(path, root) + ": field 'services': expected a list");
+  if (!services || !services.IsSequence() || services.size() == 0)
+    throw ConfigError(where(path, root) + ": field 'services': expected a list");
   for (std::size_t i = 0; i < services.size(); ++i) {
     const YAML::Node s = services[i];
     const std::string field = "services[" + std::to_string(i) + "]";
     if (!s.IsMap()) throw ConfigError(where(path, s) + ": field '" + field + "': expected a mapping");
     ServiceSpec spec;
-    for (const auto& kv : s) {
-      const std::string key = config::yaml_key(kv.first, path, field);
-      const std::string f2 = field + "." + key;
-      try {
-        if (key == "name") {
-          spec.name = kv.second.as<std::string>();
-        } else if (key == "command") {
-          if (!kv.second.IsSequence() || kv.second.size() == 0) throw ConfigError(where(path, kv.second) + ": field '" + f2 + "': expected a list of words");
-          for (const auto& w : kv.second) spec.command.push_back(expand(w.as<std::string>(), launch_dir, where(path, w)));
-        } else if (key == "restart") {
-          spec.restart = kv.second.as<bool>();
-        } else if (key == "max_restarts") {
-          spec.max_restarts = kv.second.as<int>();
-        } else if (key == "env") {
-          for (const auto& e : kv.second) spec.env[e.first.as<std::string>()] = expand(e.second.as<std::string>(), launch_dir, where(path, e.second));
-        } else {
-          throw ConfigError(where(path, kv.first) + ": unknown field '" + f2 + "'");
-        }
-      } catch (const YAML::Exception&) {
-        throw ConfigError(where(path, kv.second) + ": field '" + f2 + "': wrong type");
-      }
+    config::Fields fields(s, path, field);
+    fields.get("name", spec.name)
+        .get("restart", spec.restart)
+        .get<int>(
+            "max_restarts", spec.max_restarts, [](const int& n) { return n >= 0; }, "must be >= 0");
+    fields.nested({"command", "env"});
+    fields.finish();
+    const YAML::Node command = s["command"];
+    if (command && (!command.IsSequence() || command.size() == 0))
+      throw ConfigError(where(path, command) + ": field '" + field + ".command': expected a list of words");
+    for (const auto& w : command) {
+      if (!w.IsScalar())
+        throw ConfigError(where(path, w) + ": field '" + field + ".command': expected a list of words");
+      spec.command.push_back(expand(w.as<std::string>(), launch_dir, where(path, w)));
     }
-    if (spec.name.empty() || spec.command.empty()) throw ConfigError(where(path, s) + ": field '" + field + "': needs 'name' and 'command'");
+    const YAML::Node env = s["env"];
+    if (env && !env.IsNull() && !env.IsMap())
+      throw ConfigError(where(path, env) + ": field '" + field + ".env': expected a mapping");
+    for (const auto& e : env) {
+      const std::string name = config::yaml_key(e.first, path, field + ".env");
+      if (!e.second.IsScalar())
+        throw ConfigError(where(path, e.second) + ": field '" + field + ".env." + name + "': expected a string");
+      spec.env[name] = expand(e.second.as<std::string>(), launch_dir, where(path, e.second));
+    }
+    if (spec.name.empty() || spec.command.empty())
+      throw ConfigError(where(path, s) + ": field '" + field + "': needs 'name' and 'command'");
     f.services.push_back(std::move(spec));
   }
   return f;

@@ -21,7 +21,8 @@ class TransportPrecedence : public testing::Test {
  protected:
   void SetUp() override {
     for (const char* v : {"SCENEBOT_DDS", "SCENEBOT_DOMAIN", "SCENEBOT_SECURITY_DIR", "SCENEBOT_SECURITY_IDENTITY",
-                         "SCENEBOT_INTERFACE", "SCENEBOT_PEERS", "SCENEBOT_MULTICAST"}) unsetenv(v);
+                          "SCENEBOT_INTERFACE", "SCENEBOT_PEERS", "SCENEBOT_MULTICAST"})
+      unsetenv(v);
     char tmpl[] = "/tmp/scenebot_precedence_XXXXXX";
     dir_ = mkdtemp(tmpl);
     file_ = (dir_ / "service.yaml").string();
@@ -29,7 +30,8 @@ class TransportPrecedence : public testing::Test {
   }
   void TearDown() override {
     for (const char* v : {"SCENEBOT_DDS", "SCENEBOT_DOMAIN", "SCENEBOT_SECURITY_DIR", "SCENEBOT_SECURITY_IDENTITY",
-                         "SCENEBOT_INTERFACE", "SCENEBOT_PEERS", "SCENEBOT_MULTICAST"}) unsetenv(v);
+                          "SCENEBOT_INTERFACE", "SCENEBOT_PEERS", "SCENEBOT_MULTICAST"})
+      unsetenv(v);
     fs::remove_all(dir_);
   }
   fs::path dir_;
@@ -75,7 +77,8 @@ TEST_F(TransportPrecedence, EnvironmentSecurityDirectoryWinsOverTheFilesAndKeeps
   fs::create_directories(a);
   fs::create_directories(b);
   std::ofstream(file_) << "transport: {security: {dir: " << a.string() << ", identity: fusion}}\n";
-  sc::TransportChoice c = sc::choose_transport(sc::yaml_section(sc::load_yaml_file(file_), "transport", file_), file_, "", -1);
+  sc::TransportChoice c =
+      sc::choose_transport(sc::yaml_section(sc::load_yaml_file(file_), "transport", file_), file_, "", -1);
   EXPECT_EQ(c.config.security.directory, a.string());
   EXPECT_EQ(c.security_from, file_);
   setenv("SCENEBOT_SECURITY_DIR", b.c_str(), 1);
@@ -95,16 +98,22 @@ TEST_F(TransportPrecedence, BadFlagsAndVariablesAreErrorsNamingThem) {
     }
     return std::string("no error");
   };
-  EXPECT_NE(message([] { sc::service_transport_choice("", "zenoh", -1); }).find("--dds: unknown DDS vendor 'zenoh'"), std::string::npos);
-  EXPECT_NE(message([] { sc::service_transport_choice("", "", 233); }).find("--domain 233 is not a domain id in 0..232"), std::string::npos);
+  EXPECT_NE(message([] { sc::service_transport_choice("", "zenoh", -1); }).find("--dds: unknown DDS vendor 'zenoh'"),
+            std::string::npos);
+  EXPECT_NE(
+      message([] { sc::service_transport_choice("", "", 233); }).find("--domain 233 is not a domain id in 0..232"),
+      std::string::npos);
   EXPECT_NE(message([] { sc::service_transport_choice("", "", -2); }).find("--domain -2"), std::string::npos);
   setenv("SCENEBOT_DOMAIN", "forty", 1);
-  EXPECT_NE(message([] { sc::service_transport_choice("", "", -1); }).find("SCENEBOT_DOMAIN: 'forty' is not a domain id"), std::string::npos);
+  EXPECT_NE(
+      message([] { sc::service_transport_choice("", "", -1); }).find("SCENEBOT_DOMAIN: 'forty' is not a domain id"),
+      std::string::npos);
   // a flag does not hide a bad variable: the environment is read first and refused
   EXPECT_THROW(sc::service_transport_choice("", "", 3), std::invalid_argument);
   unsetenv("SCENEBOT_DOMAIN");
   setenv("SCENEBOT_DDS", "zenoh", 1);
-  EXPECT_NE(message([] { sc::service_transport_choice("", "", -1); }).find("SCENEBOT_DDS: unknown DDS vendor 'zenoh'"), std::string::npos);
+  EXPECT_NE(message([] { sc::service_transport_choice("", "", -1); }).find("SCENEBOT_DDS: unknown DDS vendor 'zenoh'"),
+            std::string::npos);
 }
 
 TEST_F(TransportPrecedence, LaunchFileTheSameRuleWithTheLaunchersFlags) {
@@ -121,6 +130,38 @@ TEST_F(TransportPrecedence, LaunchFileTheSameRuleWithTheLaunchersFlags) {
   EXPECT_EQ(f.transport.domain_id, 43);
   EXPECT_EQ(f.transport.vendor, st::Vendor::kFastDds);
   EXPECT_EQ(f.transport_summary, "dds fastdds (--dds), domain 43 (--domain), security off");
+}
+
+// A launch file's fields by config::Fields: each error names the line and the field.
+TEST_F(TransportPrecedence, LaunchFileErrorsNameTheLineAndField) {
+  const std::string launch = (dir_ / "bad.yaml").string();
+  const auto error = [&](const std::string& text) {
+    std::ofstream(launch) << text;
+    try {
+      scenebot::deploy::load_launch_file(launch);
+    } catch (const sc::ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string head = "name: sim\nservices:\n";
+  EXPECT_EQ(error(head + "  - {name: a, command: [true], max_restarts: -1}\n"),
+            launch + ":3: field 'services[0].max_restarts': must be >= 0");
+  EXPECT_EQ(error(head + "  - {name: a, command: [true], restart: maybe}\n"),
+            launch + ":3: field 'services[0].restart': expected true or false");
+  EXPECT_EQ(error(head + "  - {name: a, command: true}\n"),
+            launch + ":3: field 'services[0].command': expected a list of words");
+  EXPECT_EQ(error(head + "  - {name: a, command: [true], env: [X]}\n"),
+            launch + ":3: field 'services[0].env': expected a mapping");
+  EXPECT_EQ(error("name: [sim]\nservices:\n  - {name: a, command: [true]}\n"),
+            launch + ":1: field 'name': expected a scalar");
+  EXPECT_EQ(error("nmae: sim\nservices:\n  - {name: a, command: [true]}\n"), launch + ":1: unknown field 'nmae'");
+  // and a good one: the defaults where a field is left out
+  std::ofstream(launch) << head << "  - {name: a, command: [true], env: {X: \"1\"}}\n";
+  const auto f = scenebot::deploy::load_launch_file(launch);
+  ASSERT_EQ(f.services.size(), 1u);
+  EXPECT_EQ(f.services[0].max_restarts, 5);
+  EXPECT_EQ(f.services[0].env.at("X"), "1");
 }
 
 // The network (issue #24): SCENEBOT_INTERFACE, SCENEBOT_PEERS, SCENEBOT_MULTICAST over the file's
@@ -149,7 +190,8 @@ TEST_F(TransportPrecedence, NetworkFromTheFileThenTheEnvironment) {
   EXPECT_EQ(c.config.interface_address, "192.168.123.222");
   EXPECT_NE(st::cyclone_config_xml(c.config).find("<AllowMulticast>default</AllowMulticast>"), std::string::npos);
   EXPECT_EQ(st::cyclone_config_xml(c.config).find("<Peers>"), std::string::npos);
-  EXPECT_NE(st::cyclone_config_xml(st::TransportConfig{}).find("<AllowMulticast>false</AllowMulticast>"), std::string::npos);
+  EXPECT_NE(st::cyclone_config_xml(st::TransportConfig{}).find("<AllowMulticast>false</AllowMulticast>"),
+            std::string::npos);
 
   std::ofstream(file_) << "transport: {peers: [], multicast: true}\n";  // peers first: still fine
   EXPECT_TRUE(sc::service_transport_choice(file_, "", -1).config.peers.empty());
@@ -181,8 +223,10 @@ TEST_F(TransportPrecedence, BadNetworkSettingsAreErrorsNamingThem) {
     sc::service_transport_choice(file_, "", -1);
     ADD_FAILURE() << "no error";
   } catch (const sc::ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("service.yaml:2: field 'transport.peers': transport config: peers is empty and multicast is off"),
-              std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(
+                  "service.yaml:2: field 'transport.peers': transport config: peers is empty and multicast is off"),
+              std::string::npos)
+        << e.what();
   }
   std::ofstream(file_) << "transport: {multicast: maybe}\n";
   EXPECT_THROW(sc::service_transport_choice(file_, "", -1), sc::ConfigError);
@@ -194,15 +238,18 @@ TEST_F(TransportPrecedence, BadNetworkSettingsAreErrorsNamingThem) {
     st::Participant::create(t);
     ADD_FAILURE() << "no error";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("multicast on 127.0.0.1 (lo has no multicast): set transport.interface or SCENEBOT_INTERFACE"),
-              std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(
+                  "multicast on 127.0.0.1 (lo has no multicast): set transport.interface or SCENEBOT_INTERFACE"),
+              std::string::npos)
+        << e.what();
   }
 }
 
 // ${VAR:-DEFAULT} in a launch file's words (laptop.yaml's odometry config, issue #24).
 TEST_F(TransportPrecedence, LaunchFileWordsTakeADefaultWhereTheVariableIsUnset) {
   const std::string launch = (dir_ / "l.yaml").string();
-  std::ofstream(launch) << "name: l\nservices:\n  - {name: a, command: [x, \"${SB_TEST_CFG:-${LAUNCH_DIR}/d.yaml}\", \"${SB_TEST_CFG:-}z\"]}\n";
+  std::ofstream(launch) << "name: l\nservices:\n  - {name: a, command: [x, \"${SB_TEST_CFG:-${LAUNCH_DIR}/d.yaml}\", "
+                           "\"${SB_TEST_CFG:-}z\"]}\n";
   unsetenv("SB_TEST_CFG");
   auto f = scenebot::deploy::load_launch_file(launch, "", -1);
   EXPECT_EQ(f.services.at(0).command.at(1), (dir_ / "d.yaml").string());
