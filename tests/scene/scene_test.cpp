@@ -14,8 +14,8 @@
 #include "scenebot/robot/g1.hpp"
 #include "scenebot/scene/scene.hpp"
 #include "scenebot/scene/truth.hpp"
-#include "scenebot/sim/mujoco.hpp"
 #include "scenebot/sim/motion_kinematics.hpp"
+#include "scenebot/sim/mujoco.hpp"
 #include "scenebot/sim/object_assist.hpp"
 #include "scenebot/sim/sim_robot.hpp"
 #include "scenebot/sim/tracking_env.hpp"
@@ -73,8 +73,8 @@ RobotMotion carry() {
     const double t = f / m.fps;
     scenebot::motion::JointVector q = default_pose();
     const double open = 0.25 * std::clamp((1.0 - t) / 0.5, 0.0, 1.0);  // 0.25 rad open, closed by 1 s
-    q[16] = open;    // left shoulder roll (+ opens to the left)
-    q[23] = -open;   // right shoulder roll
+    q[16] = open;                                                      // left shoulder roll (+ opens to the left)
+    q[23] = -open;                                                     // right shoulder roll
     const double s = std::clamp((t - 1.0) / 3.0, 0.0, 1.0);
     m.root_pos_w.emplace_back(1.5 * s, 0.0, kStandHeight + 0.10 * std::sin(M_PI * s));
     m.root_quat_w.emplace_back(Eigen::Quaterniond::Identity());
@@ -137,8 +137,8 @@ TEST_F(Scene, CarriedBoxIsRebuiltBetweenTheHands) {
     worst = std::max(worst, (r.object->pos_w[ff] - mid).norm());
   }
   EXPECT_LT(worst, 0.03);
-  EXPECT_LT(r.object->grasp_begin, 60);   // the carry starts moving at 1 s
-  EXPECT_GT(r.object->grasp_end, 190);    // and stops at 4 s
+  EXPECT_LT(r.object->grasp_begin, 60);  // the carry starts moving at 1 s
+  EXPECT_GT(r.object->grasp_end, 190);   // and stops at 4 s
   EXPECT_EQ(r.labels[100][2 * sc::kLeftWrist + sc::kObject], 1);
   EXPECT_EQ(r.labels[100][2 * sc::kRightWrist + sc::kObject], 1);
   EXPECT_TRUE(r.terrain.empty());
@@ -160,7 +160,8 @@ TEST_F(Scene, StairsAreRebuiltWithTheirFootprints) {
   RobotMotion m;
   m.fps = 50;
   for (int f = 0; f < 250; ++f) {
-    const double x_a = 0.5 * (stairs[0].x0 + stairs[0].x1) - sole_dx, x_b = 0.5 * (stairs[1].x0 + stairs[1].x1) - sole_dx;
+    const double x_a = 0.5 * (stairs[0].x0 + stairs[0].x1) - sole_dx,
+                 x_b = 0.5 * (stairs[1].x0 + stairs[1].x1) - sole_dx;
     double x = x_a, z = kStandHeight + stairs[0].top;
     if (f >= 100 && f < 150) {  // up and over, 0.25 m above the path
       const double s = 0.5 - 0.5 * std::cos(M_PI * (f - 100) / 50.0);
@@ -341,7 +342,8 @@ std::vector<TrueBox> read_true_boxes(const std::string& obj, double scale) {
 }  // namespace
 
 TEST_F(Scene, ClimbBoxesAreRebuiltAtTheirTrueHeights) {
-  const auto npy = scenebot::data::shared_data_file("holosoma/climb/mocap_climb_seq_1/mocap_climb_seq_1_joint_positions_f0-2422.npy");
+  const auto npy = scenebot::data::shared_data_file(
+      "holosoma/climb/mocap_climb_seq_1/mocap_climb_seq_1_joint_positions_f0-2422.npy");
   const auto obj = scenebot::data::shared_data_file("holosoma/climb/mocap_climb_seq_1/multi_boxes.obj");
   if (!npy || !obj) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
   scenebot::retarget::Retargeter retargeter(model_.get());
@@ -372,9 +374,10 @@ TEST_F(Scene, ClimbBoxesAreRebuiltAtTheirTrueHeights) {
   std::printf("climb: both feet labelled on the high box on %d of %d frames (7.7-12.3 s)\n", both, span);
   EXPECT_GE(both, span * 9 / 10);
   const sc::Feasibility feas = sc::check_feasibility(model_.get(), motion, r);
-  std::printf("climb feasibility: support residual %.1f mm over %d contacts, deepest intrusion %.1f mm (%s, frame %d)\n",
-              1000 * feas.max_support_residual_m, feas.checked_contacts, 1000 * feas.max_penetration_m,
-              feas.worst_link.c_str(), feas.worst_frame);
+  std::printf(
+      "climb feasibility: support residual %.1f mm over %d contacts, deepest intrusion %.1f mm (%s, frame %d)\n",
+      1000 * feas.max_support_residual_m, feas.checked_contacts, 1000 * feas.max_penetration_m, feas.worst_link.c_str(),
+      feas.worst_frame);
   EXPECT_LT(feas.max_support_residual_m, 0.02);
   // the bound: 1 cm (a hand landing on or lifting off the high box dips 17 mm below its top
   // while pressing on it: those frames are labelled contact, so they no longer count as intrusion)
@@ -409,11 +412,13 @@ TEST_F(Scene, OmomoBoxCentreFollowsTheTrueObject) {
       const mjData* d = sim.data();
       double worst = 0;
       for (int c = 0; c < d->ncon; ++c) {
-        const int b1 = sim.model()->geom_bodyid[d->contact[c].geom1], b2 = sim.model()->geom_bodyid[d->contact[c].geom2];
+        const int b1 = sim.model()->geom_bodyid[d->contact[c].geom1],
+                  b2 = sim.model()->geom_bodyid[d->contact[c].geom2];
         if (b1 != object && b2 != object) continue;
         const char* other = mj_id2name(sim.model(), mjOBJ_BODY, b1 == object ? b2 : b1);
         const std::string name = other ? other : "";
-        if (name == "world" || name.find("wrist") != std::string::npos || name.find("hand") != std::string::npos) continue;
+        if (name == "world" || name.find("wrist") != std::string::npos || name.find("hand") != std::string::npos)
+          continue;
         worst = std::min(worst, d->contact[c].dist);
       }
       clear += worst > -0.01;
@@ -421,7 +426,8 @@ TEST_F(Scene, OmomoBoxCentreFollowsTheTrueObject) {
     }
     std::filesystem::remove_all(dir);
   }
-  std::printf("OMOMO sub3: the box clear of the body (1 cm) on %d of %d frames, deepest %.1f mm\n", clear, checked, -1000 * deepest);
+  std::printf("OMOMO sub3: the box clear of the body (1 cm) on %d of %d frames, deepest %.1f mm\n", clear, checked,
+              -1000 * deepest);
   EXPECT_GE(clear, checked * 9 / 10);
   for (int f = r.object->grasp_begin; f < r.object->grasp_end; ++f) {
     const auto ff = static_cast<std::size_t>(f);
@@ -431,7 +437,7 @@ TEST_F(Scene, OmomoBoxCentreFollowsTheTrueObject) {
   }
   std::printf("OMOMO sub3: grasp %.2f-%.2f s; object centre error mean %.1f mm horizontal, %.1f mm 3D\n",
               r.object->grasp_begin / r.fps, r.object->grasp_end / r.fps, 1000 * xy / n, 1000 * full / n);
-  EXPECT_GT(n, 150);                 // the carry lasts most of the 6.5 s clip
+  EXPECT_GT(n, 150);  // the carry lasts most of the 6.5 s clip
   EXPECT_LT(xy / n, 0.05);
   // Not met: the 5 cm in 3D. The hands hold this box low on its sides (9 cm up a 37 cm
   // box at the pick-up): how far it extends above them is not seen. Rested on the floor and no
@@ -451,8 +457,11 @@ TEST_F(Scene, OmomoBoxCentreFollowsTheTrueObject) {
     return Eigen::Vector3d(r.object->quat_w[ff].conjugate() * (truth.pos_w[ff] - r.object->pos_w[ff]));
   };
   double slide = 0;
-  for (int f = r.object->grasp_begin; f < r.object->grasp_end; ++f) slide += (in_hands(f) - in_hands(r.object->grasp_begin)).norm();
-  std::printf("OMOMO sub3: the true box moves %.1f mm in the hands' frame, on average over the carry, from its pick-up pose\n", 1000 * slide / n);
+  for (int f = r.object->grasp_begin; f < r.object->grasp_end; ++f)
+    slide += (in_hands(f) - in_hands(r.object->grasp_begin)).norm();
+  std::printf(
+      "OMOMO sub3: the true box moves %.1f mm in the hands' frame, on average over the carry, from its pick-up pose\n",
+      1000 * slide / n);
   EXPECT_GT(slide / n, 0.04);
 }
 
@@ -491,10 +500,12 @@ double omomo_centre_error(mjModel* model, double body_scale) {
     full += (r.object->pos_w[static_cast<std::size_t>(f)] - truth).norm();
     ++n;
   }
-  std::printf("OMOMO sub3 from the human capture, body x%.2f (retarget scale %.3f): grasp %.2f-%.2f s, box %.2f x %.2f x %.2f m "
-              "(true height %.3f); centre error %.1f mm horizontal, %.1f mm 3D\n",
-              body_scale, report.scale, r.object->grasp_begin / r.fps, r.object->grasp_end / r.fps, r.object->size_m.x(),
-              r.object->size_m.y(), r.object->size_m.z(), true_height, 1000 * xy / n, 1000 * full / n);
+  std::printf(
+      "OMOMO sub3 from the human capture, body x%.2f (retarget scale %.3f): grasp %.2f-%.2f s, box %.2f x %.2f x %.2f "
+      "m "
+      "(true height %.3f); centre error %.1f mm horizontal, %.1f mm 3D\n",
+      body_scale, report.scale, r.object->grasp_begin / r.fps, r.object->grasp_end / r.fps, r.object->size_m.x(),
+      r.object->size_m.y(), r.object->size_m.z(), true_height, 1000 * xy / n, 1000 * full / n);
   EXPECT_GT(n, 150) << "body scale " << body_scale;
   // Our retarget brings the G1's hands closer than the scaled human's wrists (0.22 against 0.27 m
   // during the carry) and squeezes them in while the arms rise, so they keep their span only from
@@ -537,7 +548,8 @@ TEST_F(Scene, FlatGroundClipsRebuildFlatGround) {
     if (!csv) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
     const RobotMotion motion = scenebot::motion::read_g1_csv(*csv, 30.0);
     const sc::Reconstruction r = sc::reconstruct(model_.get(), motion);
-    EXPECT_TRUE(r.terrain.empty()) << clip << ": " << r.terrain.size() << " plateaus, the first " << r.terrain[0].top_m << " m high";
+    EXPECT_TRUE(r.terrain.empty()) << clip << ": " << r.terrain.size() << " plateaus, the first " << r.terrain[0].top_m
+                                   << " m high";
     EXPECT_FALSE(r.object.has_value()) << clip;
     int labelled = 0;
     for (const auto& l : r.labels) labelled += std::accumulate(l.begin(), l.end(), 0) > 0;
@@ -554,7 +566,8 @@ TEST_F(Scene, HandsPushingOffTheFloorHoldNoObject) {
   const sc::Reconstruction r = sc::reconstruct(model_.get(), scenebot::motion::read_g1_csv(*csv, 30.0));
   EXPECT_FALSE(r.object.has_value());
   int pruned = 0;
-  for (const sc::Edge& e : r.edges) pruned += e.scene == sc::kObject && e.pruned && e.prune_reason.find("on the floor") != std::string::npos;
+  for (const sc::Edge& e : r.edges)
+    pruned += e.scene == sc::kObject && e.pruned && e.prune_reason.find("on the floor") != std::string::npos;
   EXPECT_EQ(pruned, 2);  // both hands' edges, with the reason
 }
 
@@ -580,8 +593,21 @@ TEST(SceneConfig, ShippedFileHoldsTheDefaultsAndBadKeysNameFileAndLine) {
     EXPECT_NE(std::string(e.what()).find(std::string(tmpl) + ":3"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("scene.frobnicate"), std::string::npos) << e.what();
   }
-  std::ofstream(tmpl) << "scene:\n  friction: lots\n";
-  EXPECT_THROW(sc::load_scene_config(tmpl), std::exception);
+  const auto error = [&](const std::string& text) {
+    std::ofstream(tmpl) << text;
+    try {
+      sc::load_scene_config(tmpl);
+    } catch (const std::runtime_error& e) {  // config::ConfigError
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string file(tmpl);
+  EXPECT_EQ(error("scene:\n  friction: lots\n"), file + ":2: field 'scene.friction': expected a number");
+  EXPECT_EQ(error("scene:\n  merge_gap_m: -1\n"), file + ":2: field 'scene.merge_gap_m': must be >= 0");
+  EXPECT_EQ(error("scene:\n  friction: 0.5\n  resolution_m: 0.001\n"),
+            file + ":3: field 'scene.resolution_m': below 5 mm");
+  EXPECT_EQ(error("scene:\n  friction: [1]\n"), file + ":2: field 'scene.friction': expected a scalar");
   std::remove(tmpl);
 }
 
@@ -686,7 +712,8 @@ TEST_F(Scene, TrainingEnvironmentRunsOnAReconstructedScene) {
   scenebot::sim::TrackingEnv env(dir, motion, labels);
   ASSERT_NE(env.object_assist(), nullptr);
   const scenebot::sim::StepResult on_ref = env.score_reference(100);  // hands on the box, labelled object
-  EXPECT_NEAR(on_ref.terms[scenebot::sim::kContactCorrect], scenebot::sim::kRewardSpecs[scenebot::sim::kContactCorrect].weight, 1e-9);
+  EXPECT_NEAR(on_ref.terms[scenebot::sim::kContactCorrect],
+              scenebot::sim::kRewardSpecs[scenebot::sim::kContactCorrect].weight, 1e-9);
   env.reset(0);
   const std::vector<float> zero(29, 0.0f);
   for (int k = 0; k < 10; ++k) env.step(zero);
@@ -738,7 +765,9 @@ TEST_F(Scene, HandsPressingOnTheHighBoxAreTerrainNotAnObject) {
   // the high box's plateau (the one nearest 0.717 m)
   int high = -1;
   for (std::size_t b = 0; b < r.terrain.size(); ++b) {
-    if (high < 0 || std::abs(r.terrain[b].top_m - 0.717) < std::abs(r.terrain[static_cast<std::size_t>(high)].top_m - 0.717)) high = static_cast<int>(b);
+    if (high < 0 ||
+        std::abs(r.terrain[b].top_m - 0.717) < std::abs(r.terrain[static_cast<std::size_t>(high)].top_m - 0.717))
+      high = static_cast<int>(b);
   }
   ASSERT_GE(high, 0);
   EXPECT_NEAR(r.terrain[static_cast<std::size_t>(high)].top_m, 0.717, 0.02);
@@ -784,8 +813,8 @@ TEST_F(Scene, EveryBoxStoodOnIsRebuilt) {
     EXPECT_FALSE(run->scene.object.has_value()) << k.seq;
     int stood = 0;
     for (const sc::BoxScore& s : sc::score_terrain(run->scene, run->truth)) {
-      std::printf("%s: box top %.3f m, stood on %.1f s: plateau %d, top error %+.1f mm, %.0f%% of it on the box\n", k.seq,
-                  s.true_top_m, s.stood_s, s.rebuilt, 1000 * s.top_error_m, 100 * s.precision);
+      std::printf("%s: box top %.3f m, stood on %.1f s: plateau %d, top error %+.1f mm, %.0f%% of it on the box\n",
+                  k.seq, s.true_top_m, s.stood_s, s.rebuilt, 1000 * s.top_error_m, 100 * s.precision);
       if (s.stood_s <= 1.0) continue;
       ++stood;
       ASSERT_GE(s.rebuilt, 0) << k.seq << ": the box of top " << s.true_top_m << " m is not rebuilt";

@@ -9,8 +9,8 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "scenebot/core/config.hpp"
 #include "scenebot/core/image.hpp"
+#include "scenebot/core/yaml_fields.hpp"
 #include "scenebot/motion/formats.hpp"
 #include "scenebot/motion/label_track.hpp"
 #include "scenebot/robot/g1.hpp"
@@ -271,7 +271,6 @@ SceneConfig load_scene_config(const std::string& path) {
   SceneConfig c;
   const YAML::Node node = config::yaml_section(root, "scene", path);
   if (!node) return c;
-  if (!node.IsMap()) throw config::ConfigError(path + ": field 'scene': expected a mapping");
   const std::pair<const char*, double*> fields[] = {{"contact_speed_m_s", &c.contact_speed_m_s},
                                                     {"release_speed_m_s", &c.release_speed_m_s},
                                                     {"contact_accel_m_s2", &c.contact_accel_m_s2},
@@ -304,23 +303,13 @@ SceneConfig load_scene_config(const std::string& path) {
                                                     {"object_depth_m", &c.object_depth_m},
                                                     {"object_min_aspect", &c.object_min_aspect},
                                                     {"object_max_height_m", &c.object_max_height_m}};
-  for (const auto& kv : node) {
-    const std::string key = config::yaml_key(kv.first, path, "scene");
-    const std::string where = path + ":" + std::to_string(kv.first.Mark().line + 1);
-    double* target = nullptr;
-    for (const auto& [name, ptr] : fields) {
-      if (key == name) target = ptr;
-    }
-    if (target == nullptr) throw config::ConfigError(where + ": unknown field 'scene." + key + "'");
-    try {
-      *target = kv.second.as<double>();
-    } catch (const YAML::Exception&) {
-      throw config::ConfigError(where + ": field 'scene." + key + "': expected a number");
-    }
-    if (!std::isfinite(*target) || *target < 0)
-      throw config::ConfigError(where + ": field 'scene." + key + "': must be >= 0");
+  config::Fields f(node, path, "scene");
+  for (const auto& [name, ptr] : fields) f.get<double>(name, *ptr, config::non_negative, "must be >= 0");
+  f.finish();
+  if (c.resolution_m < 0.005) {
+    throw config::ConfigError((node["resolution_m"] ? f.where(node["resolution_m"]) : path) +
+                              ": field 'scene.resolution_m': below 5 mm");
   }
-  if (c.resolution_m < 0.005) throw config::ConfigError(path + ": field 'scene.resolution_m': below 5 mm");
   return c;
 }
 
