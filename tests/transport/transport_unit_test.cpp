@@ -96,7 +96,9 @@ TEST(TransportYaml, ErrorsNameFileLineAndField) {
     }
   };
   expect_error("transport:\n  vendor: opendds\n", ":2: field 'transport.vendor'");
-  expect_error("transport:\n  domain_id: lots\n", ":2: field 'transport.domain_id': expected a number");
+  expect_error("transport:\n  domain_id: lots\n", ":2: field 'transport.domain_id': expected an integer");
+  expect_error("transport:\n  multicast: often\n", ":2: field 'transport.multicast': expected true or false");
+  expect_error("transport:\n  peers: [[1]]\n", ":2: field 'transport.peers': expected a list of addresses");
   expect_error("transport:\n  domain_id: 999\n", "transport.domain_id");
   expect_error("transport:\n  colour: blue\n", "unknown field 'transport.colour'");
   expect_error("transport: [1, 2\n", ":");  // syntax error
