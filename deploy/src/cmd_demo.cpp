@@ -230,15 +230,8 @@ bool demo_evaluate(const std::string& out, const st::TransportConfig& transport)
   }
   std::printf("[7/8] Evaluated %zu policies on %zu sequences of %s (scenes rebuilt in %s/eval/scenes):\n\n%s\n",
               m.size(), clips.size(), suite_path.c_str(), out.c_str(), rl::table_markdown(m).c_str());
-  std::ofstream((fs::path(out) / "eval" / "table.md")) << rl::table_markdown(m);
-  std::ofstream((fs::path(out) / "eval" / "table.csv")) << rl::table_csv(m);
-  scenebot::core::write_png(rl::radar_plot(m, "SceneBot sim-to-sim evaluation"),
-                            (fs::path(out) / "eval" / "radar.png").string());
-  std::printf("      wrote %s/eval/table.md, table.csv, radar.png\n", out.c_str());
   rl::ReportInputs report;
   report.subtitle = "scenebot demo: the committed policies on " + suite_path;
-  report.radar_png = (fs::path(out) / "eval" / "radar.png").string();
-  report.plot_dir = (fs::path(out) / "eval" / "plots").string();
   try {
     const std::string mp4 = (fs::path(out) / "rollout_walk.mp4").string(),
                       png = (fs::path(out) / "rollout_walk.png").string();
@@ -249,8 +242,8 @@ bool demo_evaluate(const std::string& out, const st::TransportConfig& transport)
   } catch (const std::exception& e) {
     std::printf("      video skipped: %s\n", e.what());
   }
-  std::ofstream((fs::path(out) / "eval" / "report.html")) << rl::report_html(m, report);
-  std::printf("      wrote %s/eval/report.html\n", out.c_str());
+  rl::write_evaluation(m, (fs::path(out) / "eval").string(), report);
+  std::printf("      wrote %s/eval/table.md, table.csv, radar.png, report.html\n", out.c_str());
 
   // 8. the same scoring through the deployment path: six services under scenebot-launch
   rl::EvalSuite stand;

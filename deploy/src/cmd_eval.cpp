@@ -3,13 +3,11 @@
 // video per sequence under --videos).
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <map>
 
 #include "commands.hpp"
 #include "eval_dds.hpp"
 #include "rollout_video.hpp"
-#include "scenebot/core/image.hpp"
 #include "scenebot/rl/eval.hpp"
 
 namespace {
@@ -25,16 +23,6 @@ struct EvalArgs {
   std::string dds = "cyclonedds";
   int domain = 60;
 };
-
-void write_file(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << text;
-    if (!out) throw std::runtime_error(path + ": cannot write");
-  }
-  fs::rename(tmp, path);
-}
 
 struct Method {
   std::string name, policy;
@@ -95,20 +83,10 @@ int run_eval(const EvalArgs& a) {
       results.push_back(rl::evaluate(m.name, policy, clips, m.env, progress));
     }
   }
-  const std::string md = rl::table_markdown(results);
-  std::printf("\n%s\n", md.c_str());
-  write_file((fs::path(a.out) / "table.md").string(), md);
-  write_file((fs::path(a.out) / "table.csv").string(), rl::table_csv(results));
-  scenebot::core::write_png(
-      rl::radar_plot(results, "SceneBot sim-to-sim evaluation" + std::string(a.via_dds ? " (via DDS)" : "")),
-      (fs::path(a.out) / "radar.png").string());
-  std::printf("wrote %s/table.md, table.csv, radar.png\n", a.out.c_str());
-
+  std::printf("\n%s\n", rl::table_markdown(results).c_str());
   rl::ReportInputs report;
   report.title = "SceneBot sim-to-sim evaluation" + std::string(a.via_dds ? " (via DDS)" : "");
   report.subtitle = "policy " + a.policy + ", suite " + a.suite + ", " + std::to_string(clips.size()) + " sequence(s)";
-  report.radar_png = (fs::path(a.out) / "radar.png").string();
-  report.plot_dir = (fs::path(a.out) / "plots").string();
   if (a.videos) {
     const scenebot::control::Policy policy = scenebot::control::Policy::load(methods.front().policy);
     for (const rl::EvalClip& clip : clips) {
@@ -123,8 +101,8 @@ int run_eval(const EvalArgs& a) {
       std::fflush(stdout);
     }
   }
-  write_file((fs::path(a.out) / "report.html").string(), rl::report_html(results, report));
-  std::printf("wrote %s/report.html\n", a.out.c_str());
+  rl::write_evaluation(results, a.out, report);
+  std::printf("wrote %s/table.md, table.csv, radar.png, report.html\n", a.out.c_str());
   return 0;
 }
 

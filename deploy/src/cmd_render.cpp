@@ -82,11 +82,11 @@ VideoResult render_rollout(const rl::EvalClip& clip, const control::Policy& poli
         ghost.root_body = m->body_rootid[mj_name2id(m, mjOBJ_BODY, "pelvis")];
       }
     }
-    if (ghost_data) {
+    if (steps++ % 2 != 0) return;  // 50 Hz policy, 25 fps video
+    if (ghost_data) {              // the reference pose of this frame, for the frames drawn only
       sim::set_qpos(m, ghost_data.get(), e.reference()->motion, e.frame());
       mj_kinematics(m, ghost_data.get());
     }
-    if (steps++ % 2 != 0) return;  // 50 Hz policy, 25 fps video
     for (int k = 0; k < 3; ++k)
       lookat[static_cast<std::size_t>(k)] += 0.1 * (d->qpos[k] - lookat[static_cast<std::size_t>(k)]);
     const auto& labels =

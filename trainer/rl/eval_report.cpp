@@ -78,6 +78,16 @@ constexpr const char* kStyle =
     ".ok{color:#186a18;font-weight:bold}.fail{color:#a01818;font-weight:bold}"
     "section{border-top:1px solid #ccc;margin-top:1.5em}img,video{max-width:100%}";
 
+void write_text_atomic(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << text;
+    if (!out) throw std::runtime_error(path + ": cannot write");
+  }
+  fs::rename(tmp, path);
+}
+
 }  // namespace
 
 std::string report_html(const std::vector<MethodResult>& methods, const ReportInputs& in) {
@@ -173,6 +183,16 @@ std::string report_html(const std::vector<MethodResult>& methods, const ReportIn
   }
   h << "</body></html>\n";
   return h.str();
+}
+
+void write_evaluation(const std::vector<MethodResult>& methods, const std::string& dir, ReportInputs inputs) {
+  fs::create_directories(dir);
+  write_text_atomic((fs::path(dir) / "table.md").string(), table_markdown(methods));
+  write_text_atomic((fs::path(dir) / "table.csv").string(), table_csv(methods));
+  inputs.radar_png = (fs::path(dir) / "radar.png").string();
+  core::write_png(radar_plot(methods, inputs.title), inputs.radar_png);
+  inputs.plot_dir = (fs::path(dir) / "plots").string();
+  write_text_atomic((fs::path(dir) / "report.html").string(), report_html(methods, inputs));
 }
 
 }  // namespace scenebot::rl

@@ -122,5 +122,8 @@ struct ReportInputs {
 /// method its figures, a plot of root and joint error over time and its video. Absent files are
 /// left out (a skipped render); throws std::runtime_error when one that exists cannot be read.
 std::string report_html(const std::vector<MethodResult>& methods, const ReportInputs& inputs);
+/// An evaluation's files in `dir`, each written atomically: table.md, table.csv, radar.png (titled
+/// `inputs.title`) and report.html (its radar that file, its plots in dir/plots).
+void write_evaluation(const std::vector<MethodResult>& methods, const std::string& dir, ReportInputs inputs);
 
 }  // namespace scenebot::rl
