@@ -194,9 +194,11 @@ target_include_directories(ppo_test PRIVATE ${CMAKE_SOURCE_DIR}/trainer/rl)
 add_executable(train_cli_test rl/train_cli_test.cpp)
 target_link_libraries(train_cli_test PRIVATE scenebot::common GTest::gtest_main scenebot_test_support)
 set_target_properties(train_cli_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin/tests)
+target_compile_definitions(train_cli_test PRIVATE SCENEBOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")  # the committed stand run
 add_dependencies(train_cli_test scenebot scenebot-worker)
 foreach(case RewardRisesOnATinyTask ResumesExactlyAfterSigkill AKilledWorkerCostsThroughputOnly StartsFromAnotherRunsNetworks
-             BadConfigAndCheckpointAreNamed ValidationClipsJudgeTheRunAndClipsAddedLaterStartFresh)
+             BadConfigAndCheckpointAreNamed ValidationClipsJudgeTheRunAndClipsAddedLaterStartFresh
+             ResumesACommittedRunAcrossALayoutBump)
   scenebot_next_domain(domain)
   add_test(NAME train.${case} COMMAND train_cli_test --gtest_filter=TrainCli.${case})
   set_tests_properties(train.${case} PROPERTIES ENVIRONMENT "SCENEBOT_TEST_DOMAIN=${domain}" LABELS "integration" TIMEOUT 900)

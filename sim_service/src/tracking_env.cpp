@@ -93,14 +93,14 @@ std::shared_ptr<const TrackingReference> TrackingReference::make(
 
 TrackingEnv::TrackingEnv(const std::string& scene, motion::RobotMotion reference,
                          std::vector<std::array<std::uint8_t, control::kNumLabels>> labels, EnvOptions options)
-    : robot_(scene), options_(options), layout_(options.ablation) {
+    : robot_(scene), options_(options), layout_(options.ablation, options.layout_version) {
   ref_ = TrackingReference::make(robot_.model(), std::move(reference), std::move(labels));
   init();
 }
 
 TrackingEnv::TrackingEnv(const std::string& scene, std::shared_ptr<const TrackingReference> reference,
                          EnvOptions options)
-    : robot_(scene), ref_(std::move(reference)), options_(options), layout_(options.ablation) {
+    : robot_(scene), ref_(std::move(reference)), options_(options), layout_(options.ablation, options.layout_version) {
   if (!ref_) throw std::invalid_argument("tracking reference: none given");
   init();
 }

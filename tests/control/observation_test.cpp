@@ -27,19 +27,60 @@ sc::RobotState default_state() {
 
 TEST(ObservationLayout, DimensionsAndContiguousSegments) {
   const sc::Layout full(sc::Ablation{});
-  EXPECT_EQ(full.dim(), 172u);
+  EXPECT_EQ(full.version(), 3);
+  EXPECT_EQ(full.dim(), 200u);
   const sc::Layout local(sc::Ablation{.local = true});
-  EXPECT_EQ(local.dim(), 160u);
+  EXPECT_EQ(local.dim(), 188u);
   EXPECT_FALSE(local.has(sc::Segment::kRootState));
   EXPECT_THROW(local.offset(sc::Segment::kRootState), std::out_of_range);
-  std::size_t expect = 0;
-  for (const auto& seg : sc::kSegments) {
-    if (!full.has(seg.segment)) continue;
-    EXPECT_EQ(full.offset(seg.segment), expect) << seg.name;
-    expect += seg.size;
+  for (const sc::Layout& layout : {full, local, sc::Layout(sc::Ablation{}, 2)}) {
+    std::size_t expect = 0;
+    for (const auto& seg : sc::kSegments) {
+      if (!layout.has(seg.segment)) continue;
+      EXPECT_EQ(layout.offset(seg.segment), expect) << seg.name;
+      expect += seg.size;
+    }
+    EXPECT_EQ(expect, layout.dim());
   }
-  EXPECT_EQ(expect, full.dim());
-  EXPECT_EQ(local.offset(sc::Segment::kPreviousAction), 160u - 29u);
+  EXPECT_EQ(local.offset(sc::Segment::kPreviousAction), 188u - 29u);
+  EXPECT_EQ(full.offset(sc::Segment::kArmCommand), 57u);
+  EXPECT_EQ(full.size(sc::Segment::kArmCommand), 28u);
+  // layout 2, which committed policies may still hold: no arm references
+  const sc::Layout v2(sc::Ablation{}, 2), v2_local(sc::Ablation{.local = true}, 2);
+  EXPECT_EQ(v2.dim(), 172u);
+  EXPECT_EQ(v2_local.dim(), 160u);
+  EXPECT_FALSE(v2.has(sc::Segment::kArmCommand));
+  EXPECT_EQ(v2.offset(sc::Segment::kContactLabels), 57u);
+  EXPECT_THROW(sc::Layout(sc::Ablation{}, 1), std::invalid_argument);
+  EXPECT_THROW(sc::Layout(sc::Ablation{}, 4), std::invalid_argument);
+}
+
+// Layout 3 carries every arm joint's reference angle and velocity (motor order 15-28); layout 2
+// builds the same values without them.
+TEST(Observation, ArmReferencesFromLayoutThreeOn) {
+  const sc::Ablation ablation;
+  auto ref = identity_reference();
+  for (std::size_t j = 0; j < g1::kNumJoints; ++j) {
+    ref.joint_pos[j] = 0.01f * static_cast<float>(j);
+    ref.joint_vel[j] = -0.1f * static_cast<float>(j);
+  }
+  std::vector<float> prev(29, 0.0f);
+  const sc::Layout v3(ablation, 3), v2(ablation, 2);
+  std::vector<float> out3(v3.dim()), out2(v2.dim());
+  ASSERT_TRUE(sc::build_observation(v3, ablation, default_state(), ref, prev, out3));
+  ASSERT_TRUE(sc::build_observation(v2, ablation, default_state(), ref, prev, out2));
+  const std::size_t arm = v3.offset(sc::Segment::kArmCommand);
+  EXPECT_FLOAT_EQ(out3[arm + 0], 0.15f);   // left_shoulder_pitch, motor 15
+  EXPECT_FLOAT_EQ(out3[arm + 13], 0.28f);  // right_wrist_yaw, motor 28
+  EXPECT_FLOAT_EQ(out3[arm + 14], -1.5f);  // its velocity
+  EXPECT_FLOAT_EQ(out3[arm + 27], -2.8f);
+  EXPECT_FLOAT_EQ(out3[v3.offset(sc::Segment::kCommand) + 14], 0.14f);  // the command still ends at the waist
+  // every other segment equal between the two layouts
+  for (const auto& seg : sc::kSegments) {
+    if (!v2.has(seg.segment)) continue;
+    for (std::size_t k = 0; k < seg.size; ++k)
+      EXPECT_EQ(out3[v3.offset(seg.segment) + k], out2[v2.offset(seg.segment) + k]) << seg.name << " " << k;
+  }
 }
 
 TEST(Observation, KnownStateGivesKnownValues) {
@@ -80,9 +121,9 @@ TEST(Observation, AblationsZeroTheirLabels) {
   auto ref = identity_reference();
   for (auto& l : ref.contact_labels) l = 1;
   std::vector<float> prev(29, 0.0f);
-  for (const auto& [ablation, zeroed] : {std::pair{sc::Ablation{.no_labels = true}, 10},
-                                         std::pair{sc::Ablation{.no_foot_labels = true}, 4},
-                                         std::pair{sc::Ablation{}, 0}}) {
+  for (const auto& [ablation, zeroed] :
+       {std::pair{sc::Ablation{.no_labels = true}, 10}, std::pair{sc::Ablation{.no_foot_labels = true}, 4},
+        std::pair{sc::Ablation{}, 0}}) {
     const sc::Layout layout(ablation);
     std::vector<float> out(layout.dim());
     ASSERT_TRUE(sc::build_observation(layout, ablation, default_state(), ref, prev, out));

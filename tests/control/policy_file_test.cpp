@@ -15,11 +15,11 @@ namespace fs = std::filesystem;
 
 namespace {
 
-sc::Policy random_policy(std::uint64_t seed, std::vector<int> hidden = {32, 16}) {
+sc::Policy random_policy(std::uint64_t seed, std::vector<int> hidden = {32, 16}, int layout = sc::Layout::kVersion) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<float> n(0.0f, 0.3f);
   const sc::Ablation ablation{};
-  const int obs = static_cast<int>(sc::Layout(ablation).dim()), act = 29;
+  const int obs = static_cast<int>(sc::Layout(ablation, layout).dim()), act = 29;
   std::vector<int> sizes{obs};
   sizes.insert(sizes.end(), hidden.begin(), hidden.end());
   sizes.push_back(act);
@@ -33,7 +33,7 @@ sc::Policy random_policy(std::uint64_t seed, std::vector<int> hidden = {32, 16})
   std::vector<float> mean(static_cast<std::size_t>(obs)), stddev(static_cast<std::size_t>(obs)), log_std(29, -0.7f);
   for (auto& v : mean) v = n(rng);
   for (auto& v : stddev) v = 0.5f + std::abs(n(rng));
-  return sc::Policy(ablation, mean, stddev, sc::Mlp(layers), log_std);
+  return sc::Policy(ablation, mean, stddev, sc::Mlp(layers), log_std, sc::ActionRule::kDefaultOffset, layout);
 }
 
 std::string temp_path(const std::string& name) {
@@ -66,7 +66,7 @@ TEST(PolicyFile, RoundTripsBitExactly) {
   const std::string path = temp_path("roundtrip.safetensors");
   p.to_safetensors().write(path);
   const sc::Policy q = sc::Policy::load(path);
-  ASSERT_EQ(q.obs_dim(), 172);
+  ASSERT_EQ(q.obs_dim(), 200);
   ASSERT_EQ(q.act_dim(), 29);
   ASSERT_EQ(q.actor().layers().size(), 3u);
   for (std::size_t i = 0; i < 3; ++i) {
@@ -76,7 +76,8 @@ TEST(PolicyFile, RoundTripsBitExactly) {
   EXPECT_EQ(q.mean(), p.mean());
   EXPECT_EQ(q.stddev(), p.stddev());
   EXPECT_EQ(q.log_std(), p.log_std());
-  EXPECT_EQ(q.metadata().at("layout_version"), "2");
+  EXPECT_EQ(q.metadata().at("layout_version"), "3");
+  EXPECT_EQ(q.layout().version(), 3);
   EXPECT_EQ(q.action_rule(), p.action_rule());
   EXPECT_EQ(q.metadata().at("action_rule"), "default_offset");
   EXPECT_EQ(q.metadata().at("hidden"), "32,16");
@@ -91,21 +92,42 @@ TEST(PolicyFile, RoundTripsBitExactly) {
   fs::remove(path);
 }
 
+// A committed policy of an older layout (2: no arm references) loads and keeps its own table.
+TEST(PolicyFile, AnOlderLayoutLoadsWithItsOwnTable) {
+  const sc::Policy p = random_policy(5, {32, 16}, 2);
+  const std::string path = temp_path("layout2.safetensors");
+  p.to_safetensors().write(path);
+  const sc::Policy q = sc::Policy::load(path);
+  EXPECT_EQ(q.metadata().at("layout_version"), "2");
+  EXPECT_EQ(q.layout().version(), 2);
+  EXPECT_EQ(q.obs_dim(), 172);
+  EXPECT_EQ(q.layout().dim(), 172u);
+  EXPECT_FALSE(q.layout().has(sc::Segment::kArmCommand));
+  sc::SafeTensors f = p.to_safetensors();
+  f.metadata["layout_version"] = "3";  // a layout-2 network claiming layout 3: its inputs do not fit
+  f.write(path);
+  EXPECT_NE(load_error(path).find("obs_dim 172 does not match layout 3 (200)"), std::string::npos) << load_error(path);
+  EXPECT_THROW(sc::Policy(sc::Ablation{}, p.mean(), p.stddev(), p.actor(), p.log_std()), std::invalid_argument);
+  fs::remove(path);
+}
+
 TEST(PolicyFile, MlpMatchesAHandComputation) {
   const sc::Policy p = random_policy(2, {8});
+  const auto dim = static_cast<std::size_t>(p.obs_dim());
   std::mt19937_64 rng(3);
   std::normal_distribution<float> n(0.0f, 2.0f);
-  std::vector<float> obs(172), act(29);
+  std::vector<float> obs(dim), act(29);
   for (auto& v : obs) v = n(rng);
   p.act(obs, act);
   // by hand, in double
-  std::vector<double> x(172), h(8);
-  for (std::size_t i = 0; i < 172; ++i) x[i] = std::clamp((obs[i] - p.mean()[i]) / p.stddev()[i], -10.0f, 10.0f);
+  std::vector<double> x(dim), h(8);
+  for (std::size_t i = 0; i < dim; ++i) x[i] = std::clamp((obs[i] - p.mean()[i]) / p.stddev()[i], -10.0f, 10.0f);
   const auto& l0 = p.actor().layers()[0];
   const auto& l1 = p.actor().layers()[1];
   for (int r = 0; r < 8; ++r) {
     double s = l0.bias[r];
-    for (int c = 0; c < 172; ++c) s += static_cast<double>(l0.weight(r, c)) * x[static_cast<std::size_t>(c)];
+    for (int c = 0; c < static_cast<int>(dim); ++c)
+      s += static_cast<double>(l0.weight(r, c)) * x[static_cast<std::size_t>(c)];
     h[static_cast<std::size_t>(r)] = s > 0 ? s : std::expm1(s);
   }
   for (int r = 0; r < 29; ++r) {
@@ -162,7 +184,8 @@ TEST(PolicyFile, BadFilesAreNamedWithTheirFault) {
   f = p.to_safetensors();
   f.metadata["hidden"] = "32,17";
   f.write(path);
-  EXPECT_NE(load_error(path).find("'actor.1.weight' has shape [16,32], expected [17,32]"), std::string::npos) << load_error(path);
+  EXPECT_NE(load_error(path).find("'actor.1.weight' has shape [16,32], expected [17,32]"), std::string::npos)
+      << load_error(path);
   EXPECT_NE(load_error(path).find(path), std::string::npos);
   EXPECT_NE(load_error(temp_path("missing")).find("cannot open"), std::string::npos);
   fs::remove(path);
@@ -214,14 +237,14 @@ TEST(SafeTensors, RefusesAShapeWhoseProductWrapsOrIsNotAList) {
     }
     return std::string();
   };
-  const std::string wrap = error(file(R"({"t":{"dtype":"F32","shape":[4,4611686018427387904],"data_offsets":[0,0]}})", 4));
+  const std::string wrap =
+      error(file(R"({"t":{"dtype":"F32","shape":[4,4611686018427387904],"data_offsets":[0,0]}})", 4));
   EXPECT_NE(wrap.find("fuzz.safetensors: tensor 't' is larger than the file"), std::string::npos) << wrap;
   const std::string scalar = error(file(R"({"t":{"dtype":"F32","shape":7,"data_offsets":[0,28]}})", 28));
   EXPECT_NE(scalar.find("fuzz.safetensors: tensor 't' has a bad shape 7 (not a list)"), std::string::npos) << scalar;
   // a zero dimension anywhere is an empty tensor, whatever the others say
-  const sc::SafeTensors empty =
-      sc::SafeTensors::parse(file(R"({"t":{"dtype":"F32","shape":[0,4611686018427387904],"data_offsets":[0,0]}})", 0),
-                             "fuzz.safetensors");
+  const sc::SafeTensors empty = sc::SafeTensors::parse(
+      file(R"({"t":{"dtype":"F32","shape":[0,4611686018427387904],"data_offsets":[0,0]}})", 0), "fuzz.safetensors");
   ASSERT_EQ(empty.tensors.count("t"), 1u);
   EXPECT_EQ(empty.tensors.at("t").numel(), 0u);
 }

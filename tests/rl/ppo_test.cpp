@@ -50,8 +50,8 @@ TEST(Ppo, EigenPolicyMatchesLibtorchWithin1e5) {
   for (int i = 0; i < 3; ++i) ppo.update(b, obs_norm, priv_norm);
   const sc::Policy exported = ppo.export_policy(obs_norm, sc::Ablation{});
   // through the file, as the deployment reads it
-  const sc::Policy policy = sc::Policy::from_safetensors(
-      sc::SafeTensors::parse(exported.to_safetensors().serialize(), "memory"), "memory");
+  const sc::Policy policy =
+      sc::Policy::from_safetensors(sc::SafeTensors::parse(exported.to_safetensors().serialize(), "memory"), "memory");
 
   const int rows = 64;
   std::mt19937_64 rng(2);
@@ -64,7 +64,9 @@ TEST(Ppo, EigenPolicyMatchesLibtorchWithin1e5) {
   for (int r = 0; r < rows; ++r) {
     std::vector<float> act(29);
     policy.act(std::span<const float>(raw.data() + r * obs, static_cast<std::size_t>(obs)), act);
-    for (int j = 0; j < 29; ++j) worst = std::max(worst, static_cast<double>(std::abs(act[static_cast<std::size_t>(j)] - expected[r][j].item<float>())));
+    for (int j = 0; j < 29; ++j)
+      worst = std::max(worst,
+                       static_cast<double>(std::abs(act[static_cast<std::size_t>(j)] - expected[r][j].item<float>())));
   }
   EXPECT_LT(worst, 1e-5) << "largest action difference over " << rows << " x 29";
   const torch::Tensor log_std = ppo.model()->log_std.contiguous();
@@ -128,7 +130,8 @@ TEST(Ppo, WarmStartMapsTheObservationColumnsBySegment) {
   std::iota(same.begin(), same.end(), 0);
   for (const auto& seg : sc::kSegments) {
     if (!to.has(seg.segment)) continue;
-    for (std::size_t k = 0; k < seg.size; ++k) columns[to.offset(seg.segment) + k] = static_cast<std::int64_t>(from.offset(seg.segment) + k);
+    for (std::size_t k = 0; k < seg.size; ++k)
+      columns[to.offset(seg.segment) + k] = static_cast<std::int64_t>(from.offset(seg.segment) + k);
   }
   rl::Ppo copy(config, obs, priv, 29, 5), small(config, obs_local, priv, 29, 5);
   copy.warm_start(source, same);
@@ -141,22 +144,111 @@ TEST(Ppo, WarmStartMapsTheObservationColumnsBySegment) {
   x0.narrow(1, static_cast<std::int64_t>(from.offset(sc::Segment::kRootState)), 12).zero_();
   std::vector<torch::Tensor> kept;
   for (const auto& seg : sc::kSegments) {
-    if (to.has(seg.segment)) kept.push_back(x0.narrow(1, static_cast<std::int64_t>(from.offset(seg.segment)), static_cast<std::int64_t>(seg.size)));
+    if (to.has(seg.segment))
+      kept.push_back(
+          x0.narrow(1, static_cast<std::int64_t>(from.offset(seg.segment)), static_cast<std::int64_t>(seg.size)));
   }
   const torch::Tensor xl = torch::cat(kept, 1);
   const torch::Tensor p = torch::randn({16, priv});
-  const double same_actor = (copy.model()->actor->forward(x) - source.model()->actor->forward(x)).abs().max().item<double>();
-  const double local_actor = (small.model()->actor->forward(xl) - source.model()->actor->forward(x0)).abs().max().item<double>();
-  const double local_critic = (small.model()->critic->forward(torch::cat({xl, p}, 1)) -
-                               source.model()->critic->forward(torch::cat({x0, p}, 1))).abs().max().item<double>();
-  const double moved = (small.model()->actor->forward(xl) - source.model()->actor->forward(x)).abs().max().item<double>();
-  std::printf("largest action difference: same layout %.2e, local %.2e (critic %.2e); with the root state %.3f\n", same_actor,
-              local_actor, local_critic, moved);
+  const double same_actor =
+      (copy.model()->actor->forward(x) - source.model()->actor->forward(x)).abs().max().item<double>();
+  const double local_actor =
+      (small.model()->actor->forward(xl) - source.model()->actor->forward(x0)).abs().max().item<double>();
+  const double local_critic =
+      (small.model()->critic->forward(torch::cat({xl, p}, 1)) - source.model()->critic->forward(torch::cat({x0, p}, 1)))
+          .abs()
+          .max()
+          .item<double>();
+  const double moved =
+      (small.model()->actor->forward(xl) - source.model()->actor->forward(x)).abs().max().item<double>();
+  std::printf("largest action difference: same layout %.2e, local %.2e (critic %.2e); with the root state %.3f\n",
+              same_actor, local_actor, local_critic, moved);
   EXPECT_LT(same_actor, 1e-6);
   EXPECT_LT(local_actor, 1e-5);
   EXPECT_LT(local_critic, 1e-5);
   EXPECT_GT(moved, 1e-3);  // the root state mattered to the source: the comparison can fail
   EXPECT_TRUE(torch::equal(copy.model()->log_std, source.model()->log_std));
+}
+
+// A warm start goes on with the source's optimizer (rate and Adam moments): into the same layout
+// the next update is the source's own, to float rounding. A fresh Adam would move every weight by
+// the full rate at its first step (m / sqrt(v) = sign(g)).
+TEST(Ppo, WarmStartGoesOnWithTheSourcesOptimizer) {
+  torch::set_num_threads(1);
+  const int obs = 40, priv = 54;
+  rl::PpoConfig config;
+  config.hidden = {64, 32};
+  config.minibatches = 1;  // the update is then independent of the minibatch order
+  config.epochs = 1;
+  rl::Ppo source(config, obs, priv, 29, 11);
+  sc::RunningNormalizer obs_norm(static_cast<std::size_t>(obs)), priv_norm(static_cast<std::size_t>(priv));
+  for (std::uint64_t k = 1; k <= 3; ++k) {  // Adam moments and an adapted rate
+    const rl::Batch b = synthetic_batch(8, 6, obs, priv, k);
+    obs_norm.update(b.obs, b.samples());
+    priv_norm.update(b.priv, b.samples());
+    source.update(b, obs_norm, priv_norm);
+  }
+  std::vector<std::int64_t> same(static_cast<std::size_t>(obs));
+  std::iota(same.begin(), same.end(), 0);
+  rl::PpoConfig other = config;
+  other.learning_rate = config.learning_rate / 7;  // the rate its config starts from is not the source's
+  rl::Ppo resumed(other, obs, priv, 29, 5);
+  resumed.warm_start(source, same);
+  EXPECT_EQ(resumed.learning_rate(), source.learning_rate());
+  const rl::Batch next = synthetic_batch(8, 6, obs, priv, 9);
+  const auto actor_weights = [](rl::Ppo& p) { return p.model()->actor->named_parameters()["0.weight"].clone(); };
+  const torch::Tensor before = actor_weights(source);
+  source.update(next, obs_norm, priv_norm);
+  resumed.update(next, obs_norm, priv_norm);
+  const double step = (actor_weights(source) - before).abs().max().item<double>();
+  const double off = (actor_weights(resumed) - actor_weights(source)).abs().max().item<double>();
+  std::printf("first-layer step %.2e; the warm-started network's off by %.2e\n", step, off);
+  EXPECT_GT(step, 1e-6);
+  EXPECT_LT(off, 1e-3 * step);  // a fresh Adam's step would be sign(g) * rate: as large as the step itself
+}
+
+// A run resumed across a layout bump (2 -> 3: the arms' references added) carries its networks
+// over by segment with zero weights on the new inputs: actor and critic compute the source's on
+// any input, whatever the arms' references are, until learning moves those weights.
+TEST(Ppo, WarmStartAcrossALayoutBumpComputesTheSourcesNetworks) {
+  torch::set_num_threads(1);
+  const sc::Layout from(sc::Ablation{}, 2), to(sc::Ablation{}, 3);
+  ASSERT_EQ(from.dim() + 28, to.dim());
+  const int obs2 = static_cast<int>(from.dim()), obs3 = static_cast<int>(to.dim()), priv = 54;
+  rl::PpoConfig config;
+  config.hidden = {64, 32};
+  rl::Ppo source(config, obs2, priv, 29, 11);
+  std::vector<std::int64_t> columns(static_cast<std::size_t>(obs3), -1);
+  for (const auto& seg : sc::kSegments) {
+    if (!from.has(seg.segment)) continue;
+    for (std::size_t k = 0; k < seg.size; ++k)
+      columns[to.offset(seg.segment) + k] = static_cast<std::int64_t>(from.offset(seg.segment) + k);
+  }
+  rl::Ppo upgraded(config, obs3, priv, 29, 5);
+  upgraded.warm_start(source, columns);
+
+  torch::NoGradGuard guard;
+  const torch::Tensor x3 = torch::randn({16, obs3}) * 3;  // arm references far from zero
+  std::vector<torch::Tensor> kept;
+  for (const auto& seg : sc::kSegments) {
+    if (from.has(seg.segment))
+      kept.push_back(
+          x3.narrow(1, static_cast<std::int64_t>(to.offset(seg.segment)), static_cast<std::int64_t>(seg.size)));
+  }
+  const torch::Tensor x2 = torch::cat(kept, 1), p = torch::randn({16, priv});
+  const double actor =
+      (upgraded.model()->actor->forward(x3) - source.model()->actor->forward(x2)).abs().max().item<double>();
+  const double critic = (upgraded.model()->critic->forward(torch::cat({x3, p}, 1)) -
+                         source.model()->critic->forward(torch::cat({x2, p}, 1)))
+                            .abs()
+                            .max()
+                            .item<double>();
+  const double arms = upgraded.model()->actor->forward(x3).abs().max().item<double>();
+  std::printf("largest difference to the layout-2 source: actor %.2e, critic %.2e (actions up to %.2f)\n", actor,
+              critic, arms);
+  EXPECT_LT(actor, 1e-5);
+  EXPECT_LT(critic, 1e-5);
+  EXPECT_GT(arms, 1e-2);  // the networks compute something: the comparison can fail
 }
 
 // The adaptive learning rate's KL(old || new) against the closed form of two diagonal Gaussians:
@@ -173,9 +265,14 @@ TEST(Ppo, GaussianKlMatchesTheClosedForm) {
   const double shift = gaussian_kl(zero.narrow(1, 0, 3), log_half, torch::full({1, 3}, 0.3), log_half).item<double>();
   EXPECT_NEAR(shift, 3 * 0.18, 1e-6);
   // both at once, and the KL of a distribution with itself is 0
-  const double both = gaussian_kl(torch::zeros({1, 1}), torch::zeros({1}), torch::full({1, 1}, 0.2),
-                                  torch::full({1}, std::log(0.9))).item<double>();
+  const double both =
+      gaussian_kl(torch::zeros({1, 1}), torch::zeros({1}), torch::full({1, 1}, 0.2), torch::full({1}, std::log(0.9)))
+          .item<double>();
   EXPECT_NEAR(both, std::log(0.9) + (1.0 + 0.04) / (2 * 0.81) - 0.5, 1e-6);
   EXPECT_NEAR(gaussian_kl(torch::full({2, 5}, 0.7), log_half.narrow(0, 0, 1).expand({5}), torch::full({2, 5}, 0.7),
-                          log_half.narrow(0, 0, 1).expand({5})).abs().max().item<double>(), 0.0, 1e-7);
+                          log_half.narrow(0, 0, 1).expand({5}))
+                  .abs()
+                  .max()
+                  .item<double>(),
+              0.0, 1e-7);
 }

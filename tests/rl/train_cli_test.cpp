@@ -333,6 +333,41 @@ TEST(TrainCli, StartsFromAnotherRunsNetworks) {
   fs::remove_all(dir);
 }
 
+// The committed standing run (layout 2, iteration 400) resumed by this build (layout 3): its
+// networks carried over by segment, its iterations and metrics go on, and what it exports is a
+// layout-3 policy; the committed layout-2 policy file still loads and plays on its own table.
+TEST(TrainCli, ResumesACommittedRunAcrossALayoutBump) {
+  const fs::path source = fs::path(SCENEBOT_SOURCE_DIR) / "trainer/policies/stand";
+  const auto committed = scenebot::control::Policy::load((source / "policy.safetensors").string());
+  ASSERT_EQ(committed.layout().version(), 2) << "the committed stand run was retrained: pick another layout-2 run";
+  const fs::path dir = temp_dir(), out = dir / "out";
+  fs::create_directories(out);
+  fs::copy_file(source / "checkpoint.pt", out / "checkpoint.pt");
+  fs::copy_file(source / "metrics.csv", out / "metrics.csv");
+  Process run({scenebot_exe(), "train", (fs::path(SCENEBOT_SOURCE_DIR) / "trainer/configs/stand.yaml").string(), "-o",
+               out.string(), "--iterations", "402"});
+  ASSERT_EQ(run.wait(300s), 0) << run.output();
+  EXPECT_NE(run.output().find("resumed from " + (out / "checkpoint.pt").string() + " at iteration 400"),
+            std::string::npos)
+      << run.output();
+  EXPECT_NE(run.output().find("observation layout 2 -> 3: networks carried over by segment"), std::string::npos)
+      << run.output();
+  const auto policy = scenebot::control::Policy::load((out / "policy.safetensors").string());
+  EXPECT_EQ(policy.layout().version(), 3);
+  EXPECT_EQ(policy.obs_dim(), static_cast<int>(scenebot::control::Layout({}).dim()));
+  EXPECT_EQ(policy.metadata().at("iteration"), "401");
+  const Table t = read_csv(out / "metrics.csv");
+  ASSERT_EQ(t.size(), 1u + 402u);  // the header, 400 rows kept, 2 new
+  EXPECT_EQ(t.back()[0], "401");
+  // resumed again: now on its own layout, nothing carried over
+  Process again({scenebot_exe(), "train", (fs::path(SCENEBOT_SOURCE_DIR) / "trainer/configs/stand.yaml").string(), "-o",
+                 out.string(), "--iterations", "403"});
+  ASSERT_EQ(again.wait(300s), 0) << again.output();
+  EXPECT_NE(again.output().find("at iteration 402"), std::string::npos) << again.output();
+  EXPECT_EQ(again.output().find("carried over"), std::string::npos) << again.output();
+  fs::remove_all(dir);
+}
+
 TEST(TrainCli, BadConfigAndCheckpointAreNamed) {
   const auto clip = walk_clip();
   if (!clip) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";

@@ -5,7 +5,7 @@
 #   scenebot train trainer/configs/walk_many.yaml      (resumes from trainer/policies/walk_many/checkpoint.pt)
 # Settings: BeyondMimic's PPO and rewards (KL-adaptive rate from 1e-3, body terms in the
 # anchor-aligned world frame), its start noise and pushes (env.start_noise, env.pushes: on by
-# default), observations relative to the reference only (layout 2), no root assist; an episode
+# default), observations relative to the reference only (layout 2, then 3), no root assist; an episode
 # also ends when the root drifts from the reference horizontally: 0.5 m for iterations 0-7952, then
 # 0.3 m (the first phase walked every walk to its end with a root error of 0.27-0.35 m, 0.89 m at
 # worst: the weight-0.5 root-position term alone did not keep it on the path). Judged by the worst
@@ -13,7 +13,10 @@
 # 15,074; from there on of the held-out `validation` clips (no training clip, no suite sequence:
 # judging on the training clips picked checkpoints that walk them but fall on unseen walks), with
 # seven more takes appended to `motions` (30 clips): walks of subjects 3-4, runs and dances, whose
-# suite stretches the policy fell on.
+# suite stretches the policy fell on. A joint-position reward term since iteration 38,850; the
+# observation layout 3 (the arms' joint references in the command) since 49,260, the layout-2
+# checkpoint's networks carried over by segment (the new inputs' weights 0). policy_best 35,899
+# is a layout-2 file: it plays on its own table.
 seed: 1
 iterations: 100000
 output: ../policies/walk_many

@@ -18,6 +18,11 @@ EnvConfig read_env(const YAML::Node& node, const std::string& path) {
       .get<bool>("local", e.ablation.local)
       .get<bool>("no_labels", e.ablation.no_labels)
       .get<bool>("no_foot_labels", e.ablation.no_foot_labels)
+      .get<int>(
+          "layout_version", e.layout_version,
+          [](const int& v) { return v >= control::Layout::kOldestVersion && v <= control::Layout::kVersion; },
+          "must be " + std::to_string(control::Layout::kOldestVersion) + " to " +
+              std::to_string(control::Layout::kVersion))
       .get<double>("fall_height_error_m", e.fall_height_error_m, positive, "must be > 0")
       .get<double>("fall_tilt", e.fall_tilt, positive, "must be > 0")
       .get<double>("max_root_drift_m", e.max_root_drift_m, non_negative, "must be >= 0 (0: off)")
@@ -114,6 +119,7 @@ double RootAssistSchedule::at(int iteration) const {
 sim::EnvOptions EnvConfig::options() const {
   sim::EnvOptions o;
   o.ablation = ablation;
+  o.layout_version = layout_version;
   o.fall_height_error_m = fall_height_error_m;
   o.fall_tilt = fall_tilt;
   o.max_root_drift_m = max_root_drift_m;

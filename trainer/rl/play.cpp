@@ -39,9 +39,11 @@ std::array<double, 4> joint_group_errors(const PlayResult& r) {
   return sum;
 }
 
-PlayResult play(const Clip& clip, const control::Policy& policy, const EnvConfig& env, int start_frame,
+PlayResult play(const Clip& clip, const control::Policy& policy, const EnvConfig& env_config, int start_frame,
                 const StepObserver& observer) {
-  const int obs_dim = static_cast<int>(control::Layout(env.ablation).dim());
+  EnvConfig env = env_config;
+  env.layout_version = policy.layout().version();  // an older policy plays on its own table
+  const int obs_dim = static_cast<int>(control::Layout(env.ablation, env.layout_version).dim());
   if (policy.obs_dim() != obs_dim) {
     throw std::invalid_argument("policy takes " + std::to_string(policy.obs_dim()) +
                                 " observations, the environment gives " + std::to_string(obs_dim) +

@@ -30,7 +30,8 @@ std::vector<torch::nn::Linear> linears(const torch::nn::Sequential& net) {
 
 }  // namespace
 
-ActorCriticImpl::ActorCriticImpl(int obs_dim, int priv_dim, int act_dim, const std::vector<int>& hidden, double init_noise_std) {
+ActorCriticImpl::ActorCriticImpl(int obs_dim, int priv_dim, int act_dim, const std::vector<int>& hidden,
+                                 double init_noise_std) {
   actor = register_module("actor", mlp(obs_dim, hidden, act_dim));
   critic = register_module("critic", mlp(obs_dim + priv_dim, hidden, 1));
   log_std = register_parameter("log_std", torch::full({act_dim}, std::log(init_noise_std)));
@@ -46,8 +47,12 @@ torch::Tensor normalize(const std::vector<float>& raw, int dim, const RunningNor
 }
 
 Ppo::Ppo(const PpoConfig& config, int obs_dim, int priv_dim, int act_dim, std::uint64_t seed)
-    : config_(config), obs_dim_(obs_dim), priv_dim_(priv_dim), act_dim_(act_dim),
-      model_(nullptr), learning_rate_(config.learning_rate),
+    : config_(config),
+      obs_dim_(obs_dim),
+      priv_dim_(priv_dim),
+      act_dim_(act_dim),
+      model_(nullptr),
+      learning_rate_(config.learning_rate),
       rng_(seed) {
   torch::manual_seed(seed);  // the initial weights (torch's generator is used nowhere else)
   model_ = ActorCritic(obs_dim, priv_dim, act_dim, config.hidden, config.init_noise_std);
@@ -55,32 +60,56 @@ Ppo::Ppo(const PpoConfig& config, int obs_dim, int priv_dim, int act_dim, std::u
 }
 
 void Ppo::warm_start(const Ppo& source, const std::vector<std::int64_t>& obs_columns) {
-  if (static_cast<int>(obs_columns.size()) != obs_dim_ || source.priv_dim_ != priv_dim_ || source.act_dim_ != act_dim_ ||
-      source.config_.hidden != config_.hidden) {
+  if (static_cast<int>(obs_columns.size()) != obs_dim_ || source.priv_dim_ != priv_dim_ ||
+      source.act_dim_ != act_dim_ || source.config_.hidden != config_.hidden) {
     throw std::invalid_argument("warm start: the source network's shape does not fit");
   }
   torch::NoGradGuard guard;
-  const auto from = source.model_->named_parameters();
-  for (auto& item : model_->named_parameters()) {
-    const std::string& name = item.key();
-    torch::Tensor& to = item.value();
-    const torch::Tensor& src = from[name];
-    if (name == "actor.0.weight" || name == "critic.0.weight") {  // [hidden, inputs]: map the observation columns
-      for (int j = 0; j < obs_dim_; ++j) {
-        if (obs_columns[static_cast<std::size_t>(j)] >= 0) to.select(1, j).copy_(src.select(1, obs_columns[static_cast<std::size_t>(j)]));
-      }
-      for (int k = 0; k < (name == "critic.0.weight" ? priv_dim_ : 0); ++k) to.select(1, obs_dim_ + k).copy_(src.select(1, source.obs_dim_ + k));
-    } else {
-      to.copy_(src);
+  // `src` (a source parameter or one of its Adam moments) in this network's shape: the first
+  // layers' [hidden, inputs] matrices by observation column (the critic's privileged inputs one to
+  // one), an input the source lacks filled from `fill` (one value per row); the rest as they are
+  const auto remap = [&](const std::string& name, const torch::Tensor& src, const torch::Tensor& fill) {
+    if (name != "actor.0.weight" && name != "critic.0.weight") return src.clone();
+    const std::int64_t priv = name == "critic.0.weight" ? priv_dim_ : 0;
+    torch::Tensor out = torch::empty({src.size(0), obs_dim_ + priv}, src.options());
+    for (int j = 0; j < obs_dim_; ++j) {
+      const std::int64_t i = obs_columns[static_cast<std::size_t>(j)];
+      out.select(1, j).copy_(i >= 0 ? src.select(1, i) : fill);
     }
+    if (priv > 0) out.narrow(1, obs_dim_, priv).copy_(src.narrow(1, source.obs_dim_, priv));
+    return out;
+  };
+  const auto from = source.model_->named_parameters();
+  for (auto& item : model_->named_parameters()) {  // a new input's weights 0: the source's outputs
+    const torch::Tensor& src = from[item.key()];
+    item.value().copy_(remap(item.key(), src, torch::zeros({src.size(0)}, src.options())));
   }
+  // The optimizer goes on from the source's rate and Adam state (step, moments, remapped): a fresh
+  // Adam's first steps move every weight by the full rate (m / sqrt(v) = sign(g)), which undid a
+  // walking policy within 20 iterations even at its adapted rate. A new input has no momentum and
+  // its row's mean second moment, so its weights move at the pace of their neighbours'.
+  learning_rate_ = source.learning_rate_;
   optimizer_ = std::make_unique<torch::optim::Adam>(model_->parameters(), torch::optim::AdamOptions(learning_rate_));
+  const auto key = [](const torch::Tensor& p) { return c10::guts::to_string(p.unsafeGetTensorImpl()); };
+  const auto& from_state = source.optimizer_->state();
+  for (auto& item : model_->named_parameters()) {
+    const auto it = from_state.find(key(from[item.key()]));
+    if (it == from_state.end()) continue;  // the source never stepped
+    const auto& s = static_cast<const torch::optim::AdamParamState&>(*it->second);
+    auto state = std::make_unique<torch::optim::AdamParamState>();
+    state->step(s.step());
+    const torch::Tensor& v = s.exp_avg_sq();
+    state->exp_avg(remap(item.key(), s.exp_avg(), torch::zeros({v.size(0)}, v.options())));
+    state->exp_avg_sq(remap(item.key(), v, v.dim() == 2 ? v.mean(1) : torch::Tensor()));
+    optimizer_->state()[key(item.value())] = std::move(state);
+  }
 }
 
 torch::Tensor gaussian_kl(const torch::Tensor& old_mean, const torch::Tensor& old_log_std, const torch::Tensor& mean,
                           const torch::Tensor& log_std) {
   // per dimension: log(sigma_new / sigma_old) + (sigma_old^2 + (mu_old - mu_new)^2) / (2 sigma_new^2) - 1/2
-  return (log_std - old_log_std + (torch::exp(2 * old_log_std) + (old_mean - mean).pow(2)) / (2 * torch::exp(2 * log_std)) - 0.5)
+  return (log_std - old_log_std +
+          (torch::exp(2 * old_log_std) + (old_mean - mean).pow(2)) / (2 * torch::exp(2 * log_std)) - 0.5)
       .sum(-1);
 }
 
@@ -92,14 +121,17 @@ UpdateStats Ppo::update(const Batch& b, const RunningNormalizer& obs_norm, const
   const std::int64_t n = b.num_envs, steps = b.num_steps, total = n * steps;
   const torch::Tensor obs = normalize(b.obs, obs_dim_, obs_norm);
   const torch::Tensor cin = critic_input(obs, normalize(b.priv, priv_dim_, priv_norm));
-  const torch::Tensor actions = torch::from_blob(const_cast<float*>(b.actions.data()), {total, act_dim_}, torch::kFloat32);
+  const torch::Tensor actions =
+      torch::from_blob(const_cast<float*>(b.actions.data()), {total, act_dim_}, torch::kFloat32);
   const torch::Tensor old_log_prob = torch::from_blob(const_cast<float*>(b.log_probs.data()), {total}, torch::kFloat32);
   torch::Tensor values, last_values, old_mean, advantages, returns;
   {
     torch::NoGradGuard guard;
     values = model_->critic->forward(cin).view({steps, n});
-    last_values = model_->critic->forward(critic_input(normalize(b.last_obs, obs_dim_, obs_norm),
-                                                       normalize(b.last_priv, priv_dim_, priv_norm))).view({n});
+    last_values = model_->critic
+                      ->forward(critic_input(normalize(b.last_obs, obs_dim_, obs_norm),
+                                             normalize(b.last_priv, priv_dim_, priv_norm)))
+                      .view({n});
     old_mean = model_->actor->forward(obs);
     // GAE; a clip end is a time-out: its value is bootstrapped into the reward
     const torch::Tensor rewards = torch::from_blob(const_cast<float*>(b.rewards.data()), {steps, n}, torch::kFloat32) *
@@ -141,8 +173,7 @@ UpdateStats Ppo::update(const Batch& b, const RunningNormalizer& obs_norm, const
       const torch::Tensor mean = model_->actor->forward(o);
       const torch::Tensor log_std = model_->log_std;
       const torch::Tensor var = torch::exp(2 * log_std);
-      const torch::Tensor log_prob =
-          (-(a - mean).pow(2) / (2 * var) - log_std - 0.5 * std::log(2 * M_PI)).sum(1);
+      const torch::Tensor log_prob = (-(a - mean).pow(2) / (2 * var) - log_std - 0.5 * std::log(2 * M_PI)).sum(1);
       const torch::Tensor entropy = (0.5 + 0.5 * std::log(2 * M_PI) + log_std).sum();
       // adaptive learning rate from the KL between the batch's policy and the current one
       if (config_.desired_kl > 0) {
@@ -150,13 +181,17 @@ UpdateStats Ppo::update(const Batch& b, const RunningNormalizer& obs_norm, const
         const torch::Tensor om = old_mean.index_select(0, idx);
         const double k = gaussian_kl(om, old_log_std, mean, log_std).mean().item<double>();
         stats.kl += k;
-        if (k > 2.0 * config_.desired_kl) learning_rate_ = std::max(1e-5, learning_rate_ / 1.5);
-        else if (k < 0.5 * config_.desired_kl && k > 0) learning_rate_ = std::min(1e-2, learning_rate_ * 1.5);
-        for (auto& group : optimizer_->param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(learning_rate_);
+        if (k > 2.0 * config_.desired_kl)
+          learning_rate_ = std::max(1e-5, learning_rate_ / 1.5);
+        else if (k < 0.5 * config_.desired_kl && k > 0)
+          learning_rate_ = std::min(1e-2, learning_rate_ * 1.5);
+        for (auto& group : optimizer_->param_groups())
+          static_cast<torch::optim::AdamOptions&>(group.options()).lr(learning_rate_);
       }
       const torch::Tensor ratio = torch::exp(log_prob - old_log_prob.index_select(0, idx));
       const torch::Tensor adv = advantages.index_select(0, idx);
-      const torch::Tensor surrogate = -torch::min(ratio * adv, ratio.clamp(1 - config_.clip, 1 + config_.clip) * adv).mean();
+      const torch::Tensor surrogate =
+          -torch::min(ratio * adv, ratio.clamp(1 - config_.clip, 1 + config_.clip) * adv).mean();
       const torch::Tensor v = model_->critic->forward(cin.index_select(0, idx)).view({-1});
       const torch::Tensor v_old = values.index_select(0, idx), ret = returns.index_select(0, idx);
       const torch::Tensor v_clipped = v_old + (v - v_old).clamp(-config_.clip, config_.clip);
@@ -182,7 +217,7 @@ UpdateStats Ppo::update(const Batch& b, const RunningNormalizer& obs_norm, const
 }
 
 control::Policy Ppo::export_policy(const RunningNormalizer& obs_norm, const control::Ablation& ablation,
-                                  control::ActionRule action_rule) const {
+                                   control::ActionRule action_rule, int layout_version) const {
   std::vector<control::Mlp::Layer> layers;
   for (const auto& l : linears(model_->actor)) {
     const torch::Tensor w = l->weight.detach().contiguous(), bias = l->bias.detach().contiguous();
@@ -193,7 +228,8 @@ control::Policy Ppo::export_policy(const RunningNormalizer& obs_norm, const cont
   }
   const torch::Tensor ls = model_->log_std.detach().contiguous();
   return control::Policy(ablation, obs_norm.mean(), obs_norm.stddev(), control::Mlp(std::move(layers)),
-                         std::vector<float>(ls.data_ptr<float>(), ls.data_ptr<float>() + ls.numel()), action_rule);
+                         std::vector<float>(ls.data_ptr<float>(), ls.data_ptr<float>() + ls.numel()), action_rule,
+                         layout_version);
 }
 
 bool Ppo::finite() const {
@@ -225,7 +261,8 @@ void Ppo::load(torch::serialize::InputArchive& archive) {
   archive.read("learning_rate", lr);
   archive.read("minibatch_rng", rng);
   learning_rate_ = lr.toDouble();
-  for (auto& group : optimizer_->param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(learning_rate_);
+  for (auto& group : optimizer_->param_groups())
+    static_cast<torch::optim::AdamOptions&>(group.options()).lr(learning_rate_);
   std::istringstream in(rng.toStringRef());
   in >> rng_;
 }

@@ -35,13 +35,15 @@ class Ppo final {
   UpdateStats update(const Batch& batch, const RunningNormalizer& obs_norm, const RunningNormalizer& priv_norm);
   /// The actor with the observation normalizer, as the policy file and the workers use it.
   control::Policy export_policy(const RunningNormalizer& obs_norm, const control::Ablation& ablation,
-                                control::ActionRule action_rule = control::ActionRule::kDefaultOffset) const;
+                                control::ActionRule action_rule = control::ActionRule::kDefaultOffset,
+                                int layout_version = control::Layout::kVersion) const;
   /// Network, optimizer, learning rate and minibatch generator into / from an archive.
   void save(torch::serialize::OutputArchive& archive) const;
   void load(torch::serialize::InputArchive& archive);
   /// Takes `source`'s weights (a network of the same hidden layers): input column j of this
-  /// actor (and critic) takes source column `obs_columns[j]`, or keeps its initial weights where
-  /// that is -1; the privileged inputs map one to one. The optimizer starts afresh.
+  /// actor (and critic) takes source column `obs_columns[j]`, or zero weights where that is -1
+  /// (so the networks compute what the source's did); the privileged inputs map one to one. The
+  /// optimizer goes on from the source's learning rate and Adam state, mapped the same way.
   void warm_start(const Ppo& source, const std::vector<std::int64_t>& obs_columns);
   ActorCritic& model() { return model_; }
   double learning_rate() const { return learning_rate_; }

@@ -28,7 +28,8 @@ std::string text_of(const T& rng) {
 
 // --- motion library ------------------------------------------------------------------------------
 
-MotionLibrary::MotionLibrary(std::vector<Clip> clips, std::uint64_t seed) : clips_(std::move(clips)), rng_(mix(seed, 0x11b)) {
+MotionLibrary::MotionLibrary(std::vector<Clip> clips, std::uint64_t seed)
+    : clips_(std::move(clips)), rng_(mix(seed, 0x11b)) {
   for (std::size_t i = 0; i < clips_.size(); ++i) samplers_.emplace_back(clips_[i].motion.num_frames(), mix(seed, i));
   fail_ema_.assign(clips_.size(), 0.5);
   episodes_.assign(clips_.size(), 0.0);
@@ -79,7 +80,8 @@ int MotionLibrary::set_state(const std::string& state) {
     std::size_t i = 0;
     for (std::string name; names >> name; ++i) {
       if (i >= clips_.size() || clips_[i].name != name) {
-        throw std::invalid_argument("motion library state: clip " + std::to_string(i + 1) + " was '" + name + "', the config has " +
+        throw std::invalid_argument("motion library state: clip " + std::to_string(i + 1) + " was '" + name +
+                                    "', the config has " +
                                     (i < clips_.size() ? "'" + clips_[i].name + "'" : "no clip there") +
                                     " (clips may only be added at the end of 'motions')");
       }
@@ -91,11 +93,13 @@ int MotionLibrary::set_state(const std::string& state) {
   for (; restored < clips_.size(); ++restored) {
     std::string stats, sampler;
     if (!std::getline(in, stats)) break;  // clips added since: their fresh state stays
-    if (!std::getline(in, sampler)) throw std::invalid_argument("motion library state: cut off at clip " + std::to_string(restored + 1));
+    if (!std::getline(in, sampler))
+      throw std::invalid_argument("motion library state: cut off at clip " + std::to_string(restored + 1));
     std::istringstream(stats) >> fail_ema_[restored] >> episodes_[restored] >> failures_[restored];
     samplers_[restored].set_state(sampler);
   }
-  if (std::getline(in, line) && !line.empty()) throw std::invalid_argument("motion library state: more clips than the config has");
+  if (std::getline(in, line) && !line.empty())
+    throw std::invalid_argument("motion library state: more clips than the config has");
   return static_cast<int>(restored);
 }
 
@@ -111,7 +115,8 @@ struct RolloutEngine::Slot {
   sim::TrackingEnv& env() { return *envs[static_cast<std::size_t>(clip)]; }
 };
 
-RolloutEngine::RolloutEngine(const TrainConfig& config, MotionLibrary& library, int envs, int threads, std::uint64_t seed)
+RolloutEngine::RolloutEngine(const TrainConfig& config, MotionLibrary& library, int envs, int threads,
+                             std::uint64_t seed)
     : config_(config), library_(library), seed_(seed), pool_(threads) {
   if (envs < 1) throw std::invalid_argument("rollout: at least one environment");
   references_.resize(static_cast<std::size_t>(library.size()));
@@ -127,7 +132,9 @@ RolloutEngine::RolloutEngine(const TrainConfig& config, MotionLibrary& library, 
 
 RolloutEngine::~RolloutEngine() = default;
 
-int RolloutEngine::obs_dim() const { return static_cast<int>(control::Layout(config_.env.ablation).dim()); }
+int RolloutEngine::obs_dim() const {
+  return static_cast<int>(control::Layout(config_.env.ablation, config_.env.layout_version).dim());
+}
 int RolloutEngine::num_envs() const { return static_cast<int>(slots_.size()); }
 
 sim::TrackingEnv& RolloutEngine::env_for(Slot& slot, int clip) {
@@ -135,7 +142,8 @@ sim::TrackingEnv& RolloutEngine::env_for(Slot& slot, int clip) {
   if (!env) {
     const Clip& c = library_.clip(clip);
     sim::EnvOptions o = config_.env.options();
-    o.randomization.seed = mix(seed_, 7919 * static_cast<std::uint64_t>(clip) + 104729 * static_cast<std::uint64_t>(slot.index) + 1);
+    o.randomization.seed =
+        mix(seed_, 7919 * static_cast<std::uint64_t>(clip) + 104729 * static_cast<std::uint64_t>(slot.index) + 1);
     o.root_assist = root_assist_;
     auto& reference = references_[static_cast<std::size_t>(clip)];
     env = reference ? std::make_unique<sim::TrackingEnv>(c.scene, reference, o)
@@ -161,13 +169,15 @@ void RolloutEngine::restart_all() {
 Batch RolloutEngine::collect(const control::Policy& policy, std::uint32_t policy_version, int steps) {
   const int n = num_envs(), od = obs_dim(), pd = priv_dim(), ad = static_cast<int>(robot::g1::kNumJoints);
   if (policy.obs_dim() != od || policy.act_dim() != ad) {
-    throw std::invalid_argument("rollout: the policy takes " + std::to_string(policy.obs_dim()) + " inputs, the environments give " + std::to_string(od));
+    throw std::invalid_argument("rollout: the policy takes " + std::to_string(policy.obs_dim()) +
+                                " inputs, the environments give " + std::to_string(od));
   }
   const control::Ablation& pa = policy.ablation();
   const control::Ablation& ea = config_.env.ablation;
   if (pa.local != ea.local || pa.no_labels != ea.no_labels || pa.no_foot_labels != ea.no_foot_labels) {
-    throw std::invalid_argument("rollout: the policy's ablation switches (local, no_labels, no_foot_labels) differ from the "
-                                "environments' (give the worker the learner's --ablation)");
+    throw std::invalid_argument(
+        "rollout: the policy's ablation switches (local, no_labels, no_foot_labels) differ from the "
+        "environments' (give the worker the learner's --ablation)");
   }
   Batch b;
   b.num_envs = n;
@@ -197,12 +207,15 @@ Batch RolloutEngine::collect(const control::Policy& policy, std::uint32_t policy
       const std::span<const float> obs = env.observation();
       std::copy(obs.begin(), obs.end(), b.obs.begin() + static_cast<std::ptrdiff_t>(k * static_cast<std::size_t>(od)));
       const std::span<const float> priv = env.privileged();
-      std::copy(priv.begin(), priv.end(), b.priv.begin() + static_cast<std::ptrdiff_t>(k * static_cast<std::size_t>(pd)));
+      std::copy(priv.begin(), priv.end(),
+                b.priv.begin() + static_cast<std::ptrdiff_t>(k * static_cast<std::size_t>(pd)));
       float mean[robot::g1::kNumJoints];
       policy.act(obs, mean);
       const std::span<float> action(b.actions.data() + k * static_cast<std::size_t>(ad), static_cast<std::size_t>(ad));
       std::normal_distribution<float> normal;  // fresh each step: its state is the generator's alone
-      for (int j = 0; j < ad; ++j) action[static_cast<std::size_t>(j)] = mean[j] + std::exp(log_std[static_cast<std::size_t>(j)]) * normal(slot.noise);
+      for (int j = 0; j < ad; ++j)
+        action[static_cast<std::size_t>(j)] =
+            mean[j] + std::exp(log_std[static_cast<std::size_t>(j)]) * normal(slot.noise);
       b.log_probs[k] = control::gaussian_log_prob(action, mean, log_std);
       slot.result = env.step(action);
       b.rewards[k] = static_cast<float>(slot.result.reward);
@@ -214,7 +227,8 @@ Batch RolloutEngine::collect(const control::Policy& policy, std::uint32_t policy
     // episode ends, in environment order (the library's sampler is shared)
     for (int i = 0; i < n; ++i) {
       Slot& slot = *slots_[static_cast<std::size_t>(i)];
-      const std::uint8_t done = b.dones[static_cast<std::size_t>(s) * static_cast<std::size_t>(n) + static_cast<std::size_t>(i)];
+      const std::uint8_t done =
+          b.dones[static_cast<std::size_t>(s) * static_cast<std::size_t>(n) + static_cast<std::size_t>(i)];
       if (!done) continue;
       library_.report(slot.clip, slot.start, slot.env().frame(), done == 1);
       ++b.episodes;

@@ -42,6 +42,18 @@ std::vector<double> doubles(const torch::Tensor& t) {
   return {c.data_ptr<double>(), c.data_ptr<double>() + c.numel()};
 }
 
+/// The observation layout of a checkpoint's network, told by its input count (each version and
+/// ablation has its own).
+control::Layout checkpoint_layout(std::int64_t dim) {
+  for (int version = control::Layout::kVersion; version >= control::Layout::kOldestVersion; --version) {
+    for (const bool local : {false, true}) {
+      const control::Layout layout({.local = local}, version);
+      if (static_cast<std::int64_t>(layout.dim()) == dim) return layout;
+    }
+  }
+  throw std::runtime_error("its network takes " + std::to_string(dim) + " inputs, which is no observation layout");
+}
+
 std::string hidden_text(const std::vector<int>& hidden) {
   std::string s;
   for (std::size_t i = 0; i < hidden.size(); ++i) s += (i ? "," : "") + std::to_string(hidden[i]);
@@ -175,7 +187,7 @@ struct Learner {
       : config(c),
         library(load_clips(c, (fs::path(c.output) / "scenes").string()), c.seed),
         validation(load_clips(c, c.validation, "validation", (fs::path(c.output) / "scenes").string())),
-        obs_dim(static_cast<int>(control::Layout(c.env.ablation).dim())),
+        obs_dim(static_cast<int>(control::Layout(c.env.ablation, c.env.layout_version).dim())),
         priv_dim(RolloutEngine::priv_dim()),
         act_dim(static_cast<int>(robot::g1::kNumJoints)),
         ppo(c.ppo, obs_dim, priv_dim, act_dim, c.seed),
@@ -185,7 +197,8 @@ struct Learner {
   }
 
   control::Policy policy(int iteration) const {
-    control::Policy p = ppo.export_policy(obs_norm, config.env.ablation, config.env.action_rule);
+    control::Policy p =
+        ppo.export_policy(obs_norm, config.env.ablation, config.env.action_rule, config.env.layout_version);
     p.metadata()["iteration"] = std::to_string(iteration);
     p.metadata()["policy_version"] = std::to_string(iteration + 1);
     std::string clips;
@@ -211,61 +224,18 @@ struct Learner {
     fs::rename(tmp, path);  // atomic: a reader sees the old checkpoint or the new one
   }
 
-  /// Starts from another run's checkpoint (`init_from`): its networks and normalizers, the
-  /// observation columns matched by segment (a Local run drops the root state; a segment the
-  /// source lacks keeps its initial weights). The normalizers keep their means and spreads but
-  /// count as one iteration's samples, so inputs the source never saw vary (contact labels on a
-  /// walking policy) are re-estimated within a few iterations. Optimizer and iteration start afresh.
+  /// Starts from another run's checkpoint (`init_from`): its networks and normalizers (carry_over),
+  /// the optimizer and the iteration afresh.
   void init_from(const std::string& path) {
     torch::serialize::InputArchive a;
     try {
       a.load_from(path);
-      c10::IValue format, dim, hidden;
+      c10::IValue format, dim;
       a.read("format", format);
       if (format.toInt() != kCheckpointFormat)
         throw std::runtime_error("checkpoint format " + std::to_string(format.toInt()));
       a.read("obs_dim", dim);
-      a.read("hidden", hidden);
-      control::Ablation from_ablation;
-      from_ablation.local = dim.toInt() == static_cast<std::int64_t>(control::Layout({.local = true}).dim());
-      if (!from_ablation.local && dim.toInt() != static_cast<std::int64_t>(control::Layout({}).dim())) {
-        throw std::runtime_error("its network takes " + std::to_string(dim.toInt()) +
-                                 " inputs, which is no observation layout");
-      }
-      if (hidden.toStringRef() != hidden_text(config.ppo.hidden)) {
-        throw std::runtime_error("its hidden layers are [" + hidden.toStringRef() + "], the config asks for [" +
-                                 hidden_text(config.ppo.hidden) + "]");
-      }
-      const control::Layout from(from_ablation), to(config.env.ablation);
-      Ppo source(config.ppo, static_cast<int>(from.dim()), priv_dim, act_dim, config.seed);
-      source.load(a);
-      std::vector<std::int64_t> columns(to.dim(), -1);
-      for (const control::SegmentSpec& seg : control::kSegments) {
-        if (!from.has(seg.segment) || !to.has(seg.segment)) continue;
-        for (std::size_t k = 0; k < seg.size; ++k)
-          columns[to.offset(seg.segment) + k] = static_cast<std::int64_t>(from.offset(seg.segment) + k);
-      }
-      ppo.warm_start(source, columns);
-      torch::Tensor on, pn;
-      a.read("obs_norm", on);
-      a.read("priv_norm", pn);
-      const double count = static_cast<double>(config.envs) * config.steps_per_env;
-      const auto rescaled = [count](const std::vector<double>& state, const std::vector<std::int64_t>& map) {
-        const std::size_t n = map.size(), m = (state.size() - 1) / 2;
-        std::vector<double> out(1 + 2 * n);
-        out[0] = count;
-        for (std::size_t j = 0; j < n; ++j) {
-          const bool known = map[j] >= 0 && state[0] >= 2;
-          const auto i = static_cast<std::size_t>(std::max<std::int64_t>(map[j], 0));
-          out[1 + j] = known ? state[1 + i] : 0.0;
-          out[1 + n + j] = known ? state[1 + m + i] / state[0] * count : count;  // the same variance, or 1
-        }
-        return out;
-      };
-      std::vector<std::int64_t> priv_map(static_cast<std::size_t>(priv_dim));
-      std::iota(priv_map.begin(), priv_map.end(), 0);
-      obs_norm.set_state(rescaled(doubles(on), columns));
-      priv_norm.set_state(rescaled(doubles(pn), priv_map));
+      carry_over(a, dim.toInt(), /*renormalize=*/true);
     } catch (const c10::Error& e) {
       throw std::runtime_error(config.source + ": field 'init_from': " + path + ": not a usable SceneBot checkpoint (" +
                                std::string(e.what_without_backtrace()) + ")");
@@ -273,6 +243,55 @@ struct Learner {
       throw std::runtime_error(config.source + ": field 'init_from': " + path + ": not a usable SceneBot checkpoint (" +
                                std::string(e.what()) + ")");
     }
+  }
+
+  /// The networks, optimizer state and normalizers of a checkpoint whose network takes `dim` inputs,
+  /// on another observation layout than this run's (another version, or a Local run's): the
+  /// columns are matched by segment (control::kSegments); a segment the source lacks gets zero
+  /// weights, so the networks compute what the source's did until learning moves them
+  /// (Ppo::warm_start). The normalizers keep their means and spreads; a new input starts at mean 0,
+  /// spread 1. With `renormalize` (init_from: another task) they count as one iteration's samples,
+  /// so inputs the source never saw vary (contact labels on a walking policy) are re-estimated
+  /// within a few iterations; without (a run resumed across a layout bump) they keep their count:
+  /// re-weighting a tuned policy's inputs by its first batch after the resume undid it within 20
+  /// iterations, so the new inputs stay unnormalized (the arms' references: O(1) rad and rad/s).
+  void carry_over(torch::serialize::InputArchive& a, std::int64_t dim, bool renormalize) {
+    c10::IValue hidden;
+    a.read("hidden", hidden);
+    if (hidden.toStringRef() != hidden_text(config.ppo.hidden)) {
+      throw std::runtime_error("its hidden layers are [" + hidden.toStringRef() + "], the config asks for [" +
+                               hidden_text(config.ppo.hidden) + "]");
+    }
+    const control::Layout from = checkpoint_layout(dim), to(config.env.ablation, config.env.layout_version);
+    Ppo source(config.ppo, static_cast<int>(from.dim()), priv_dim, act_dim, config.seed);
+    source.load(a);
+    std::vector<std::int64_t> columns(to.dim(), -1);
+    for (const control::SegmentSpec& seg : control::kSegments) {
+      if (!from.has(seg.segment) || !to.has(seg.segment)) continue;
+      for (std::size_t k = 0; k < seg.size; ++k)
+        columns[to.offset(seg.segment) + k] = static_cast<std::int64_t>(from.offset(seg.segment) + k);
+    }
+    ppo.warm_start(source, columns);
+    torch::Tensor on, pn;
+    a.read("obs_norm", on);
+    a.read("priv_norm", pn);
+    const auto rescaled = [&](const std::vector<double>& state, const std::vector<std::int64_t>& map) {
+      const std::size_t n = map.size(), m = (state.size() - 1) / 2;
+      const double count = renormalize ? static_cast<double>(config.envs) * config.steps_per_env : state[0];
+      std::vector<double> out(1 + 2 * n);
+      out[0] = count;
+      for (std::size_t j = 0; j < n; ++j) {
+        const bool known = map[j] >= 0 && state[0] >= 2;
+        const auto i = static_cast<std::size_t>(std::max<std::int64_t>(map[j], 0));
+        out[1 + j] = known ? state[1 + i] : 0.0;
+        out[1 + n + j] = known ? state[1 + m + i] / state[0] * count : count;  // the same variance, or 1
+      }
+      return out;
+    };
+    std::vector<std::int64_t> priv_map(static_cast<std::size_t>(priv_dim));
+    std::iota(priv_map.begin(), priv_map.end(), 0);
+    obs_norm.set_state(rescaled(doubles(on), columns));
+    priv_norm.set_state(rescaled(doubles(pn), priv_map));
   }
 
   int load(const std::string& path) {
@@ -285,17 +304,27 @@ struct Learner {
         throw std::runtime_error("checkpoint format " + std::to_string(format.toInt()));
       a.read("obs_dim", dim);
       a.read("hidden", hidden);
-      if (dim.toInt() != obs_dim || hidden.toStringRef() != hidden_text(config.ppo.hidden)) {
-        throw std::runtime_error("it holds a network of " + std::to_string(dim.toInt()) +
-                                 " inputs and hidden layers [" + hidden.toStringRef() + "], the config asks for " +
-                                 std::to_string(obs_dim) + " and [" + hidden_text(config.ppo.hidden) + "]");
+      const control::Layout from = checkpoint_layout(dim.toInt());
+      if (from.version() != config.env.layout_version &&
+          from.has(control::Segment::kRootState) != config.env.ablation.local) {  // resumed across a layout bump
+        carry_over(a, dim.toInt(), /*renormalize=*/false);
+        spdlog::warn(
+            "{}: observation layout {} -> {}: networks carried over by segment (the new inputs' weights 0), "
+            "optimizer restarted",
+            path, from.version(), config.env.layout_version);
+      } else {
+        if (dim.toInt() != obs_dim || hidden.toStringRef() != hidden_text(config.ppo.hidden)) {
+          throw std::runtime_error("it holds a network of " + std::to_string(dim.toInt()) +
+                                   " inputs and hidden layers [" + hidden.toStringRef() + "], the config asks for " +
+                                   std::to_string(obs_dim) + " and [" + hidden_text(config.ppo.hidden) + "]");
+        }
+        ppo.load(a);
+        torch::Tensor on, pn;
+        a.read("obs_norm", on);
+        a.read("priv_norm", pn);
+        obs_norm.set_state(doubles(on));
+        priv_norm.set_state(doubles(pn));
       }
-      ppo.load(a);
-      torch::Tensor on, pn;
-      a.read("obs_norm", on);
-      a.read("priv_norm", pn);
-      obs_norm.set_state(doubles(on));
-      priv_norm.set_state(doubles(pn));
       a.read("library", lib);
       if (const int restored = library.set_state(lib.toStringRef()); restored < library.size()) {
         spdlog::info("{} clip(s) added to 'motions' since the checkpoint start fresh", library.size() - restored);

@@ -71,7 +71,7 @@ Batch from_message(const msg::TrajectoryBatch& m) {
 msg::PolicyWeights weights_message(const control::Policy& policy, std::uint32_t version) {
   msg::PolicyWeights m;
   m.version = version;
-  m.layout_version = control::Layout::kVersion;
+  m.layout_version = static_cast<std::uint32_t>(policy.layout().version());
   m.format = "safetensors";
   m.blob = policy.to_safetensors().serialize();
   return m;

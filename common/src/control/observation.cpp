@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 namespace scenebot::control {
 namespace {
@@ -25,9 +26,14 @@ struct Writer {
 
 }  // namespace
 
-Layout::Layout(const Ablation& ablation) {
+Layout::Layout(const Ablation& ablation, int version) : version_(version) {
+  if (version < kOldestVersion || version > kVersion) {
+    throw std::invalid_argument("observation layout version " + std::to_string(version) + ": this build knows " +
+                                std::to_string(kOldestVersion) + " to " + std::to_string(kVersion));
+  }
   for (std::size_t i = 0; i < kSegments.size(); ++i) {
-    present_[i] = !(ablation.local && kSegments[i].segment == Segment::kRootState);
+    const Segment s = kSegments[i].segment;
+    present_[i] = !(ablation.local && s == Segment::kRootState) && !(version < 3 && s == Segment::kArmCommand);
     offset_[i] = dim_;
     if (present_[i]) dim_ += kSegments[i].size;
   }
@@ -65,6 +71,10 @@ bool build_observation(const Layout& layout, const Ablation& ablation, const Rob
     w.put_all(pose->position);
     w.put_all(rotation_6d(quat_of(pose->quat_wxyz)));
   }
+  if (layout.has(Segment::kArmCommand)) {
+    for (std::size_t j = kNumLowerBody; j < g1::kNumJoints; ++j) w.put(ref.joint_pos[j]);
+    for (std::size_t j = kNumLowerBody; j < g1::kNumJoints; ++j) w.put(ref.joint_vel[j]);
+  }
 
   // contact labels
   for (std::size_t i = 0; i < kNumLabels; ++i) {
@@ -74,7 +84,8 @@ bool build_observation(const Layout& layout, const Ablation& ablation, const Rob
   }
 
   // proprioception
-  for (std::size_t j = 0; j < g1::kNumJoints; ++j) w.put(s.q[static_cast<Eigen::Index>(j)] - g1::kJoints[j].default_rad);
+  for (std::size_t j = 0; j < g1::kNumJoints; ++j)
+    w.put(s.q[static_cast<Eigen::Index>(j)] - g1::kJoints[j].default_rad);
   for (std::size_t j = 0; j < g1::kNumJoints; ++j) w.put(s.dq[static_cast<Eigen::Index>(j)]);
   w.put_all(root.conjugate() * Eigen::Vector3d(0, 0, -1));
   w.put_all(s.root_ang_vel_b);

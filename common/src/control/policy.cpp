@@ -55,11 +55,13 @@ std::vector<int> parse_hidden(const std::string& text, const std::string& source
 // --- safetensors -------------------------------------------------------------------------------
 
 SafeTensors SafeTensors::parse(std::span<const std::uint8_t> bytes, const std::string& source) {
-  if (bytes.size() < 8) fail(source, "not a safetensors file (" + std::to_string(bytes.size()) + " bytes, no header length)");
+  if (bytes.size() < 8)
+    fail(source, "not a safetensors file (" + std::to_string(bytes.size()) + " bytes, no header length)");
   std::uint64_t n = 0;
   std::memcpy(&n, bytes.data(), 8);
   if (n == 0 || n > kMaxHeaderBytes || n > bytes.size() - 8) {
-    fail(source, "not a safetensors file (header length " + std::to_string(n) + " for a file of " + std::to_string(bytes.size()) + " bytes)");
+    fail(source, "not a safetensors file (header length " + std::to_string(n) + " for a file of " +
+                     std::to_string(bytes.size()) + " bytes)");
   }
   nlohmann::json header;
   try {
@@ -163,7 +165,8 @@ void SafeTensors::write(const std::string& path) const {
   if (ec) fail(path, "cannot replace (" + ec.message() + ")");
 }
 
-const Tensor& SafeTensors::at(const std::string& name, const std::vector<std::int64_t>& shape, const std::string& source) const {
+const Tensor& SafeTensors::at(const std::string& name, const std::vector<std::int64_t>& shape,
+                              const std::string& source) const {
   const auto it = tensors.find(name);
   if (it == tensors.end()) fail(source, "no tensor '" + name + "'");
   if (it->second.shape != shape) {
@@ -186,7 +189,8 @@ const std::string& SafeTensors::meta(const std::string& key, const std::string& 
 void RunningNormalizer::update(std::span<const float> samples, std::size_t rows) {
   const std::size_t dim = mean_.size();
   if (rows == 0 || dim == 0) return;
-  if (samples.size() != rows * dim) throw std::invalid_argument("normalizer update: sample count does not match the dimension");
+  if (samples.size() != rows * dim)
+    throw std::invalid_argument("normalizer update: sample count does not match the dimension");
   std::vector<double> bm(dim, 0.0), bm2(dim, 0.0);
   for (std::size_t r = 0; r < rows; ++r) {
     for (std::size_t i = 0; i < dim; ++i) bm[i] += samples[r * dim + i];
@@ -235,7 +239,8 @@ void RunningNormalizer::set_state(std::span<const double> state) {
 Mlp::Mlp(std::vector<Layer> layers) : layers_(std::move(layers)) {
   if (layers_.empty()) throw std::invalid_argument("mlp: no layers");
   for (std::size_t i = 0; i < layers_.size(); ++i) {
-    if (layers_[i].bias.size() != layers_[i].weight.rows() || (i && layers_[i].weight.cols() != layers_[i - 1].weight.rows())) {
+    if (layers_[i].bias.size() != layers_[i].weight.rows() ||
+        (i && layers_[i].weight.cols() != layers_[i - 1].weight.rows())) {
       throw std::invalid_argument("mlp: layer " + std::to_string(i) + " does not fit its neighbours");
     }
   }
@@ -270,7 +275,8 @@ void Mlp::forward(const float* x, float* out, Workspace& w) const noexcept {
     const Eigen::Index m = l.weight.rows();
     w.b.head(m).noalias() = l.weight * w.a.head(n);
     w.b.head(m) += l.bias;
-    if (i + 1 < layers_.size()) w.b.head(m) = w.b.head(m).unaryExpr([](float v) { return v > 0.0f ? v : std::expm1(v); });
+    if (i + 1 < layers_.size())
+      w.b.head(m) = w.b.head(m).unaryExpr([](float v) { return v > 0.0f ? v : std::expm1(v); });
     w.a.swap(w.b);
     n = m;
   }
@@ -292,23 +298,34 @@ std::string joint_list(double (*of)(std::size_t)) {
 }
 }  // namespace
 
-Policy::Policy(Ablation ablation, std::vector<float> mean, std::vector<float> stddev, Mlp actor, std::vector<float> log_std,
-               ActionRule action_rule)
-    : ablation_(ablation), mean_(std::move(mean)), std_(std::move(stddev)), actor_(std::move(actor)), log_std_(std::move(log_std)),
-      action_rule_(action_rule) {
+Policy::Policy(Ablation ablation, std::vector<float> mean, std::vector<float> stddev, Mlp actor,
+               std::vector<float> log_std, ActionRule action_rule, int layout_version)
+    : ablation_(ablation),
+      mean_(std::move(mean)),
+      std_(std::move(stddev)),
+      actor_(std::move(actor)),
+      log_std_(std::move(log_std)),
+      action_rule_(action_rule),
+      layout_version_(layout_version) {
   const auto obs = static_cast<std::size_t>(actor_.input_dim());
   if (mean_.size() != obs || std_.size() != obs || log_std_.size() != static_cast<std::size_t>(actor_.output_dim())) {
     throw std::invalid_argument("policy: normalizer or log_std does not fit the actor");
+  }
+  if (obs != layout().dim()) {
+    throw std::invalid_argument("policy: the actor takes " + std::to_string(obs) + " inputs, observation layout " +
+                                std::to_string(layout_version) + " has " + std::to_string(layout().dim()));
   }
 }
 
 Policy Policy::load(const std::string& path) { return from_safetensors(SafeTensors::read(path), path); }
 
 Policy Policy::from_safetensors(const SafeTensors& f, const std::string& source) {
-  if (f.meta("format", source) != "scenebot-policy") fail(source, "metadata 'format' is '" + f.meta("format", source) + "', not 'scenebot-policy'");
+  if (f.meta("format", source) != "scenebot-policy")
+    fail(source, "metadata 'format' is '" + f.meta("format", source) + "', not 'scenebot-policy'");
   const int layout = parse_int(f.meta("layout_version", source), "layout_version", source);
-  if (layout != Layout::kVersion) {
-    fail(source, "observation layout version " + std::to_string(layout) + ", this build uses " + std::to_string(Layout::kVersion));
+  if (layout < Layout::kOldestVersion || layout > Layout::kVersion) {
+    fail(source, "observation layout version " + std::to_string(layout) + ", this build runs " +
+                     std::to_string(Layout::kOldestVersion) + " to " + std::to_string(Layout::kVersion));
   }
   Ablation ablation;
   ablation.local = f.meta("local", source) == "1";
@@ -316,11 +333,14 @@ Policy Policy::from_safetensors(const SafeTensors& f, const std::string& source)
   ablation.no_foot_labels = f.meta("no_foot_labels", source) == "1";
   const int obs = parse_int(f.meta("obs_dim", source), "obs_dim", source);
   const int act = parse_int(f.meta("act_dim", source), "act_dim", source);
-  if (obs != static_cast<int>(Layout(ablation).dim())) {
-    fail(source, "obs_dim " + std::to_string(obs) + " does not match the layout (" + std::to_string(Layout(ablation).dim()) + ")");
+  if (const Layout table(ablation, layout); obs != static_cast<int>(table.dim())) {
+    fail(source, "obs_dim " + std::to_string(obs) + " does not match layout " + std::to_string(layout) + " (" +
+                     std::to_string(table.dim()) + ")");
   }
-  if (act != static_cast<int>(robot::g1::kNumJoints)) fail(source, "act_dim " + std::to_string(act) + ", the G1 has 29 joints");
-  if (f.meta("activation", source) != "elu") fail(source, "metadata 'activation' is '" + f.meta("activation", source) + "', only 'elu' is supported");
+  if (act != static_cast<int>(robot::g1::kNumJoints))
+    fail(source, "act_dim " + std::to_string(act) + ", the G1 has 29 joints");
+  if (f.meta("activation", source) != "elu")
+    fail(source, "metadata 'activation' is '" + f.meta("activation", source) + "', only 'elu' is supported");
   std::vector<int> sizes = parse_hidden(f.meta("hidden", source), source);
   sizes.insert(sizes.begin(), obs);
   sizes.push_back(act);
@@ -341,15 +361,19 @@ Policy Policy::from_safetensors(const SafeTensors& f, const std::string& source)
   }
   const Tensor& log_std = f.at("log_std", {act}, source);
   const auto rule = parse_action_rule(f.meta("action_rule", source));
-  if (!rule) fail(source, "metadata 'action_rule' is '" + f.meta("action_rule", source) + "', not 'default_offset' or 'reference_offset'");
+  if (!rule)
+    fail(source, "metadata 'action_rule' is '" + f.meta("action_rule", source) +
+                     "', not 'default_offset' or 'reference_offset'");
   // the PD targets' scale and gains it was trained with must be this build's (g1.hpp)
-  for (const auto& [key, value] : {std::pair{"action_scale", &robot::g1::action_scale}, std::pair{"kp", &robot::g1::training_kp},
-                                   std::pair{"kd", &robot::g1::training_kd}}) {
+  for (const auto& [key, value] :
+       {std::pair{"action_scale", &robot::g1::action_scale}, std::pair{"kp", &robot::g1::training_kp},
+        std::pair{"kd", &robot::g1::training_kd}}) {
     if (f.meta(key, source) != joint_list(value)) {
-      fail(source, std::string("metadata '") + key + "' (the " + key + " it was trained with) differs from this build's G1 table");
+      fail(source, std::string("metadata '") + key + "' (the " + key +
+                       " it was trained with) differs from this build's G1 table");
     }
   }
-  Policy p(ablation, mean.data, std_t.data, Mlp(std::move(layers)), log_std.data, *rule);
+  Policy p(ablation, mean.data, std_t.data, Mlp(std::move(layers)), log_std.data, *rule, layout);
   p.metadata_ = f.metadata;
   return p;
 }
@@ -358,7 +382,7 @@ SafeTensors Policy::to_safetensors() const {
   SafeTensors f;
   f.metadata = metadata_;
   f.metadata["format"] = "scenebot-policy";
-  f.metadata["layout_version"] = std::to_string(Layout::kVersion);
+  f.metadata["layout_version"] = std::to_string(layout_version_);
   f.metadata["obs_dim"] = std::to_string(obs_dim());
   f.metadata["act_dim"] = std::to_string(act_dim());
   f.metadata["activation"] = "elu";
@@ -370,13 +394,15 @@ SafeTensors Policy::to_safetensors() const {
   f.metadata["kp"] = joint_list(&robot::g1::training_kp);
   f.metadata["kd"] = joint_list(&robot::g1::training_kd);
   std::string hidden;
-  for (std::size_t i = 0; i + 1 < actor_.layers().size(); ++i) hidden += (i ? "," : "") + std::to_string(actor_.layers()[i].weight.rows());
+  for (std::size_t i = 0; i + 1 < actor_.layers().size(); ++i)
+    hidden += (i ? "," : "") + std::to_string(actor_.layers()[i].weight.rows());
   f.metadata["hidden"] = hidden;
   const auto dim = [](Eigen::Index n) { return static_cast<std::int64_t>(n); };
   for (std::size_t i = 0; i < actor_.layers().size(); ++i) {
     const auto& l = actor_.layers()[i];
     const std::string prefix = "actor." + std::to_string(i);
-    f.tensors[prefix + ".weight"] = {{dim(l.weight.rows()), dim(l.weight.cols())}, {l.weight.data(), l.weight.data() + l.weight.size()}};
+    f.tensors[prefix + ".weight"] = {{dim(l.weight.rows()), dim(l.weight.cols())},
+                                     {l.weight.data(), l.weight.data() + l.weight.size()}};
     f.tensors[prefix + ".bias"] = {{dim(l.bias.size())}, {l.bias.data(), l.bias.data() + l.bias.size()}};
   }
   f.tensors["normalizer.mean"] = {{dim(static_cast<Eigen::Index>(mean_.size()))}, mean_};
@@ -393,13 +419,16 @@ Eigen::MatrixXf Policy::normalize(const Eigen::Ref<const Eigen::MatrixXf>& raw) 
 }
 
 Eigen::MatrixXf Policy::act(const Eigen::Ref<const Eigen::MatrixXf>& raw) const {
-  if (raw.rows() != obs_dim()) throw std::invalid_argument("policy: observation of " + std::to_string(raw.rows()) + " values, expected " + std::to_string(obs_dim()));
+  if (raw.rows() != obs_dim())
+    throw std::invalid_argument("policy: observation of " + std::to_string(raw.rows()) + " values, expected " +
+                                std::to_string(obs_dim()));
   return actor_.forward(normalize(raw));
 }
 
 void Policy::act(std::span<const float> observation, std::span<float> action) const {
   if (static_cast<int>(observation.size()) != obs_dim()) {
-    throw std::invalid_argument("policy: observation of " + std::to_string(observation.size()) + " values, expected " + std::to_string(obs_dim()));
+    throw std::invalid_argument("policy: observation of " + std::to_string(observation.size()) + " values, expected " +
+                                std::to_string(obs_dim()));
   }
   if (static_cast<int>(action.size()) != act_dim()) throw std::invalid_argument("policy: action buffer of wrong size");
   thread_local Mlp::Workspace workspace;

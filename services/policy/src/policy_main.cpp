@@ -50,7 +50,8 @@ struct Latest {
 int run(const Options& o) {
   // the transport is only chosen and printed here; the policy is loaded before any participant
   // exists: a bad file commands no motion (nothing is published)
-  const scenebot::config::TransportChoice choice = scenebot::config::service_transport_choice(o.config, o.dds, o.domain, "policy");
+  const scenebot::config::TransportChoice choice =
+      scenebot::config::service_transport_choice(o.config, o.dds, o.domain, "policy");
   const st::TransportConfig& transport = choice.config;
   std::printf("scenebot-policy: transport %s\n", choice.summary().c_str());
   std::fflush(stdout);
@@ -60,18 +61,20 @@ int run(const Options& o) {
   st::Heartbeat heartbeat(*participant, "policy");
   st::Publisher<msg::JointTargets> targets(*participant, scenebot::topics::kJointTargets, st::Qos::sensor());
   Latest latest;
-  st::Subscriber<msg::RootState> root(*participant, scenebot::topics::kRootState, st::Qos::sensor(), [&](const msg::RootState& r) {
-    std::lock_guard lock(latest.mutex);
-    latest.root = r;
-    latest.root_at = Clock::now();
-  });
+  st::Subscriber<msg::RootState> root(*participant, scenebot::topics::kRootState, st::Qos::sensor(),
+                                      [&](const msg::RootState& r) {
+                                        std::lock_guard lock(latest.mutex);
+                                        latest.root = r;
+                                        latest.root_at = Clock::now();
+                                      });
   st::Subscriber<msg::ReferenceFrame> reference(*participant, scenebot::topics::kReference, st::Qos::sensor(),
                                                 [&](const msg::ReferenceFrame& r) {
                                                   std::lock_guard lock(latest.mutex);
                                                   latest.reference = r;
                                                   latest.reference_at = Clock::now();
                                                 });
-  scenebot::core::RateGrid<Clock> grid(std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / o.rate_hz)));
+  scenebot::core::RateGrid<Clock> grid(
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / o.rate_hz)));
   const auto stale = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o.stale_ms / 1000));
   std::mutex step_mutex;
   // fixed-size histograms (the service runs for days): all steps; this second's; the last whole
@@ -81,40 +84,42 @@ int run(const Options& o) {
   std::atomic<long> steps{0}, skipped{0};
   std::string waiting = "waiting for root state and reference";
   msg::JointTargets out;
-  st::Subscriber<msg::JointState> joints(*participant, scenebot::topics::kJointState, st::Qos::sensor(), [&](const msg::JointState& js) {
-    const auto t_in = Clock::now();
-    std::lock_guard step_lock(step_mutex);
-    if (!grid.due(t_in)) return;
-    msg::RootState r;
-    msg::ReferenceFrame ref;
-    {
-      std::lock_guard lock(latest.mutex);
-      if (!latest.root || !latest.reference || t_in - latest.root_at > stale || t_in - latest.reference_at > stale) {
-        waiting = !latest.root || t_in - latest.root_at > stale ? "no fresh root state" : "no fresh reference";
-        ++skipped;
-        return;
-      }
-      r = *latest.root;
-      ref = *latest.reference;
-    }
-    grid.stepped(t_in);
-    out.stamp_ns = js.stamp_ns;  // the state it answers
-    out.seq = static_cast<std::uint64_t>(steps.load() + 1);
-    if (!runner.step(scenebot::services::robot_state(js, r), ref, out)) {
-      waiting = "non-finite observation or action: nothing sent";
-      ++skipped;
-      return;
-    }
-    targets.publish(out);
-    const double us = std::chrono::duration<double, std::micro>(Clock::now() - t_in).count();
-    latency_us.add(us);
-    recent_us.add(us);
-    ++steps;
-    waiting.clear();
-  });
+  st::Subscriber<msg::JointState> joints(
+      *participant, scenebot::topics::kJointState, st::Qos::sensor(), [&](const msg::JointState& js) {
+        const auto t_in = Clock::now();
+        std::lock_guard step_lock(step_mutex);
+        if (!grid.due(t_in)) return;
+        msg::RootState r;
+        msg::ReferenceFrame ref;
+        {
+          std::lock_guard lock(latest.mutex);
+          if (!latest.root || !latest.reference || t_in - latest.root_at > stale ||
+              t_in - latest.reference_at > stale) {
+            waiting = !latest.root || t_in - latest.root_at > stale ? "no fresh root state" : "no fresh reference";
+            ++skipped;
+            return;
+          }
+          r = *latest.root;
+          ref = *latest.reference;
+        }
+        grid.stepped(t_in);
+        out.stamp_ns = js.stamp_ns;  // the state it answers
+        out.seq = static_cast<std::uint64_t>(steps.load() + 1);
+        if (!runner.step(scenebot::services::robot_state(js, r), ref, out)) {
+          waiting = "non-finite observation or action: nothing sent";
+          ++skipped;
+          return;
+        }
+        targets.publish(out);
+        const double us = std::chrono::duration<double, std::micro>(Clock::now() - t_in).count();
+        latency_us.add(us);
+        recent_us.add(us);
+        ++steps;
+        waiting.clear();
+      });
   std::printf("scenebot-policy: %s (%d inputs, layout v%d), dds %s domain %d, %.0f Hz\n", o.policy.c_str(),
-              runner.policy().obs_dim(), scenebot::control::Layout::kVersion, std::string(st::to_string(transport.vendor)).c_str(),
-              transport.domain_id, o.rate_hz);
+              runner.policy().obs_dim(), runner.policy().layout().version(),
+              std::string(st::to_string(transport.vendor)).c_str(), transport.domain_id, o.rate_hz);
   std::fflush(stdout);
   while (!g_stop.load()) {
     std::string detail;
@@ -127,7 +132,8 @@ int run(const Options& o) {
         heartbeats_since_clear = 0;
       }
       p99 = last_second_us.percentile(0.99);
-      detail = waiting.empty() ? "steps " + std::to_string(steps.load()) + ", input-to-publish p99 " + std::to_string(static_cast<int>(p99)) + " us"
+      detail = waiting.empty() ? "steps " + std::to_string(steps.load()) + ", input-to-publish p99 " +
+                                     std::to_string(static_cast<int>(p99)) + " us"
                                : waiting;
     }
     heartbeat.update(waiting.empty() ? st::Lifecycle::kActive : st::Lifecycle::kInactive, detail);
@@ -135,8 +141,8 @@ int run(const Options& o) {
   }
   heartbeat.finish();
   std::lock_guard lock(step_mutex);
-  std::printf("scenebot-policy: %ld steps, %ld skipped; input-to-publish p50 %.0f us, p99 %.0f us\n", steps.load(), skipped.load(),
-              latency_us.percentile(0.5), latency_us.percentile(0.99));
+  std::printf("scenebot-policy: %ld steps, %ld skipped; input-to-publish p50 %.0f us, p99 %.0f us\n", steps.load(),
+              skipped.load(), latency_us.percentile(0.5), latency_us.percentile(0.99));
   return 0;
 }
 

@@ -106,16 +106,21 @@ class Mlp final {
 class Policy final {
  public:
   /// Reads a policy file; throws naming the file and the field on any problem (not safetensors, a
-  /// tensor missing or of the wrong shape, non-finite values, a layout version other than ours).
+  /// tensor missing or of the wrong shape, non-finite values, a layout version this build cannot
+  /// build: older ones from Layout::kOldestVersion on load, and run on their own table).
   static Policy load(const std::string& path);
   static Policy from_safetensors(const SafeTensors& file, const std::string& source);
   SafeTensors to_safetensors() const;
 
   Policy() = default;
+  /// Throws std::invalid_argument where the sizes do not fit each other or the layout.
   Policy(Ablation ablation, std::vector<float> mean, std::vector<float> stddev, Mlp actor, std::vector<float> log_std,
-         ActionRule action_rule = ActionRule::kDefaultOffset);
+         ActionRule action_rule = ActionRule::kDefaultOffset, int layout_version = Layout::kVersion);
 
   const Ablation& ablation() const { return ablation_; }
+  /// The observation table it was trained on (its file's layout_version and ablation flags):
+  /// whoever builds its inputs builds this one.
+  Layout layout() const { return Layout(ablation_, layout_version_); }
   /// How its actions become PD targets (control/action.hpp), as it was trained.
   ActionRule action_rule() const { return action_rule_; }
   int obs_dim() const { return actor_.input_dim(); }
@@ -145,6 +150,7 @@ class Policy final {
   Mlp actor_;
   std::vector<float> log_std_;
   ActionRule action_rule_ = ActionRule::kDefaultOffset;
+  int layout_version_ = Layout::kVersion;
   std::map<std::string, std::string> metadata_;
 };
 

@@ -125,6 +125,8 @@ struct EnvOptions {
   double root_assist = 0;  ///< scale of RootAssistGains, 0 = off (set_root_assist changes it)
   RootAssistGains root_assist_gains{};
   control::Ablation ablation{};
+  /// The observation table built (control::Layout): a policy's own (Policy::layout()) when one plays.
+  int layout_version = control::Layout::kVersion;
   double fall_height_error_m = 0.25;  ///< BeyondMimic's root / key-link height error
   double fall_tilt = 0.8;             ///< |projected gravity - reference's|
   /// Horizontal root position error that ends the episode (kDrift); 0 = never. Without it a

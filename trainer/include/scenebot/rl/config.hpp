@@ -73,6 +73,9 @@ struct EnvConfig {
   control::ActionRule action_rule = control::ActionRule::kDefaultOffset;
   RootAssistSchedule root_assist{};
   control::Ablation ablation{};
+  /// The observation table (`env.layout_version`, default this build's newest): a run pinned to an
+  /// older one trains on it; play() sets a policy's own
+  int layout_version = control::Layout::kVersion;
   double fall_height_error_m = 0.25;
   double fall_tilt = 0.8;
   double max_root_drift_m = 0;
