@@ -4,6 +4,7 @@
 set(sources
   src/transport/participant.cpp
   src/transport/heartbeat.cpp
+  src/transport/service.cpp
   src/transport/security.cpp
   src/transport/faults.cpp
   src/robot/crc.cpp

@@ -230,6 +230,20 @@ target_compile_definitions(policy_step_test PRIVATE SCENEBOT_SOURCE_DIR="${CMAKE
 scenebot_gtest(services_cli_test SOURCES services/services_cli_test.cpp LIBS scenebot::common)
 target_compile_definitions(services_cli_test PRIVATE SCENEBOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(services_cli_test scenebot-policy scenebot-launch scenebot-reference)
+# service_lifecycle_test: the seven service binaries' shared skeleton (transport/service.hpp): heartbeat
+# lifecycle, SIGTERM, exit code 2 on a bad config; one at a time on its own domain.
+add_executable(service_lifecycle_test services/service_lifecycle_test.cpp)
+target_link_libraries(service_lifecycle_test PRIVATE scenebot::common GTest::gtest_main scenebot_test_support)
+set_target_properties(service_lifecycle_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin/tests)
+target_compile_definitions(service_lifecycle_test PRIVATE SCENEBOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_dependencies(service_lifecycle_test scenebot-fusion scenebot-odometry scenebot-reference scenebot-policy scenebot-robot
+                 scenebot-sim scenebot-worker)
+foreach(case EveryServiceBeatsItsLifecycleAndStopsCleanly AConfigItCannotUseIsAnErrorWithExitCodeTwo)
+  scenebot_next_domain(domain)
+  add_test(NAME services.lifecycle.${case} COMMAND service_lifecycle_test --gtest_filter=ServiceLifecycle.${case})
+  set_tests_properties(services.lifecycle.${case} PROPERTIES ENVIRONMENT "SCENEBOT_TEST_DOMAIN=${domain}"
+                       LABELS "dds;integration" TIMEOUT 300)
+endforeach()
 # reference_file_cli_test: `scenebot reference-file` rewrites the committed deploy/motions/*.reference.csv
 # byte for byte (they are current), and scenebot-reference streams what `scenebot reconstruct` wrote.
 scenebot_gtest(reference_file_cli_test SOURCES services/reference_file_cli_test.cpp LIBS scenebot::common TORCH)

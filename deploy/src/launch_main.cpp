@@ -6,12 +6,12 @@
 // Transport: --dds / --domain, then SCENEBOT_DDS / SCENEBOT_DOMAIN / SCENEBOT_SECURITY_DIR, then the
 // file's `transport:`, then the defaults (config::choose_transport); the result goes to every service
 // in its environment, which a service's own --dds / --domain in the file would override (warned).
-#include <CLI/CLI.hpp>
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <CLI/CLI.hpp>
 
 #include <atomic>
 #include <chrono>
@@ -113,14 +113,16 @@ std::string describe(int status) {
 void warn_own_transport(const ServiceSpec& s, const st::TransportConfig& t) {
   for (const auto& w : s.command) {
     if (w == "--domain" || w == "--dds" || w.rfind("--domain=", 0) == 0 || w.rfind("--dds=", 0) == 0) {
-      std::printf("scenebot-launch: warning: %s has its own %s in the launch file: it wins over the launcher's dds %s domain %d\n",
-                  s.name.c_str(), w.c_str(), std::string(st::to_string(t.vendor)).c_str(), t.domain_id);
+      std::printf(
+          "scenebot-launch: warning: %s has its own %s in the launch file: it wins over the launcher's dds %s domain "
+          "%d\n",
+          s.name.c_str(), w.c_str(), std::string(st::to_string(t.vendor)).c_str(), t.domain_id);
     }
   }
   for (const char* v : {"SCENEBOT_DOMAIN", "SCENEBOT_DDS", "SCENEBOT_SECURITY_DIR"}) {
     if (s.env.count(v)) {
-      std::printf("scenebot-launch: warning: %s sets %s=%s in the launch file: it wins over the launcher's\n", s.name.c_str(), v,
-                  s.env.at(v).c_str());
+      std::printf("scenebot-launch: warning: %s sets %s=%s in the launch file: it wins over the launcher's\n",
+                  s.name.c_str(), v, s.env.at(v).c_str());
     }
   }
 }
@@ -131,7 +133,9 @@ int run(const std::string& file, const std::string& dds, int domain, const std::
   std::printf("scenebot-launch: transport %s\n", f.transport_summary.c_str());
   for (const auto& s : f.services) warn_own_transport(s, f.transport);
   std::fflush(stdout);
-  const fs::path log_dir = !log_dir_arg.empty() ? fs::path(log_dir_arg) : !f.log_dir.empty() ? fs::path(f.log_dir) : fs::temp_directory_path() / ("scenebot-" + f.name);
+  const fs::path log_dir = !log_dir_arg.empty() ? fs::path(log_dir_arg)
+                           : !f.log_dir.empty() ? fs::path(f.log_dir)
+                                                : fs::temp_directory_path() / ("scenebot-" + f.name);
   fs::create_directories(log_dir);
   st::TransportConfig own = f.transport;  // the launcher's own participant: the "launch" identity
   if (own.security.enabled() && own.security.identity.empty()) own.security.identity = "launch";
@@ -165,7 +169,8 @@ int run(const std::string& file, const std::string& dds, int domain, const std::
         if (::waitpid(r.pid, &status, WNOHANG) == r.pid) {
           r.last_status = status;
           const bool crashed = !(WIFEXITED(status) && WEXITSTATUS(status) == 0);
-          std::printf("%sscenebot-launch: %s (pid %d) ended: %s\n", tty ? "\n" : "", r.spec.name.c_str(), r.pid, describe(status).c_str());
+          std::printf("%sscenebot-launch: %s (pid %d) ended: %s\n", tty ? "\n" : "", r.spec.name.c_str(), r.pid,
+                      describe(status).c_str());
           r.pid = -1;
           if (crashed && r.spec.restart && r.restarts < r.spec.max_restarts) {
             // back off: 0.5 s, 1 s, 2 s, ... (a service that crashes at once does not spin)
@@ -193,8 +198,7 @@ int run(const std::string& file, const std::string& dds, int domain, const std::
         std::string state = r.pid > 0 ? "up" : r.given_up ? "FAILED" : "restarting";
         const auto it = health.find(r.spec.name);
         if (r.pid > 0 && it != health.end() && it->second.pid == static_cast<std::uint32_t>(r.pid)) {
-          static const char* kStates[] = {"unconfigured", "inactive", "active", "error", "finalized"};
-          state = it->second.state < 5 ? kStates[it->second.state] : "?";
+          state = scenebot::transport::to_string(static_cast<scenebot::transport::Lifecycle>(it->second.state));
           if (!it->second.detail.empty()) state += " (" + it->second.detail.substr(0, 40) + ")";
         }
         line += (line.empty() ? "" : " | ") + r.spec.name + ": " + state;
@@ -227,7 +231,8 @@ int run(const std::string& file, const std::string& dds, int domain, const std::
       }
     }
     crashed += r.given_up;
-    std::printf("scenebot-launch: %s: %s, %d restart(s)\n", r.spec.name.c_str(), describe(r.last_status).c_str(), r.restarts);
+    std::printf("scenebot-launch: %s: %s, %d restart(s)\n", r.spec.name.c_str(), describe(r.last_status).c_str(),
+                r.restarts);
   }
   return crashed ? 1 : 0;
 }
@@ -240,10 +245,12 @@ int main(int argc, char** argv) {
   int domain = -1;
   double seconds = 0;
   app.add_option("file", file, "launch file (deploy/launch/*.yaml)")->required()->check(CLI::ExistingFile);
-  app.add_option("--log-dir", log_dir, "folder for the services' output (default: the file's log_dir, else /tmp/scenebot-NAME)");
+  app.add_option("--log-dir", log_dir,
+                 "folder for the services' output (default: the file's log_dir, else /tmp/scenebot-NAME)");
   app.add_option("--dds", dds, "DDS vendor of every service (wins over $SCENEBOT_DDS and the file's transport.vendor)")
       ->check(CLI::IsMember({"fastdds", "cyclonedds"}));
-  app.add_option("--domain", domain, "DDS domain of every service (wins over $SCENEBOT_DOMAIN and the file's transport.domain_id)")
+  app.add_option("--domain", domain,
+                 "DDS domain of every service (wins over $SCENEBOT_DOMAIN and the file's transport.domain_id)")
       ->check(CLI::Range(0, 232));
   app.add_option("--seconds", seconds, "stop after this long (0: until SIGINT/SIGTERM)")->check(CLI::Range(0.0, 1e7));
   CLI11_PARSE(app, argc, argv);

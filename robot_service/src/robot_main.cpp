@@ -10,11 +10,8 @@
 // loop through a bounded inbox; the controller itself never reads a clock.
 #include <CLI/CLI.hpp>
 
-#include <unistd.h>
-
 #include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <mutex>
 #include <optional>
@@ -25,8 +22,8 @@
 #include "scenebot/core/config.hpp"
 #include "scenebot/robot_service/safety.hpp"
 #include "scenebot/robot_service/wire.hpp"
+#include "scenebot/transport/service.hpp"
 #include "scenebot/transport/topics.hpp"
-#include "scenebot/transport/transport.hpp"
 
 namespace {
 
@@ -37,18 +34,13 @@ using unitree_hg::msg::IMUState;
 using unitree_hg::msg::LowCmd;
 using unitree_hg::msg::LowState;
 
-volatile std::sig_atomic_t g_stop = 0;
-extern "C" void on_stop(int) { g_stop = 1; }
-
 constexpr auto kTickPeriod = std::chrono::microseconds(2000);  // 500 Hz, the G1's own command rate
 constexpr auto kHealthPeriod = std::chrono::milliseconds(500);
 constexpr auto kStopDamping = std::chrono::milliseconds(100);  // damping commands sent before exiting
 constexpr auto kMaxLag = std::chrono::milliseconds(100);
 
 struct Options {
-  std::string dds;
-  int domain = -1;
-  std::string config;
+  st::ServiceFlags service;
   bool arm = false;
   bool auto_active = false;
   double seconds = 0;
@@ -99,12 +91,14 @@ class Inbox {
 };
 
 int run(const Options& o) {
-  const scenebot::config::TransportChoice choice = scenebot::config::service_transport_choice(o.config, o.dds, o.domain, "robot");
-  const st::TransportConfig& transport = choice.config;
-  std::printf("scenebot-robot: transport %s\n", choice.summary().c_str());  // before anything else can fail
-  std::fflush(stdout);
   rs::SafetyConfig safety;
-  if (!o.config.empty()) safety = rs::safety_from_yaml(scenebot::config::yaml_section(scenebot::config::load_yaml_file(o.config), "safety", o.config), o.config);
+  const std::string& file = o.service.config;
+  st::Service service("robot", o.service, [&] {
+    if (!file.empty()) {
+      safety = rs::safety_from_yaml(
+          scenebot::config::yaml_section(scenebot::config::load_yaml_file(file), "safety", file), file);
+    }
+  });
   if (o.auto_active) safety.auto_active = true;
   rs::SafetyController controller(safety);
 
@@ -115,15 +109,13 @@ int run(const Options& o) {
   Inbox<scenebot::msg::EStop> operator_commands;
   std::atomic<std::uint64_t> bad_crc{0};
 
-  auto participant = st::Participant::create(transport);
-  st::Publisher<LowCmd> low_cmd(*participant, scenebot::topics::kLowCmd, st::Qos::sensor());
-  st::Publisher<scenebot::msg::JointState> joint_state(*participant, scenebot::topics::kJointState, st::Qos::sensor());
-  st::Publisher<scenebot::msg::Imu> imu(*participant, scenebot::topics::kImu, st::Qos::sensor());
-  // reliable: matches best-effort and reliable health monitors alike; transient local (depth 1): a
-  // teleop started later gets the bridge's current state when it matches, not 0.5 s after
-  st::Publisher<scenebot::msg::Health> health(*participant, scenebot::topics::kHealth, st::Qos::latched(1));
+  st::Participant& participant = service.participant();
+  const st::TransportConfig& transport = service.transport();
+  st::Publisher<LowCmd> low_cmd(participant, scenebot::topics::kLowCmd, st::Qos::sensor());
+  st::Publisher<scenebot::msg::JointState> joint_state(participant, scenebot::topics::kJointState, st::Qos::sensor());
+  st::Publisher<scenebot::msg::Imu> imu(participant, scenebot::topics::kImu, st::Qos::sensor());
   // the CRC is checked here, on the receive thread, so the control loop never sees a bad one
-  st::Subscriber<LowState> low_state_sub(*participant, scenebot::topics::kLowState, st::Qos::sensor(),
+  st::Subscriber<LowState> low_state_sub(participant, scenebot::topics::kLowState, st::Qos::sensor(),
                                          [&](const LowState& s) {
                                            if (rs::check_low_state(s) == rs::LowStateVerdict::kOk) {
                                              low_states.push(s);
@@ -131,16 +123,16 @@ int run(const Options& o) {
                                              bad_crc.fetch_add(1, std::memory_order_relaxed);
                                            }
                                          });
-  st::Subscriber<IMUState> torso_sub(*participant, scenebot::topics::kSecondaryImu, st::Qos::sensor(),
+  st::Subscriber<IMUState> torso_sub(participant, scenebot::topics::kSecondaryImu, st::Qos::sensor(),
                                      [&](const IMUState& s) { torso_imus.push(s); });
   // best effort: matches a policy publishing either way (a late target is worthless anyway)
   st::Subscriber<scenebot::msg::JointTargets> targets_sub(
-      *participant, scenebot::topics::kJointTargets, st::Qos::sensor(),
+      participant, scenebot::topics::kJointTargets, st::Qos::sensor(),
       [&](const scenebot::msg::JointTargets& t) { targets.push(t); });
   // reliable, depth 8: a stop or an operator command sent once must arrive (writers use Qos::command)
-  st::Subscriber<scenebot::msg::EStop> estop_sub(*participant, scenebot::topics::kEStop, st::Qos::command(8),
+  st::Subscriber<scenebot::msg::EStop> estop_sub(participant, scenebot::topics::kEStop, st::Qos::command(8),
                                                  [&](const scenebot::msg::EStop& e) { estops.push(e); });
-  st::Subscriber<scenebot::msg::EStop> arm_sub(*participant, scenebot::topics::kArm, st::Qos::command(8),
+  st::Subscriber<scenebot::msg::EStop> arm_sub(participant, scenebot::topics::kArm, st::Qos::command(8),
                                                [&](const scenebot::msg::EStop& e) { operator_commands.push(e); });
 
   const auto& cfg = controller.config();
@@ -157,16 +149,10 @@ int run(const Options& o) {
   std::printf("\n");
   std::fflush(stdout);
 
-  scenebot::msg::Health beat;
-  beat.service = "robot";
-  beat.pid = static_cast<std::uint32_t>(::getpid());
   std::uint64_t lowcmds = 0;
   std::string last_command = "none";  // the newest e-stop or operator command and its result, for the operator's tool
-  auto send_health = [&](std::optional<std::uint8_t> state_override) {
+  auto health_detail = [&] {
     const auto& c = controller.counts();
-    beat.stamp_ns = wall_ns();
-    beat.state = state_override ? *state_override : rs::health_state(controller.state(), controller.fault());
-    ++beat.seq;
     char detail[512];
     std::snprintf(detail, sizeof detail,
                   "%s; fault %s; e-stop %s; lowstate %llu, bad crc %llu, bad value %llu; targets %llu, non-finite "
@@ -177,8 +163,12 @@ int run(const Options& o) {
                   static_cast<unsigned long long>(bad_crc.load()), static_cast<unsigned long long>(c.bad_low_states),
                   static_cast<unsigned long long>(c.targets), static_cast<unsigned long long>(c.non_finite_targets),
                   static_cast<unsigned long long>(lowcmds), last_command.c_str());
-    beat.detail = detail;
-    health.publish(beat);
+    return std::string(detail);
+  };
+  // transient local (Heartbeat): a teleop started later gets the bridge's current state at once
+  auto send_health = [&] {
+    service.beat_now(static_cast<st::Lifecycle>(rs::health_state(controller.state(), controller.fault())),
+                     health_detail());
   };
 
   std::vector<Inbox<LowState>::Item> ls_items;
@@ -203,7 +193,7 @@ int run(const Options& o) {
     std::printf(" at %.3f s\n", std::chrono::duration<double>(now - started).count());
     std::fflush(stdout);
     last_state = controller.state();
-    send_health(std::nullopt);
+    send_health();
     return true;
   };
 
@@ -238,7 +228,8 @@ int run(const Options& o) {
         continue;
       }
       const auto result = controller.on_operator(*command, c.arrived);
-      last_command = std::string(rs::to_string(*command)) + " from " + c.sample.source + ": " + std::string(rs::to_string(result));
+      last_command =
+          std::string(rs::to_string(*command)) + " from " + c.sample.source + ": " + std::string(rs::to_string(result));
       std::printf("scenebot-robot: operator '%s' from '%s': %s\n", std::string(rs::to_string(*command)).c_str(),
                   c.sample.source.c_str(), std::string(rs::to_string(result)).c_str());
     }
@@ -254,7 +245,7 @@ int run(const Options& o) {
       ++lowcmds;
     }
     // the acknowledgement: a heartbeat after every e-stop or operator command, changed state or not
-    if (!report_transition(now) && acknowledge) send_health(std::nullopt);
+    if (!report_transition(now) && acknowledge) send_health();
   };
 
   const auto wall0 = Clock::now();
@@ -264,10 +255,10 @@ int run(const Options& o) {
   auto next_tick = wall0;
   auto next_health = wall0;
   std::uint64_t overruns = 0;
-  while (g_stop == 0 && Clock::now() < end) {
+  while (!st::Service::stop_requested() && Clock::now() < end) {
     tick(steady_now());
     if (Clock::now() >= next_health) {
-      send_health(std::nullopt);
+      send_health();
       next_health += kHealthPeriod;
     }
     next_tick += kTickPeriod;
@@ -286,7 +277,7 @@ int run(const Options& o) {
     tick(steady_now());
     std::this_thread::sleep_for(kTickPeriod);
   }
-  send_health(4);  // finalized
+  service.set_final_detail(health_detail());
   const auto& c = controller.counts();
   std::printf("scenebot-robot: final state %s (fault %s), lowcmd published %llu, real-time overruns %llu\n",
               std::string(rs::to_string(controller.state())).c_str(),
@@ -311,25 +302,11 @@ int run(const Options& o) {
 int main(int argc, char** argv) {
   CLI::App app{"scenebot-robot: the G1 bridge (safety state machine) between rt/scenebot/joint_targets and rt/lowcmd"};
   Options o;
-  app.add_option("--dds", o.dds, "DDS vendor (env SCENEBOT_DDS; default cyclonedds)")
-      ->check(CLI::IsMember({"fastdds", "cyclonedds"}));
-  app.add_option("--domain", o.domain, "DDS domain id (env SCENEBOT_DOMAIN; default 0)")
-      ->check(CLI::Range(0, 232));
-  app.add_option("--config", o.config,
-                 "YAML file with optional `transport:` and `safety:` sections (--dds/--domain/--auto-active override)")
-      ->check(CLI::ExistingFile);
+  st::add_service_flags(app, o.service,
+                        "YAML file with optional `transport:` and `safety:` sections (--auto-active overrides)");
   app.add_flag("--arm", o.arm, "arm once at start: ZERO_TORQUE -> RAMP -> HOLD as soon as a LowState arrives");
   app.add_flag("--auto-active", o.auto_active,
                "every arm also arms 'active': HOLD -> ACTIVE as soon as fresh targets arrive (tests)");
   app.add_option("--seconds", o.seconds, "wall-clock run time, 0 = until SIGINT/SIGTERM")->check(CLI::Range(0.0, 1e7));
-  CLI11_PARSE(app, argc, argv);
-
-  std::signal(SIGINT, on_stop);
-  std::signal(SIGTERM, on_stop);
-  try {
-    return run(o);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "scenebot-robot: error: %s\n", e.what());
-    return 1;
-  }
+  return st::run_service(app, argc, argv, "robot", [&] { return run(o); });
 }

@@ -7,8 +7,6 @@
 // the sensor frame with their time offsets) comes from our ray caster; the robot is not in it.
 #include <CLI/CLI.hpp>
 
-#include <unistd.h>
-
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -18,17 +16,16 @@
 #include <mutex>
 #include <optional>
 #include <string>
-#include <vector>
 #include <thread>
+#include <vector>
 
-#include "scenebot/core/config.hpp"
 #include "scenebot/robot/g1.hpp"
 #include "scenebot/sim/lidar.hpp"
 #include "scenebot/sim/mujoco.hpp"
 #include "scenebot/sim/ray_caster.hpp"
 #include "scenebot/sim/sim_robot.hpp"
+#include "scenebot/transport/service.hpp"
 #include "scenebot/transport/topics.hpp"
-#include "scenebot/transport/transport.hpp"
 
 namespace {
 
@@ -37,10 +34,7 @@ using scenebot::sim::SimRobot;
 using Clock = std::chrono::steady_clock;
 using unitree_hg::msg::LowCmd;
 
-volatile std::sig_atomic_t g_stop = 0;
 volatile std::sig_atomic_t g_release_band = 0;
-
-extern "C" void on_stop(int) { g_stop = 1; }
 extern "C" void on_release(int) { g_release_band = 1; }
 
 constexpr int kPhysicsHz = 200;  // 1 / SimRobot::kTimestep_s
@@ -53,10 +47,8 @@ constexpr auto kLockstepResend = std::chrono::milliseconds(50);
 constexpr auto kMaxLag = std::chrono::milliseconds(100);
 
 struct Options {
+  st::ServiceFlags service;
   std::string scene = scenebot::robot::g1::asset_path("g1_flat.xml");
-  std::string dds;  // empty: config file or the transport default
-  int domain = -1;  // -1: config file or the transport default
-  std::string config;
   int rate_hz = kPhysicsHz;
   bool lockstep = false;
   bool band = false;
@@ -102,32 +94,23 @@ class CommandQueue {
   std::deque<LowCmd> queue_;
 };
 
-std::uint64_t now_ns() {
-  return static_cast<std::uint64_t>(
-      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
-          .count());
-}
-
 int run(const Options& o) {
-  // --dds and --domain already hold SCENEBOT_DDS / SCENEBOT_DOMAIN when set (CLI11 envname), so
-  // they still win over the config file.
-  const st::TransportConfig transport = scenebot::config::service_transport(o.config, o.dds, o.domain, "sim");
-
   scenebot::sim::SimRobotOptions sim_options;
   sim_options.band.enabled = o.band;
   sim_options.band.release_after_s = o.band_release_s;
   if (o.imu_noise) sim_options.imu = scenebot::sim::ImuNoise::typical();
   if (!o.start_pose.empty()) sim_options.start_pose = {o.start_pose[0], o.start_pose[1], o.start_pose[2]};
-  SimRobot robot(o.scene, sim_options);
-
-  auto participant = st::Participant::create(transport);
-  st::Publisher<unitree_hg::msg::LowState> low_state(*participant, scenebot::topics::kLowState, st::Qos::sensor());
-  st::Publisher<unitree_hg::msg::IMUState> torso_imu(*participant, scenebot::topics::kSecondaryImu, st::Qos::sensor());
-  st::Publisher<scenebot::msg::GroundTruth> ground_truth(*participant, scenebot::topics::kGroundTruth,
+  std::optional<SimRobot> loaded;
+  st::Service service(
+      "sim", o.service, [&] { loaded.emplace(o.scene, sim_options); }, kHealthPeriod);
+  SimRobot& robot = *loaded;
+  st::Participant& participant = service.participant();
+  const st::TransportConfig& transport = service.transport();
+  st::Publisher<unitree_hg::msg::LowState> low_state(participant, scenebot::topics::kLowState, st::Qos::sensor());
+  st::Publisher<unitree_hg::msg::IMUState> torso_imu(participant, scenebot::topics::kSecondaryImu, st::Qos::sensor());
+  st::Publisher<scenebot::msg::GroundTruth> ground_truth(participant, scenebot::topics::kGroundTruth,
                                                          st::Qos::sensor());
-  // reliable: matches best-effort and reliable health monitors alike
-  st::Publisher<scenebot::msg::Health> health(*participant, scenebot::topics::kHealth, st::Qos::command());
-  st::Publisher<scenebot::msg::PointCloud> lidar(*participant, scenebot::topics::kLidar, st::Qos::large_sensor());
+  st::Publisher<scenebot::msg::PointCloud> lidar(participant, scenebot::topics::kLidar, st::Qos::large_sensor());
   const int lidar_site = o.lidar ? scenebot::sim::require_id(robot.model(), mjOBJ_SITE, "lidar") : -1;
   std::optional<scenebot::sim::RayCaster> caster;
   if (o.lidar) caster.emplace(robot.model(), scenebot::sim::require_id(robot.model(), mjOBJ_BODY, "pelvis"));
@@ -139,10 +122,10 @@ int run(const Options& o) {
   CommandQueue queue;
   std::optional<st::Subscriber<LowCmd>> low_cmd;
   if (o.lockstep) {
-    low_cmd.emplace(*participant, scenebot::topics::kLowCmd, st::Qos::sensor(),
+    low_cmd.emplace(participant, scenebot::topics::kLowCmd, st::Qos::sensor(),
                     [&queue](const LowCmd& c) { queue.push(c); });
   } else {
-    low_cmd.emplace(*participant, scenebot::topics::kLowCmd, st::Qos::sensor());
+    low_cmd.emplace(participant, scenebot::topics::kLowCmd, st::Qos::sensor());
   }
 
   // lock-step answers every command with the state it produced, whatever --rate-hz says
@@ -158,20 +141,13 @@ int run(const Options& o) {
   std::printf("\n");
   std::fflush(stdout);
 
-  scenebot::msg::Health beat;
-  beat.service = "sim";
-  beat.pid = static_cast<std::uint32_t>(::getpid());
-  auto send_health = [&](std::uint8_t state) {
+  auto send_health = [&] {
     const auto& c = robot.command_counts();
-    beat.stamp_ns = now_ns();
-    beat.state = state;
-    ++beat.seq;
     char detail[160];
     std::snprintf(detail, sizeof detail, "t %.3f s, lowcmd %llu, bad crc %llu, bad value %llu, band %s", robot.time_s(),
                   static_cast<unsigned long long>(c.received), static_cast<unsigned long long>(c.bad_crc),
                   static_cast<unsigned long long>(c.bad_value), robot.band_engaged() ? "on" : "off");
-    beat.detail = detail;
-    health.publish(beat);
+    service.beat(st::Lifecycle::kActive, detail);
   };
 
   std::uint64_t steps = 0, overruns = 0;
@@ -190,7 +166,8 @@ int run(const Options& o) {
     if (caster && steps % static_cast<std::uint64_t>(lidar_every) == 0) {
       const mjData* d = robot.data();
       caster->update(d);
-      const auto points = pattern.scan(*caster, d->site_xpos + 3 * lidar_site, d->site_xmat + 9 * lidar_site, robot.time_s());
+      const auto points =
+          pattern.scan(*caster, d->site_xpos + 3 * lidar_site, d->site_xmat + 9 * lidar_site, robot.time_s());
       cloud.stamp_ns = static_cast<std::uint64_t>(std::llround(robot.time_s() * 1e9));
       ++cloud.seq;
       cloud.points.resize(points.size());
@@ -214,7 +191,7 @@ int run(const Options& o) {
   auto next_step = wall0;
   auto last_activity = wall0;
   publish_state();  // the start state, so a controller that waits for a LowState can begin
-  while (g_stop == 0 && Clock::now() < end) {
+  while (!st::Service::stop_requested() && Clock::now() < end) {
     if (o.lockstep) {
       if (auto cmd = queue.pop(std::chrono::milliseconds(10))) {
         robot.apply(*cmd);
@@ -236,11 +213,10 @@ int run(const Options& o) {
       std::this_thread::sleep_until(next_step);
     }
     if (Clock::now() >= next_health) {
-      send_health(2);  // active
+      send_health();
       next_health += kHealthPeriod;
     }
   }
-  send_health(4);  // finalized
   const double wall_s = std::chrono::duration<double>(Clock::now() - wall0).count();
   const auto& c = robot.command_counts();
   std::printf(
@@ -267,14 +243,7 @@ int main(int argc, char** argv) {
   CLI::App app{"scenebot-sim: the simulated G1 on rt/lowcmd / rt/lowstate (MuJoCo, loopback DDS)"};
   Options o;
   app.add_option("--scene", o.scene, "scene folder (with scene.xml) or MJCF file")->capture_default_str();
-  app.add_option("--dds", o.dds, "DDS vendor (env SCENEBOT_DDS; default cyclonedds)")
-      ->envname("SCENEBOT_DDS")
-      ->check(CLI::IsMember({"fastdds", "cyclonedds"}));
-  app.add_option("--domain", o.domain, "DDS domain id (env SCENEBOT_DOMAIN; default 0)")
-      ->envname("SCENEBOT_DOMAIN")
-      ->check(CLI::Range(0, 232));
-  app.add_option("--config", o.config, "YAML file with a `transport:` section (--dds/--domain override it)")
-      ->check(CLI::ExistingFile);
+  st::add_service_flags(app, o.service, "YAML file with a `transport:` section");
   app.add_option("--rate-hz", o.rate_hz,
                  "rt/lowstate rate: physics runs at 200 Hz (dt 0.005 s) and each LowState carries a new step, "
                  "so 200 or a divisor of it (the real G1 sends ~500 Hz)")
@@ -302,20 +271,13 @@ int main(int argc, char** argv) {
   app.add_option("--band-release-s", o.band_release_s, "release the band at this sim time (0: only on SIGUSR1)")
       ->needs(band)
       ->check(CLI::NonNegativeNumber);
-  app.add_option("--start-pose", o.start_pose, "X,Y,YAW: start the robot standing there (m, m, rad) instead of at the scene's origin")
+  app.add_option("--start-pose", o.start_pose,
+                 "X,Y,YAW: start the robot standing there (m, m, rad) instead of at the scene's origin")
       ->delimiter(',')
       ->expected(3);
-  app.add_option("--seconds", o.seconds, "wall-clock run time, 0 = until SIGINT/SIGTERM")
-      ->check(CLI::Range(0.0, 1e7));
-  CLI11_PARSE(app, argc, argv);
-
-  std::signal(SIGINT, on_stop);
-  std::signal(SIGTERM, on_stop);
-  std::signal(SIGUSR1, on_release);
-  try {
+  app.add_option("--seconds", o.seconds, "wall-clock run time, 0 = until SIGINT/SIGTERM")->check(CLI::Range(0.0, 1e7));
+  return st::run_service(app, argc, argv, "sim", [&] {
+    std::signal(SIGUSR1, on_release);
     return run(o);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "scenebot-sim: error: %s\n", e.what());
-    return 1;
-  }
+  });
 }

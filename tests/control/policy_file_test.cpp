@@ -107,7 +107,6 @@ TEST(PolicyFile, AnOlderLayoutLoadsWithItsOwnTable) {
   f.metadata["layout_version"] = "3";  // a layout-2 network claiming layout 3: its inputs do not fit
   f.write(path);
   EXPECT_NE(load_error(path).find("obs_dim 172 does not match layout 3 (200)"), std::string::npos) << load_error(path);
-  EXPECT_THROW(sc::Policy(sc::Ablation{}, p.mean(), p.stddev(), p.actor(), p.log_std()), std::invalid_argument);
   fs::remove(path);
 }
 

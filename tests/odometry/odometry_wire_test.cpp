@@ -65,13 +65,11 @@ TEST(OdometryCli, HelpListsTheFlags) {
 }
 
 TEST(OdometryCli, BadConfigIsNamedByFileLineAndField) {
-  const auto path = std::filesystem::temp_directory_path() /
-                    ("scenebot_odometry_cli_" + std::to_string(::getpid()) + ".yaml");
-  {
-    std::ofstream(path) << "transport:\n  vendor: cyclonedds\nodometry:\n  scan_voxel_m: 0.2\n  map_voxels: 3\n";
-  }
+  const auto path =
+      std::filesystem::temp_directory_path() / ("scenebot_odometry_cli_" + std::to_string(::getpid()) + ".yaml");
+  { std::ofstream(path) << "transport:\n  vendor: cyclonedds\nodometry:\n  scan_voxel_m: 0.2\n  map_voxels: 3\n"; }
   Process p({odometry_exe(), "--config", path.string()});
-  EXPECT_EQ(p.wait(20s), 1) << p.output();
+  EXPECT_EQ(p.wait(20s), 2) << p.output();  // every service's exit code for an error
   EXPECT_NE(p.output().find(path.string() + ":5: unknown field 'odometry.map_voxels'"), std::string::npos)
       << p.output();
   std::filesystem::remove(path);
@@ -95,8 +93,8 @@ TEST(OdometryWire, TracksTheStandingSimAndCountsItsSamples) {
   scenebot::odometry::testing::WalkOptions yard;
   yard.platform_m = 0;
   const std::filesystem::path scene = scenebot::odometry::testing::WalkSequence::write_scene_dir(yard);
-  Process sim({sim_exe(), "--scene", scene.string(), "--dds", "cyclonedds", "--domain", domain, "--band", "--seconds",
-               "30"});
+  Process sim(
+      {sim_exe(), "--scene", scene.string(), "--dds", "cyclonedds", "--domain", domain, "--band", "--seconds", "30"});
   ASSERT_TRUE(sim.wait_for_output("scenebot-sim: running", 20s)) << sim.output();
   std::filesystem::remove_all(scene);  // loaded
 
@@ -126,15 +124,15 @@ TEST(OdometryWire, TracksTheStandingSimAndCountsItsSamples) {
                                                        log.last_scan = o;
                                                      }
                                                    });
-  st::Subscriber<scenebot::msg::Health> health(*participant, scenebot::topics::kHealth, st::Qos::command(4),
-                                               [&](const scenebot::msg::Health& h) {
-                                                 std::lock_guard lock(log.mutex);
-                                                 if (h.service != "odometry") return;
-                                                 if (h.state == 2) ++log.odometry_active;
-                                                 if (log.odometry_states.empty() || log.odometry_states.back() != h.state) {
-                                                   log.odometry_states.push_back(h.state);
-                                                 }
-                                               });
+  st::Subscriber<scenebot::msg::Health> health(
+      *participant, scenebot::topics::kHealth, st::Qos::command(4), [&](const scenebot::msg::Health& h) {
+        std::lock_guard lock(log.mutex);
+        if (h.service != "odometry") return;
+        if (h.state == 2) ++log.odometry_active;
+        if (log.odometry_states.empty() || log.odometry_states.back() != h.state) {
+          log.odometry_states.push_back(h.state);
+        }
+      });
   // tracking once the IMU was averaged (0.5 s) and a scan registered; then count 3 s of samples
   ASSERT_TRUE(odom.wait_for_output("scenebot-odometry: tracking", 20s)) << odom.output() << sim.output();
   ASSERT_TRUE(odometry.wait_for_publishers(1, 10s));
@@ -163,10 +161,10 @@ TEST(OdometryWire, TracksTheStandingSimAndCountsItsSamples) {
   world.translate(Eigen::Vector3d(g0.root_pos_w[0], g0.root_pos_w[1], 0));
   world.rotate(Eigen::AngleAxisd(yaw0, Eigen::Vector3d::UnitZ()));
   const Eigen::Vector3d true_pos = world.inverse() * Eigen::Vector3d(g.root_pos_w[0], g.root_pos_w[1], g.root_pos_w[2]);
-  const Eigen::Quaterniond true_q(world.linear().transpose() *
-                                  Eigen::Quaterniond(g.root_quat_wxyz[0], g.root_quat_wxyz[1], g.root_quat_wxyz[2],
-                                                     g.root_quat_wxyz[3])
-                                      .toRotationMatrix());
+  const Eigen::Quaterniond true_q(
+      world.linear().transpose() *
+      Eigen::Quaterniond(g.root_quat_wxyz[0], g.root_quat_wxyz[1], g.root_quat_wxyz[2], g.root_quat_wxyz[3])
+          .toRotationMatrix());
   const Eigen::Vector3d pos(o.position_w[0], o.position_w[1], o.position_w[2]);
   const Eigen::Quaterniond q(o.quat_wxyz[0], o.quat_wxyz[1], o.quat_wxyz[2], o.quat_wxyz[3]);
   const double pos_err = (pos - true_pos).norm();
@@ -186,8 +184,8 @@ TEST(OdometryWire, TracksTheStandingSimAndCountsItsSamples) {
       "odometry on %s: in %.1f s %ld samples after scans (%.1f Hz), %ld IMU-propagated (%.0f Hz); pelvis at "
       "(%.4f, %.4f, %.4f) m, truth (%.4f, %.4f, %.4f): error %.4f m, %.4f rad; %ld active heartbeats, "
       "lifecycle %s\n",
-      odom_dds.c_str(), window_s, after_scan, after_scan / window_s, propagated, propagated / window_s, pos.x(), pos.y(),
-      pos.z(), true_pos.x(), true_pos.y(), true_pos.z(), pos_err, rot_err, active, states.c_str());
+      odom_dds.c_str(), window_s, after_scan, after_scan / window_s, propagated, propagated / window_s, pos.x(),
+      pos.y(), pos.z(), true_pos.x(), true_pos.y(), true_pos.z(), pos_err, rot_err, active, states.c_str());
   EXPECT_EQ(odom_rc, 0) << odom.output();
   // 10 scans/s and 200 LowStates/s of sim time, in real time; best effort on a loaded machine
   EXPECT_GE(after_scan, static_cast<long>(0.7 * 10 * window_s)) << odom.output() << sim.output();
@@ -195,8 +193,9 @@ TEST(OdometryWire, TracksTheStandingSimAndCountsItsSamples) {
   EXPECT_LT(pos_err, 0.03) << odom.output();
   EXPECT_LT(rot_err, 0.02) << odom.output();
   EXPECT_GT(active, 0);
-  // inactive while it starts (the limp torso settles first), active while tracking, finalized on exit
-  EXPECT_NE(states.find("124"), std::string::npos) << states;
+  // waiting while it starts (the limp torso settles first), active while tracking, then waiting
+  // "stopping" and finalized on exit (transport::Service)
+  EXPECT_NE(states.find("1214"), std::string::npos) << states;
   EXPECT_NE(odom.output().find("scenebot-odometry: published "), std::string::npos) << odom.output();
 }
 

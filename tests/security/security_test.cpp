@@ -11,9 +11,9 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <map>
 #include <functional>
 #include <iterator>
+#include <map>
 #include <memory>
 #include <regex>
 #include <sstream>
@@ -125,9 +125,13 @@ class Probes : public testing::Test {
   // A probe: `identity` empty = unauthenticated; `role` is {"--write", kind} or {"--read", kind}.
   std::unique_ptr<Process> probe(st::Vendor vendor, const std::string& identity, std::vector<std::string> role,
                                  const fs::path& security_dir = SecurityDir::get()) {
-    std::vector<std::string> argv{scenebot::testing::bin_dir() + "/scenebot-security-probe", "--dds",
-                                  std::string(st::to_string(vendor)), "--domain", std::to_string(test_domain()),
-                                  "--stop", stop_file()};
+    std::vector<std::string> argv{scenebot::testing::bin_dir() + "/scenebot-security-probe",
+                                  "--dds",
+                                  std::string(st::to_string(vendor)),
+                                  "--domain",
+                                  std::to_string(test_domain()),
+                                  "--stop",
+                                  stop_file()};
     if (!identity.empty()) argv.insert(argv.end(), {"--security-dir", security_dir.string(), "--identity", identity});
     argv.insert(argv.end(), role.begin(), role.end());
     return std::make_unique<Process>(argv);
@@ -178,11 +182,12 @@ TEST_P(Secured, UnauthenticatedJointTargetsAreIgnored) {
   auto control = probe(GetParam().reader, "", {"--read", "joint_targets"});
   ASSERT_NO_FATAL_FAILURE(expect_matched({{"robot's reader", robot.get()}, {"policy's writer", policy.get()}}));
   touch(file("go"));
-  ASSERT_TRUE(robot->wait_for_output("first genuine", 20s)) << "the secured pair exchanged nothing\n" << robot->output();
+  ASSERT_TRUE(robot->wait_for_output("first genuine", 20s)) << "the secured pair exchanged nothing\n"
+                                                            << robot->output();
   // The rogues wait up to 5 s to match a reader (the control matches them in well under that),
   // then publish for 3 s.
-  std::vector<std::string> rogue_role{"--write", "joint_targets", "--rogue", "--count", std::to_string(kSamples),
-                                      "--match-timeout", "5"};
+  std::vector<std::string> rogue_role{
+      "--write", "joint_targets", "--rogue", "--count", std::to_string(kSamples), "--match-timeout", "5"};
   auto rogue_fast = probe(st::Vendor::kFastDds, "", rogue_role);
   auto rogue_cyclone = probe(st::Vendor::kCycloneDds, "", rogue_role);
   EXPECT_EQ(rogue_fast->wait(60s), 0);
@@ -195,10 +200,11 @@ TEST_P(Secured, UnauthenticatedJointTargetsAreIgnored) {
                "\nrogue cyclone:\n" + rogue_cyclone->output() + "\ncontrol reader:\n" + control->output());
   const auto [genuine, rogue] = received(robot->output());
   const auto [control_genuine, control_rogue] = received(control->output());
-  std::printf("robot's secured reader: %d genuine of %d, %d of %d unauthenticated; unauthenticated control reader: "
-              "%d rogue, %d genuine\n",
-              genuine, published(policy->output()), rogue, published(rogue_fast->output()) +
-              published(rogue_cyclone->output()), control_rogue, control_genuine);
+  std::printf(
+      "robot's secured reader: %d genuine of %d, %d of %d unauthenticated; unauthenticated control reader: "
+      "%d rogue, %d genuine\n",
+      genuine, published(policy->output()), rogue, published(rogue_fast->output()) + published(rogue_cyclone->output()),
+      control_rogue, control_genuine);
   EXPECT_GE(genuine, published(policy->output()) / 2);
   EXPECT_EQ(rogue, 0) << "the secured robot accepted joint targets from an unauthenticated participant";
   EXPECT_GE(control_rogue, kSamples / 2) << "the rogues were not on the wire: the zero above proves nothing";
@@ -216,8 +222,9 @@ TEST_P(Secured, UnauthenticatedReaderGetsNoRootState) {
   ASSERT_NO_FATAL_FAILURE(expect_matched({{"policy's reader", policy.get()}, {"fusion's writer", fusion.get()}}));
   touch(file("go"));
   ASSERT_TRUE(policy->wait_for_output("first genuine", 20s)) << policy->output();
-  auto control = probe(GetParam().writer, "", {"--write", "root_state", "--rogue", "--count", std::to_string(kSamples),
-                                               "--readers", "2", "--match-timeout", "10"});
+  auto control = probe(GetParam().writer, "",
+                       {"--write", "root_state", "--rogue", "--count", std::to_string(kSamples), "--readers", "2",
+                        "--match-timeout", "10"});
   EXPECT_EQ(control->wait(60s), 0);
   touch(stop_file());
   EXPECT_EQ(fusion->wait(30s), 0);
@@ -227,9 +234,10 @@ TEST_P(Secured, UnauthenticatedReaderGetsNoRootState) {
   const auto [secured_n, secured_rogue] = received(policy->output());
   const auto [fast_n, fast_control] = received(rogue_fast->output());
   const auto [cyclone_n, cyclone_control] = received(rogue_cyclone->output());
-  std::printf("root state: secured reader %d of %d; unauthenticated readers %d (fast) and %d (cyclone), while they "
-              "got %d and %d from the unauthenticated control writer\n",
-              secured_n, published(fusion->output()), fast_n, cyclone_n, fast_control, cyclone_control);
+  std::printf(
+      "root state: secured reader %d of %d; unauthenticated readers %d (fast) and %d (cyclone), while they "
+      "got %d and %d from the unauthenticated control writer\n",
+      secured_n, published(fusion->output()), fast_n, cyclone_n, fast_control, cyclone_control);
   EXPECT_GE(secured_n, published(fusion->output()) / 2);
   EXPECT_EQ(secured_rogue, 0) << "the secured policy accepted root state from an unauthenticated writer";
   EXPECT_EQ(fast_n, 0) << "an unauthenticated Fast DDS reader read the secured root state";
@@ -243,8 +251,9 @@ TEST_P(Secured, UnauthenticatedReaderGetsNoRootState) {
 TEST_P(Secured, PermissionsRefuseTopicsTheIdentityDoesNotList) {
   auto write_targets = probe(GetParam().writer, "reference", {"--write", "joint_targets", "--count", "1"});
   EXPECT_EQ(write_targets->wait(60s), 3) << write_targets->output();
-  EXPECT_NE(write_targets->output().find(std::string("refused: ") ), std::string::npos) << write_targets->output();
-  EXPECT_NE(write_targets->output().find(scenebot::topics::kJointTargets), std::string::npos) << write_targets->output();
+  EXPECT_NE(write_targets->output().find(std::string("refused: ")), std::string::npos) << write_targets->output();
+  EXPECT_NE(write_targets->output().find(scenebot::topics::kJointTargets), std::string::npos)
+      << write_targets->output();
   auto read_root = probe(GetParam().writer, "reference", {"--read", "root_state"});
   EXPECT_EQ(read_root->wait(60s), 3) << read_root->output();
   EXPECT_NE(read_root->output().find(scenebot::topics::kRootState), std::string::npos) << read_root->output();
@@ -268,8 +277,8 @@ TEST_P(Secured, PermissionsRefuseTopicsTheIdentityDoesNotList) {
 // secured fusion still reads its rt/lowstate.
 TEST_P(Secured, UnitreeLowStateFromAnUnauthenticatedRobotStillArrives) {
   auto fusion = probe(GetParam().reader, "fusion", {"--read", "lowstate"});
-  auto firmware = probe(GetParam().writer, "", {"--write", "lowstate", "--count", std::to_string(kSamples / 3),
-                                                "--go", file("go")});
+  auto firmware = probe(GetParam().writer, "",
+                        {"--write", "lowstate", "--count", std::to_string(kSamples / 3), "--go", file("go")});
   ASSERT_NO_FATAL_FAILURE(expect_matched({{"fusion's reader", fusion.get()}, {"firmware's writer", firmware.get()}}));
   touch(file("go"));
   EXPECT_EQ(firmware->wait(60s), 0);
@@ -288,11 +297,13 @@ TEST_P(Secured, UnitreeLowStateFromAnUnauthenticatedRobotStillArrives) {
 TEST_P(Secured, ClosedDomainEncryptsWholeMessagesAndAdmitsNoOne) {
   const fs::path& closed = SecurityDir::closed();
   auto robot = probe(GetParam().reader, "robot", {"--read", "joint_targets"}, closed);
-  auto policy = probe(GetParam().writer, "policy",
-                      {"--write", "joint_targets", "--count", std::to_string(kSamples / 3), "--go", file("go")}, closed);
+  auto policy =
+      probe(GetParam().writer, "policy",
+            {"--write", "joint_targets", "--count", std::to_string(kSamples / 3), "--go", file("go")}, closed);
   auto fusion = probe(GetParam().reader, "fusion", {"--read", "lowstate"}, closed);
-  auto firmware = probe(GetParam().writer, "", {"--write", "lowstate", "--count", std::to_string(kSamples / 3),
-                                                "--match-timeout", "10", "--go", file("go")});
+  auto firmware = probe(
+      GetParam().writer, "",
+      {"--write", "lowstate", "--count", std::to_string(kSamples / 3), "--match-timeout", "10", "--go", file("go")});
   ASSERT_NO_FATAL_FAILURE(expect_matched({{"robot's reader", robot.get()}, {"policy's writer", policy.get()}}));
   touch(file("go"));
   EXPECT_EQ(policy->wait(60s), 0);
@@ -328,8 +339,9 @@ TEST_F(Probes, MixedVendorsAuthenticateOnlyWhenCycloneBeginsTheHandshake) {
     fs::remove(stop_file());
     fs::remove(file("go"));
     auto robot = probe(robot_vendor, "robot", {"--read", "joint_targets"});
-    auto policy = probe(policy_vendor, "policy", {"--write", "joint_targets", "--count", "50", "--go", file("go"),
-                                                  "--match-timeout", should_match ? "40" : "10"});
+    auto policy = probe(policy_vendor, "policy",
+                        {"--write", "joint_targets", "--count", "50", "--go", file("go"), "--match-timeout",
+                         should_match ? "40" : "10"});
     if (should_match) expect_matched({{"robot's reader", robot.get()}, {"policy's writer", policy.get()}});
     touch(file("go"));
     EXPECT_EQ(policy->wait(90s), 0);
@@ -339,8 +351,10 @@ TEST_F(Probes, MixedVendorsAuthenticateOnlyWhenCycloneBeginsTheHandshake) {
   };
   const auto [cyclone_begins, log_ok] = run(st::Vendor::kFastDds, st::Vendor::kCycloneDds, true);
   const auto [fast_begins, log_bad] = run(st::Vendor::kCycloneDds, st::Vendor::kFastDds, false);
-  std::printf("policy on Fast, robot on Cyclone (Cyclone begins): %d of 50; policy on Cyclone, robot on Fast (Fast "
-              "begins): %d of 50\n", cyclone_begins, fast_begins);
+  std::printf(
+      "policy on Fast, robot on Cyclone (Cyclone begins): %d of 50; policy on Cyclone, robot on Fast (Fast "
+      "begins): %d of 50\n",
+      cyclone_begins, fast_begins);
   EXPECT_GE(cyclone_begins, 25) << log_ok;
   EXPECT_EQ(fast_begins, 0) << log_bad;
   EXPECT_NE(log_bad.find("Begin handshake reply failed"), std::string::npos) << log_bad;
@@ -357,8 +371,8 @@ TEST_F(Probes, SecuredServicesRunTheSimulatorLoop) {
   const fs::path logs = run_dir_ / "logs";
   {
     std::ofstream f(run_dir_ / "loop.yaml");
-    f << "name: secured\ntransport: {domain_id: " << test_domain() << ", vendor: cyclonedds, security: {dir: "
-      << SecurityDir::get().string() << "}}\nservices:\n"
+    f << "name: secured\ntransport: {domain_id: " << test_domain()
+      << ", vendor: cyclonedds, security: {dir: " << SecurityDir::get().string() << "}}\nservices:\n"
       << "  - {name: sim, command: [scenebot-sim, --band]}\n"
       << "  - {name: robot, command: [scenebot-robot, --arm, --auto-active]}\n"
       << "  - {name: odometry, command: [scenebot-odometry, --config, "
@@ -390,8 +404,8 @@ TEST_F(Probes, SecuredServicesRunTheSimulatorLoop) {
   ASSERT_NE(line_start, std::string::npos);
   const std::string status = out.substr(line_start, stopping - line_start);
   for (const char* service : {"sim", "robot", "odometry", "fusion", "reference", "policy"}) {
-    EXPECT_TRUE(std::regex_search(status, std::regex(std::string("(^| )") + service +
-                                                    ": (unconfigured|inactive|active|error|finalized)")))
+    EXPECT_TRUE(std::regex_search(
+        status, std::regex(std::string("(^| )") + service + ": (configuring|waiting|active|error|finalized)")))
         << service << "'s heartbeat never reached the launcher over the secured domain: " << status;
   }
   const long root_states = number(log("fusion"), "(\\d+) root states");
@@ -558,8 +572,8 @@ TEST(SecurityConfig, AServiceWithAMissingFileExitsNamingIt) {
   fs::remove(dir / "ca/fusion/cert.pem");
   setenv("SCENEBOT_SECURITY_DIR", (dir / "ca").c_str(), 1);
   unsetenv("SCENEBOT_SECURITY_IDENTITY");
-  scenebot::testing::Process fusion({scenebot::testing::bin_dir() + "/../scenebot-fusion", "--domain",
-                                     std::to_string(test_domain())});
+  scenebot::testing::Process fusion(
+      {scenebot::testing::bin_dir() + "/../scenebot-fusion", "--domain", std::to_string(test_domain())});
   const int rc = fusion.wait(30s);
   unsetenv("SCENEBOT_SECURITY_DIR");
   EXPECT_EQ(rc, 2) << fusion.output();
@@ -569,7 +583,9 @@ TEST(SecurityConfig, AServiceWithAMissingFileExitsNamingIt) {
 }
 
 const st::Vendor kVendors[] = {st::Vendor::kFastDds, st::Vendor::kCycloneDds};
-std::string vendor_name(const testing::TestParamInfo<st::Vendor>& param) { return std::string(st::to_string(param.param)); }
+std::string vendor_name(const testing::TestParamInfo<st::Vendor>& param) {
+  return std::string(st::to_string(param.param));
+}
 INSTANTIATE_TEST_SUITE_P(Vendors, SecuritySettings, testing::ValuesIn(kVendors), vendor_name);
 
 }  // namespace

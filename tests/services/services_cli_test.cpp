@@ -27,9 +27,11 @@ fs::path temp_dir() {
 TEST(PolicyCli, RefusesACorruptedFileAndAnotherLayout) {
   const fs::path dir = temp_dir();
   { std::ofstream(dir / "garbage.safetensors") << "this is not a policy"; }
-  scenebot::testing::Process garbage({bin("scenebot-policy"), (dir / "garbage.safetensors").string(), "--domain", "201"});
+  scenebot::testing::Process garbage(
+      {bin("scenebot-policy"), (dir / "garbage.safetensors").string(), "--domain", "201"});
   EXPECT_EQ(garbage.wait(30s), 2);
-  EXPECT_NE(garbage.output().find("garbage.safetensors: not a safetensors file"), std::string::npos) << garbage.output();
+  EXPECT_NE(garbage.output().find("garbage.safetensors: not a safetensors file"), std::string::npos)
+      << garbage.output();
   EXPECT_EQ(garbage.output().find("50 Hz"), std::string::npos) << "it must not have started";
 
   const auto committed = fs::path(SCENEBOT_SOURCE_DIR) / "trainer/policies/stand/policy.safetensors";
@@ -38,7 +40,8 @@ TEST(PolicyCli, RefusesACorruptedFileAndAnotherLayout) {
   file.write((dir / "v1.safetensors").string());
   scenebot::testing::Process other({bin("scenebot-policy"), (dir / "v1.safetensors").string(), "--domain", "201"});
   EXPECT_EQ(other.wait(30s), 2);
-  EXPECT_NE(other.output().find("observation layout version 1, this build uses 2"), std::string::npos) << other.output();
+  EXPECT_NE(other.output().find("observation layout version 1, this build runs 2 to 3"), std::string::npos)
+      << other.output();
   fs::remove_all(dir);
 }
 
@@ -57,7 +60,8 @@ TEST(ReferenceCli, AMotionWithoutItsReferenceFileNamesTheCommandThatWritesIt) {
                       (dir / "stand.csv").string() + " --fps 30 -o " + (dir / "stand.reference.csv").string() + "`"),
       std::string::npos)
       << p.output();
-  EXPECT_EQ(p.output().find("transport"), std::string::npos) << "it must not have started\n" << p.output();
+  // the clip is read before any participant exists (transport::Service): nothing was streamed
+  EXPECT_EQ(p.output().find("frames at 50 Hz"), std::string::npos) << "it must not have started\n" << p.output();
   fs::remove_all(dir);
 }
 
@@ -107,7 +111,8 @@ TEST(LaunchCli, BadLaunchFilesAreNamed) {
   { std::ofstream(dir / "unset.yaml") << "services:\n  - name: a\n    command: [\"${SCENEBOT_SURELY_UNSET_VAR}\"]\n"; }
   scenebot::testing::Process unset({bin("scenebot-launch"), (dir / "unset.yaml").string()});
   EXPECT_EQ(unset.wait(30s), 2);
-  EXPECT_NE(unset.output().find("unset.yaml:3: ${SCENEBOT_SURELY_UNSET_VAR} is not set"), std::string::npos) << unset.output();
+  EXPECT_NE(unset.output().find("unset.yaml:3: ${SCENEBOT_SURELY_UNSET_VAR} is not set"), std::string::npos)
+      << unset.output();
   fs::remove_all(dir);
 }
 
@@ -118,7 +123,8 @@ TEST(LaunchCli, RestartsACrashingServiceThenGivesUp) {
                                       << "  - {name: crasher, command: [sh, -c, 'exit 3'], max_restarts: 2}\n"
                                       << "  - {name: sleeper, command: [sleep, '30']}\n";
   }
-  scenebot::testing::Process launch({bin("scenebot-launch"), (dir / "crash.yaml").string(), "--seconds", "6", "--log-dir", (dir / "logs").string()});
+  scenebot::testing::Process launch(
+      {bin("scenebot-launch"), (dir / "crash.yaml").string(), "--seconds", "6", "--log-dir", (dir / "logs").string()});
   EXPECT_EQ(launch.wait(60s), 1) << "a service that was given up on: exit 1\n" << launch.output();
   const std::string out = launch.output();
   EXPECT_NE(out.find("restarted crasher (pid"), std::string::npos) << out;
@@ -135,9 +141,11 @@ TEST(LaunchCli, AKilledLauncherLeavesNoServiceRunning) {
   const fs::path pid_file = dir / "sleeper.pid";
   {
     std::ofstream(dir / "sleep.yaml") << "name: sleep\ntransport: {domain_id: 203}\nservices:\n"
-                                      << "  - {name: sleeper, command: [sh, -c, 'echo $$ > " << pid_file.string() << "; exec sleep 60']}\n";
+                                      << "  - {name: sleeper, command: [sh, -c, 'echo $$ > " << pid_file.string()
+                                      << "; exec sleep 60']}\n";
   }
-  scenebot::testing::Process launch({bin("scenebot-launch"), (dir / "sleep.yaml").string(), "--log-dir", (dir / "logs").string()});
+  scenebot::testing::Process launch(
+      {bin("scenebot-launch"), (dir / "sleep.yaml").string(), "--log-dir", (dir / "logs").string()});
   pid_t pid = 0;
   for (int i = 0; i < 100 && pid == 0; ++i) {
     std::this_thread::sleep_for(50ms);

@@ -3,56 +3,50 @@
 // newest policy weights (latched on rt/scenebot/rollout/weights), answers every rollout request
 // with one TrajectoryBatch_ tagged with the request's iteration and weights version, and keeps its
 // episodes running between requests. No libtorch: the policy runs on Eigen.
-#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
+#include <CLI/CLI.hpp>
 
-#include <atomic>
 #include <chrono>
-#include <csignal>
 #include <filesystem>
 #include <functional>
 #include <optional>
 #include <thread>
 
-#include "scenebot/core/config.hpp"
 #include "scenebot/rl/config.hpp"
 #include "scenebot/rl/rollout.hpp"
 #include "scenebot/rl/wire.hpp"
+#include "scenebot/transport/service.hpp"
 #include "scenebot/transport/topics.hpp"
-#include "scenebot/transport/transport.hpp"
 
 namespace {
 
 namespace st = scenebot::transport;
-std::atomic<bool> g_stop{false};
-extern "C" void on_stop(int) { g_stop.store(true); }
-
 struct Options {
-  std::string config, name, dds, ablation;
-  int domain = -1, envs = 0, threads = 1;
+  st::ServiceFlags service;  ///< its config is the training config
+  std::string name, ablation;
+  int envs = 0, threads = 1;
   long long seed = -1;
 };
 
 int run(const Options& o) {
-  scenebot::rl::TrainConfig c = scenebot::rl::load_train_config(o.config);
-  {  // the one rule: flags, then the environment, then the config's transport section
-    const auto yaml = scenebot::config::load_yaml_file(o.config);
-    const auto choice = scenebot::config::choose_transport(yaml["transport"], o.config, o.dds, o.domain);
-    c.transport = choice.config;
-    std::printf("scenebot-worker: transport %s\n", choice.summary().c_str());
-    std::fflush(stdout);
-  }
+  // the one rule: flags, then the environment, then the training config's transport section
+  st::Service service("worker", o.service);
+  scenebot::rl::TrainConfig c = scenebot::rl::load_train_config(o.service.config);
+  c.transport = service.transport();
   if (!o.ablation.empty()) scenebot::rl::switch_on(c.env.ablation, o.ablation);
   const std::string name = o.name.empty() ? "worker-" + std::to_string(::getpid()) : o.name;
   const std::uint64_t seed = o.seed >= 0 ? static_cast<std::uint64_t>(o.seed) : std::hash<std::string>{}(name);
-  scenebot::rl::MotionLibrary library(scenebot::rl::load_clips(c, (std::filesystem::temp_directory_path() / name).string()), seed);
+  scenebot::rl::MotionLibrary library(
+      scenebot::rl::load_clips(c, (std::filesystem::temp_directory_path() / name).string()), seed);
   scenebot::rl::RolloutEngine engine(c, library, o.envs > 0 ? o.envs : c.envs, o.threads, seed);
 
-  auto participant = st::Participant::create(c.transport);
-  st::Subscriber<scenebot::msg::PolicyWeights> weights(*participant, scenebot::topics::kRolloutWeights, st::Qos::latched());
-  st::Subscriber<scenebot::msg::RolloutRequest> requests(*participant, scenebot::topics::kRolloutRequest, st::Qos::latched());
-  st::Publisher<scenebot::msg::TrajectoryBatch> batches(*participant, scenebot::topics::kRolloutBatch, st::Qos::batch());
+  st::Participant& participant = service.participant();
+  st::Subscriber<scenebot::msg::PolicyWeights> weights(participant, scenebot::topics::kRolloutWeights,
+                                                       st::Qos::latched());
+  st::Subscriber<scenebot::msg::RolloutRequest> requests(participant, scenebot::topics::kRolloutRequest,
+                                                         st::Qos::latched());
+  st::Publisher<scenebot::msg::TrajectoryBatch> batches(participant, scenebot::topics::kRolloutBatch, st::Qos::batch());
   std::printf("%s: %d envs on %d thread(s), %d clip(s), dds %s domain %d; waiting for the learner\n", name.c_str(),
               engine.num_envs(), o.threads, library.size(), std::string(st::to_string(c.transport.vendor)).c_str(),
               c.transport.domain_id);
@@ -66,7 +60,10 @@ int run(const Options& o) {
   std::uint32_t served_attempt = 0;
   bool have_request = false;
   long answered = 0;
-  while (!g_stop.load()) {
+  while (!st::Service::stop_requested()) {
+    service.beat(
+        policy ? st::Lifecycle::kActive : st::Lifecycle::kInactive,
+        std::to_string(answered) + " request(s) answered" + (policy ? "" : ", waiting for the learner's weights"));
     if (weights.take_latest(w)) {
       try {
         policy = scenebot::rl::policy_from_message(w);
@@ -106,22 +103,15 @@ int run(const Options& o) {
 int main(int argc, char** argv) {
   CLI::App app{"scenebot-worker: rollouts for `scenebot train` over DDS"};
   Options o;
-  app.add_option("config", o.config, "the training config (clips and environment settings)")->required()->check(CLI::ExistingFile);
+  app.add_option("config", o.service.config, "the training config (clips and environment settings)")
+      ->required()
+      ->check(CLI::ExistingFile);
   app.add_option("--envs", o.envs, "environments (default: the config's envs)");
   app.add_option("--threads", o.threads, "threads stepping them")->check(CLI::Range(1, 256));
   app.add_option("--name", o.name, "worker name in batches and logs (default worker-PID)");
   app.add_option("--seed", o.seed, "random seed (default: from the name)");
   app.add_option("--ablation", o.ablation, "the learner's --ablation (the policy's inputs must match)")
       ->check(CLI::IsMember(scenebot::rl::kAblationNames));
-  app.add_option("--dds", o.dds, "DDS vendor (env SCENEBOT_DDS)")->check(CLI::IsMember({"fastdds", "cyclonedds"}));
-  app.add_option("--domain", o.domain, "DDS domain id (env SCENEBOT_DOMAIN)");
-  CLI11_PARSE(app, argc, argv);
-  std::signal(SIGINT, on_stop);
-  std::signal(SIGTERM, on_stop);
-  try {
-    return run(o);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "scenebot-worker: %s\n", e.what());
-    return 2;
-  }
+  st::add_service_flags(app, o.service, "");
+  return st::run_service(app, argc, argv, "worker", [&] { return run(o); });
 }

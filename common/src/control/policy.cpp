@@ -311,10 +311,6 @@ Policy::Policy(Ablation ablation, std::vector<float> mean, std::vector<float> st
   if (mean_.size() != obs || std_.size() != obs || log_std_.size() != static_cast<std::size_t>(actor_.output_dim())) {
     throw std::invalid_argument("policy: normalizer or log_std does not fit the actor");
   }
-  if (obs != layout().dim()) {
-    throw std::invalid_argument("policy: the actor takes " + std::to_string(obs) + " inputs, observation layout " +
-                                std::to_string(layout_version) + " has " + std::to_string(layout().dim()));
-  }
 }
 
 Policy Policy::load(const std::string& path) { return from_safetensors(SafeTensors::read(path), path); }

@@ -10,7 +10,6 @@
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
-#include <csignal>
 #include <cstdio>
 #include <deque>
 #include <mutex>
@@ -22,9 +21,8 @@
 #include "scenebot/odometry/lio_estimator.hpp"
 #include "scenebot/odometry/odometry_config.hpp"
 #include "scenebot/robot/crc.hpp"
-#include "scenebot/transport/heartbeat.hpp"
+#include "scenebot/transport/service.hpp"
 #include "scenebot/transport/topics.hpp"
-#include "scenebot/transport/transport.hpp"
 
 namespace {
 
@@ -32,13 +30,8 @@ namespace st = scenebot::transport;
 namespace od = scenebot::odometry;
 using Clock = std::chrono::steady_clock;
 
-volatile std::sig_atomic_t g_stop = 0;
-extern "C" void on_stop(int) { g_stop = 1; }
-
 struct Options {
-  std::string dds;  // empty: config file or the transport default
-  int domain = -1;  // -1: config file or the transport default
-  std::string config;
+  st::ServiceFlags service;
   double seconds = 0;
 };
 
@@ -99,28 +92,30 @@ scenebot::msg::Odometry to_msg(const od::PelvisState& s) {
 }
 
 int run(const Options& o) {
-  const scenebot::config::TransportChoice choice = scenebot::config::service_transport_choice(o.config, o.dds, o.domain, "odometry");
-  const st::TransportConfig& transport = choice.config;
-  std::printf("scenebot-odometry: transport %s\n", choice.summary().c_str());  // before anything else can fail
-  std::fflush(stdout);
   od::OdometryServiceConfig cfg;
-  if (!o.config.empty()) cfg = od::odometry_config_from_yaml(
-        scenebot::config::yaml_section(scenebot::config::load_yaml_file(o.config), "odometry", o.config), o.config);
+  const std::string& file = o.service.config;
+  st::Service service(
+      "odometry", o.service,
+      [&] {
+        if (!file.empty()) {
+          cfg = od::odometry_config_from_yaml(
+              scenebot::config::yaml_section(scenebot::config::load_yaml_file(file), "odometry", file), file);
+        }
+      },
+      std::chrono::milliseconds(100));
   od::LioEstimator lio(cfg.lio);
-
-  auto participant = st::Participant::create(transport);
-  st::Heartbeat heartbeat(*participant, "odometry", std::chrono::milliseconds(100));
-  heartbeat.update(st::Lifecycle::kUnconfigured, "starting");
+  st::Participant& participant = service.participant();
+  const st::TransportConfig& transport = service.transport();
   std::condition_variable ready;
   std::mutex ready_mutex;
   Inbox<unitree_hg::msg::LowState> states(4000);  // 8 s at 500 Hz
   Inbox<scenebot::msg::PointCloud> clouds(8);
   states.notify_on(&ready);
   clouds.notify_on(&ready);
-  st::Publisher<scenebot::msg::Odometry> odometry(*participant, scenebot::topics::kOdometry, st::Qos::sensor());
-  st::Subscriber<unitree_hg::msg::LowState> low_state(*participant, scenebot::topics::kLowState, st::Qos::sensor(),
+  st::Publisher<scenebot::msg::Odometry> odometry(participant, scenebot::topics::kOdometry, st::Qos::sensor());
+  st::Subscriber<unitree_hg::msg::LowState> low_state(participant, scenebot::topics::kLowState, st::Qos::sensor(),
                                                       [&](const unitree_hg::msg::LowState& s) { states.push(s); });
-  st::Subscriber<scenebot::msg::PointCloud> lidar(*participant, scenebot::topics::kLidar, st::Qos::large_sensor(),
+  st::Subscriber<scenebot::msg::PointCloud> lidar(participant, scenebot::topics::kLidar, st::Qos::large_sensor(),
                                                   [&](const scenebot::msg::PointCloud& c) { clouds.push(c); });
 
   std::printf("scenebot-odometry: dds %s, domain %d, extrinsic %s, lidar time offset %g s\n",
@@ -146,7 +141,7 @@ int run(const Options& o) {
   const auto end = o.seconds > 0
                        ? wall0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o.seconds))
                        : Clock::time_point::max();
-  while (g_stop == 0 && Clock::now() < end) {
+  while (!st::Service::stop_requested() && Clock::now() < end) {
     {
       std::unique_lock lock(ready_mutex);
       ready.wait_for(lock, std::chrono::milliseconds(10));
@@ -167,9 +162,9 @@ int run(const Options& o) {
         sample.accel_m_s2[k] = s.imu_state.accelerometer[static_cast<std::size_t>(k)];
       }
       if (cfg.waist_extrinsic) {
-        sample.lidar_in_pelvis = od::g1_lidar_in_pelvis(s.motor_state[od::kWaistYawMotor].q,
-                                                        s.motor_state[od::kWaistRollMotor].q,
-                                                        s.motor_state[od::kWaistPitchMotor].q);
+        sample.lidar_in_pelvis =
+            od::g1_lidar_in_pelvis(s.motor_state[od::kWaistYawMotor].q, s.motor_state[od::kWaistRollMotor].q,
+                                   s.motor_state[od::kWaistPitchMotor].q);
       }
       const std::uint64_t before = lio.counters().imu_samples;
       lio.add_imu(sample);
@@ -216,18 +211,18 @@ int run(const Options& o) {
       std::printf("scenebot-odometry: non-finite state, started over (reset %llu)\n",
                   static_cast<unsigned long long>(n.resets));
       std::fflush(stdout);
-      heartbeat.update(st::Lifecycle::kError, "non-finite state: started over");
+      service.beat(st::Lifecycle::kError, "non-finite state: started over");
     }
     char detail[200];
     std::snprintf(detail, sizeof detail, "%s, scans %llu registered %llu unmatched %llu, map %zu points, bad crc %llu",
                   od::to_string(lio.status()), static_cast<unsigned long long>(n.scans_received),
-                  static_cast<unsigned long long>(n.scans_registered), static_cast<unsigned long long>(n.scans_unmatched),
-                  lio.map().num_points(), static_cast<unsigned long long>(bad_crc));
-    heartbeat.update(lio.status() == od::LioEstimator::Status::kTracking ? st::Lifecycle::kActive
-                                                                        : st::Lifecycle::kInactive,
-                     detail);
+                  static_cast<unsigned long long>(n.scans_registered),
+                  static_cast<unsigned long long>(n.scans_unmatched), lio.map().num_points(),
+                  static_cast<unsigned long long>(bad_crc));
+    service.beat(
+        lio.status() == od::LioEstimator::Status::kTracking ? st::Lifecycle::kActive : st::Lifecycle::kInactive,
+        detail);
   }
-  heartbeat.finish("stopped");
   const auto& n = lio.counters();
   std::printf(
       "scenebot-odometry: lowstate %llu (bad crc %llu, out of order %llu, gaps %llu, lost to a full inbox %llu), "
@@ -248,26 +243,12 @@ int run(const Options& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"scenebot-odometry: LiDAR-inertial odometry of the G1's pelvis (rt/scenebot/lidar + rt/lowstate -> "
-               "rt/scenebot/odometry)"};
+  CLI::App app{
+      "scenebot-odometry: LiDAR-inertial odometry of the G1's pelvis (rt/scenebot/lidar + rt/lowstate -> "
+      "rt/scenebot/odometry)"};
   Options o;
-  app.add_option("--dds", o.dds, "DDS vendor (env SCENEBOT_DDS; default cyclonedds)")
-      ->check(CLI::IsMember({"fastdds", "cyclonedds"}));
-  app.add_option("--domain", o.domain, "DDS domain id (env SCENEBOT_DOMAIN; default 0)")
-      ->check(CLI::Range(0, 232));
-  app.add_option("--config", o.config,
-                 "YAML file with `transport:` and `odometry:` sections (services/odometry/config/odometry.yaml); "
-                 "--dds/--domain override it")
-      ->check(CLI::ExistingFile);
+  st::add_service_flags(
+      app, o.service, "YAML file with `transport:` and `odometry:` sections (services/odometry/config/odometry.yaml)");
   app.add_option("--seconds", o.seconds, "wall-clock run time, 0 = until SIGINT/SIGTERM")->check(CLI::Range(0.0, 1e7));
-  CLI11_PARSE(app, argc, argv);
-
-  std::signal(SIGINT, on_stop);
-  std::signal(SIGTERM, on_stop);
-  try {
-    return run(o);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "scenebot-odometry: error: %s\n", e.what());
-    return 1;
-  }
+  return st::run_service(app, argc, argv, "odometry", [&] { return run(o); });
 }

@@ -9,19 +9,16 @@
 
 #include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <mutex>
 #include <optional>
 #include <thread>
 
-#include "scenebot/core/config.hpp"
 #include "scenebot/core/latency_histogram.hpp"
 #include "scenebot/core/rate_grid.hpp"
 #include "scenebot/services/policy_runner.hpp"
-#include "scenebot/transport/heartbeat.hpp"
+#include "scenebot/transport/service.hpp"
 #include "scenebot/transport/topics.hpp"
-#include "scenebot/transport/transport.hpp"
 
 namespace {
 
@@ -29,12 +26,9 @@ namespace st = scenebot::transport;
 namespace msg = scenebot::msg;
 using Clock = std::chrono::steady_clock;
 
-std::atomic<bool> g_stop{false};
-extern "C" void on_stop(int) { g_stop.store(true); }
-
 struct Options {
-  std::string policy, config, dds;
-  int domain = -1;
+  st::ServiceFlags service;
+  std::string policy;
   double rate_hz = 50.0;
   double stale_ms = 100.0;
 };
@@ -48,26 +42,21 @@ struct Latest {
 };
 
 int run(const Options& o) {
-  // the transport is only chosen and printed here; the policy is loaded before any participant
-  // exists: a bad file commands no motion (nothing is published)
-  const scenebot::config::TransportChoice choice =
-      scenebot::config::service_transport_choice(o.config, o.dds, o.domain, "policy");
-  const st::TransportConfig& transport = choice.config;
-  std::printf("scenebot-policy: transport %s\n", choice.summary().c_str());
-  std::fflush(stdout);
-  scenebot::control::Policy policy = scenebot::control::Policy::load(o.policy);
-  scenebot::services::PolicyRunner runner(std::move(policy));
-  auto participant = st::Participant::create(transport);
-  st::Heartbeat heartbeat(*participant, "policy");
-  st::Publisher<msg::JointTargets> targets(*participant, scenebot::topics::kJointTargets, st::Qos::sensor());
+  // the policy is loaded before any participant exists: a bad file commands no motion (nothing is published)
+  std::optional<scenebot::services::PolicyRunner> loaded;
+  st::Service service("policy", o.service, [&] { loaded.emplace(scenebot::control::Policy::load(o.policy)); });
+  scenebot::services::PolicyRunner& runner = *loaded;
+  st::Participant& participant = service.participant();
+  const st::TransportConfig& transport = service.transport();
+  st::Publisher<msg::JointTargets> targets(participant, scenebot::topics::kJointTargets, st::Qos::sensor());
   Latest latest;
-  st::Subscriber<msg::RootState> root(*participant, scenebot::topics::kRootState, st::Qos::sensor(),
+  st::Subscriber<msg::RootState> root(participant, scenebot::topics::kRootState, st::Qos::sensor(),
                                       [&](const msg::RootState& r) {
                                         std::lock_guard lock(latest.mutex);
                                         latest.root = r;
                                         latest.root_at = Clock::now();
                                       });
-  st::Subscriber<msg::ReferenceFrame> reference(*participant, scenebot::topics::kReference, st::Qos::sensor(),
+  st::Subscriber<msg::ReferenceFrame> reference(participant, scenebot::topics::kReference, st::Qos::sensor(),
                                                 [&](const msg::ReferenceFrame& r) {
                                                   std::lock_guard lock(latest.mutex);
                                                   latest.reference = r;
@@ -85,7 +74,7 @@ int run(const Options& o) {
   std::string waiting = "waiting for root state and reference";
   msg::JointTargets out;
   st::Subscriber<msg::JointState> joints(
-      *participant, scenebot::topics::kJointState, st::Qos::sensor(), [&](const msg::JointState& js) {
+      participant, scenebot::topics::kJointState, st::Qos::sensor(), [&](const msg::JointState& js) {
         const auto t_in = Clock::now();
         std::lock_guard step_lock(step_mutex);
         if (!grid.due(t_in)) return;
@@ -121,7 +110,7 @@ int run(const Options& o) {
               runner.policy().obs_dim(), runner.policy().layout().version(),
               std::string(st::to_string(transport.vendor)).c_str(), transport.domain_id, o.rate_hz);
   std::fflush(stdout);
-  while (!g_stop.load()) {
+  while (!st::Service::stop_requested()) {
     std::string detail;
     double p99 = 0;
     {
@@ -136,10 +125,9 @@ int run(const Options& o) {
                                      std::to_string(static_cast<int>(p99)) + " us"
                                : waiting;
     }
-    heartbeat.update(waiting.empty() ? st::Lifecycle::kActive : st::Lifecycle::kInactive, detail);
+    service.beat(waiting.empty() ? st::Lifecycle::kActive : st::Lifecycle::kInactive, detail);
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
-  heartbeat.finish();
   std::lock_guard lock(step_mutex);
   std::printf("scenebot-policy: %ld steps, %ld skipped; input-to-publish p50 %.0f us, p99 %.0f us\n", steps.load(),
               skipped.load(), latency_us.percentile(0.5), latency_us.percentile(0.99));
@@ -152,18 +140,8 @@ int main(int argc, char** argv) {
   CLI::App app{"scenebot-policy: the trained policy on the robot's wire (50 Hz joint targets)"};
   Options o;
   app.add_option("policy", o.policy, "policy file (.safetensors from scenebot train)")->required();
-  app.add_option("--config", o.config, "YAML file with a `transport:` section");
-  app.add_option("--dds", o.dds, "DDS vendor (env SCENEBOT_DDS)")->check(CLI::IsMember({"fastdds", "cyclonedds"}));
-  app.add_option("--domain", o.domain, "DDS domain id (env SCENEBOT_DOMAIN)");
+  st::add_service_flags(app, o.service, "YAML file with a `transport:` section");
   app.add_option("--rate", o.rate_hz, "control rate, Hz")->check(CLI::Range(1.0, 500.0));
   app.add_option("--stale-ms", o.stale_ms, "inputs older than this stop the targets")->check(CLI::Range(1.0, 10000.0));
-  CLI11_PARSE(app, argc, argv);
-  std::signal(SIGINT, on_stop);
-  std::signal(SIGTERM, on_stop);
-  try {
-    return run(o);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "scenebot-policy: %s\n", e.what());
-    return 2;
-  }
+  return st::run_service(app, argc, argv, "policy", [&] { return run(o); });
 }

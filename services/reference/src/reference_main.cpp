@@ -15,12 +15,10 @@
 #include <stdexcept>
 #include <thread>
 
-#include "scenebot/core/config.hpp"
 #include "scenebot/motion/reference_file.hpp"
 #include "scenebot/services/reference_streamer.hpp"
-#include "scenebot/transport/heartbeat.hpp"
+#include "scenebot/transport/service.hpp"
 #include "scenebot/transport/topics.hpp"
-#include "scenebot/transport/transport.hpp"
 
 namespace {
 
@@ -28,15 +26,13 @@ namespace fs = std::filesystem;
 namespace st = scenebot::transport;
 namespace msg = scenebot::msg;
 namespace mo = scenebot::motion;
-std::atomic<bool> g_stop{false};
 std::atomic<bool> g_start{false};
-extern "C" void on_stop(int) { g_stop.store(true); }
 extern "C" void on_start(int) { g_start.store(true); }
 
 struct Options {
-  std::string source, labels, config, dds;
+  st::ServiceFlags service;
+  std::string source, labels;
   double fps = 0, start_s = 0, end_s = 0, blend_s = 0.5;
-  int domain = -1;
   bool no_anchor = false;
   bool wait_start = false;
 };
@@ -101,26 +97,21 @@ mo::ReferenceClip load_reference(const Options& o) {
 
 int run(const Options& o) {
   // the clip at 50 Hz, as the training environment builds its reference (computed offline)
-  mo::ReferenceClip clip = load_reference(o);
+  mo::ReferenceClip clip;
+  st::Service service("reference", o.service, [&] { clip = load_reference(o); });
   std::vector<msg::ReferenceFrame>& frames = clip.frames;
   if (!o.no_anchor) scenebot::services::anchor_at_origin(frames);
   const std::size_t n = frames.size();
   const msg::ReferenceFrame first = frames.front();
   if (!o.wait_start) g_start.store(true);
   scenebot::services::ReferenceStreamer streamer(std::move(frames), clip.clip, o.blend_s);
-
-  const scenebot::config::TransportChoice choice =
-      scenebot::config::service_transport_choice(o.config, o.dds, o.domain, "reference");
-  const st::TransportConfig& transport = choice.config;
-  std::printf("scenebot-reference: transport %s\n", choice.summary().c_str());  // before anything else can fail
-  std::fflush(stdout);
-  auto participant = st::Participant::create(transport);
-  st::Heartbeat heartbeat(*participant, "reference");
-  st::Publisher<msg::ReferenceFrame> out(*participant, scenebot::topics::kReference, st::Qos::sensor());
+  st::Participant& participant = service.participant();
+  const st::TransportConfig& transport = service.transport();
+  st::Publisher<msg::ReferenceFrame> out(participant, scenebot::topics::kReference, st::Qos::sensor());
   std::mutex mutex;
   long commands = 0, refused = 0;
   st::Subscriber<msg::ContactCommand> in(
-      *participant, scenebot::topics::kContactCommand, st::Qos::command(8), [&](const msg::ContactCommand& cmd) {
+      participant, scenebot::topics::kContactCommand, st::Qos::command(8), [&](const msg::ContactCommand& cmd) {
         std::lock_guard lock(mutex);
         if (streamer.command(cmd)) {
           ++commands;
@@ -134,7 +125,7 @@ int run(const Options& o) {
               (n - 1) / 50.0, std::string(st::to_string(transport.vendor)).c_str(), transport.domain_id);
   std::fflush(stdout);
   auto tick = std::chrono::steady_clock::now();
-  while (!g_stop.load()) {
+  while (!st::Service::stop_requested()) {
     msg::ReferenceFrame f;
     std::string detail;
     if (!g_start.load()) {
@@ -151,11 +142,10 @@ int run(const Options& o) {
     }
     f.stamp_ns = wall_ns();
     out.publish(f);
-    heartbeat.update(st::Lifecycle::kActive, detail);
+    service.beat(g_start.load() ? st::Lifecycle::kActive : st::Lifecycle::kInactive, detail);
     tick += std::chrono::milliseconds(20);
     std::this_thread::sleep_until(tick);
   }
-  heartbeat.finish();
   std::printf("scenebot-reference: %ld command(s), %ld refused\n", commands, refused);
   return 0;
 }
@@ -182,17 +172,9 @@ int main(int argc, char** argv) {
                "stream the first frame until SIGUSR1, then play (e.g. once the robot is active)");
   app.add_flag("--no-anchor", o.no_anchor,
                "keep the clip's own x, y and heading (default: start at the world origin facing +x)");
-  app.add_option("--config", o.config, "YAML file with a `transport:` section");
-  app.add_option("--dds", o.dds, "DDS vendor (env SCENEBOT_DDS)")->check(CLI::IsMember({"fastdds", "cyclonedds"}));
-  app.add_option("--domain", o.domain, "DDS domain id (env SCENEBOT_DOMAIN)");
-  CLI11_PARSE(app, argc, argv);
-  std::signal(SIGINT, on_stop);
-  std::signal(SIGTERM, on_stop);
-  std::signal(SIGUSR1, on_start);
-  try {
+  st::add_service_flags(app, o.service, "YAML file with a `transport:` section");
+  return st::run_service(app, argc, argv, "reference", [&] {
+    std::signal(SIGUSR1, on_start);
     return run(o);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "scenebot-reference: %s\n", e.what());
-    return 2;
-  }
+  });
 }

@@ -113,7 +113,8 @@ class Policy final {
   SafeTensors to_safetensors() const;
 
   Policy() = default;
-  /// Throws std::invalid_argument where the sizes do not fit each other or the layout.
+  /// Throws std::invalid_argument where the sizes do not fit each other (the layout's size is
+  /// checked where a file is read and where an observation is built).
   Policy(Ablation ablation, std::vector<float> mean, std::vector<float> stddev, Mlp actor, std::vector<float> log_std,
          ActionRule action_rule = ActionRule::kDefaultOffset, int layout_version = Layout::kVersion);
 

@@ -19,6 +19,7 @@
 //         torch_threads: 2}
 //   env: {randomization: false, start_noise: true, pushes: true, action_rule: default_offset,
 //         local: false, no_labels: false, no_foot_labels: false,
+//         layout_version: 3,     # the observation table (2: no arm references); a resume carries over
 //         fall_height_error_m: 0.25, fall_tilt: 0.8, max_root_drift_m: 0,   # 0: no drift end
 //         foot_contact_window_s: 0, hand_contact_window_s: 1.0, pelvis_contact_window_s: 1.0}  # 0: off
 //   motions:
