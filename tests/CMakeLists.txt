@@ -184,6 +184,13 @@ add_test(NAME robot.LinksNoMujocoPclOrTorch
                  sh $<TARGET_FILE:scenebot-robot>)
 set_tests_properties(robot.LinksNoMujocoPclOrTorch PROPERTIES LABELS unit)
 scenebot_unit_target(scenebot-robot)
+# The simulation service links the simulated robot (sim_service/robot/) alone: no renderer (GL, EGL),
+# no libtorch, and no symbol of the training environment's classes.
+add_test(NAME sim.ServiceLinksNoRendererEnvOrTorch
+         COMMAND sh -c "out=$(ldd \"$1\") && ! printf '%s\\n' \"$out\" | grep -iE 'libpcl|torch|libGL|libEGL' && syms=$(nm -C --defined-only \"$1\") && ! printf '%s\\n' \"$syms\" | grep -E -m 3 'scenebot::(rl|scene|retarget)::|sim::(TrackingEnv|VectorEnv|TrackingMpc|OffscreenRenderer)'"
+                 sh $<TARGET_FILE:scenebot-sim>)
+set_tests_properties(sim.ServiceLinksNoRendererEnvOrTorch PROPERTIES LABELS unit)
+scenebot_unit_target(scenebot-sim)
 
 # --- trainer (issue #6) -----------------------------------------------------------------------------
 scenebot_gtest(policy_file_test SOURCES control/policy_file_test.cpp LIBS scenebot::common)
