@@ -16,7 +16,9 @@ ObjectTrajectory ObjectTrajectory::read_csv(const std::string& path) {
   std::string line;
   int lineno = 0;
   double first_time = 0, last_time = 0;
-  auto fail = [&](const std::string& why) { throw std::runtime_error(path + ":" + std::to_string(lineno) + ": " + why); };
+  auto fail = [&](const std::string& why) {
+    throw std::runtime_error(path + ":" + std::to_string(lineno) + ": " + why);
+  };
   while (std::getline(in, line)) {
     ++lineno;
     if (line.empty() || line[0] == '#') continue;
@@ -42,7 +44,8 @@ ObjectTrajectory ObjectTrajectory::read_csv(const std::string& path) {
     if (t.pos_w.empty()) first_time = time;
     last_time = time;
     const Eigen::Quaterniond q(v[5], v[6], v[7], v[8]);
-    if (!(std::abs(q.norm() - 1.0) <= kUnitTolerance)) fail("quaternion norm " + std::to_string(q.norm()) + " is not 1");
+    if (!(std::abs(q.norm() - 1.0) <= kUnitTolerance))
+      fail("quaternion norm " + std::to_string(q.norm()) + " is not 1");
     t.pos_w.emplace_back(v[2], v[3], v[4]);
     t.quat_w.push_back(q.normalized());
   }
@@ -63,7 +66,8 @@ int ObjectAssist::frame_at(double t_s) const {
 
 void ObjectAssist::place(const mjModel* m, mjData* d, double t_s) {
   const int jnt = m->body_jntadr[body_];
-  if (jnt < 0 || m->jnt_type[jnt] != mjJNT_FREE) throw std::invalid_argument("ObjectAssist: the object has no free joint");
+  if (jnt < 0 || m->jnt_type[jnt] != mjJNT_FREE)
+    throw std::invalid_argument("ObjectAssist: the object has no free joint");
   const auto f = static_cast<std::size_t>(frame_at(t_s));
   double* q = d->qpos + m->jnt_qposadr[jnt];
   for (int k = 0; k < 3; ++k) q[k] = traj_.pos_w[f][k];
@@ -95,13 +99,16 @@ void ObjectAssist::apply(const mjModel* m, mjData* d, double t_s, bool left_hand
   mjtNum vel[6];
   mj_objectVelocity(m, d, mjOBJ_BODY, body_, vel, 0);  // [angular, linear] at the centre of mass, world
   const Eigen::Vector3d p(d->xipos + 3 * body_);
-  const Eigen::Quaterniond q(d->xquat[4 * body_], d->xquat[4 * body_ + 1], d->xquat[4 * body_ + 2], d->xquat[4 * body_ + 3]);
-  const Eigen::Vector3d force = gains_.kp_n_per_m * (target - p) + gains_.kd_n_s_per_m * (target_vel - Eigen::Vector3d(vel[3], vel[4], vel[5])) -
+  const Eigen::Quaterniond q(d->xquat[4 * body_], d->xquat[4 * body_ + 1], d->xquat[4 * body_ + 2],
+                             d->xquat[4 * body_ + 3]);
+  const Eigen::Vector3d force = gains_.kp_n_per_m * (target - p) +
+                                gains_.kd_n_s_per_m * (target_vel - Eigen::Vector3d(vel[3], vel[4], vel[5])) -
                                 mass_kg_ * Eigen::Vector3d(m->opt.gravity[0], m->opt.gravity[1], m->opt.gravity[2]);
   Eigen::Quaterniond dq = traj_.quat_w[f] * q.conjugate();
   if (dq.w() < 0) dq.coeffs() = -dq.coeffs();
   const Eigen::AngleAxisd aa(dq);
-  const Eigen::Vector3d torque = gains_.kp_nm_per_rad * aa.angle() * aa.axis() - gains_.kd_nm_s_per_rad * Eigen::Vector3d(vel[0], vel[1], vel[2]);
+  const Eigen::Vector3d torque =
+      gains_.kp_nm_per_rad * aa.angle() * aa.axis() - gains_.kd_nm_s_per_rad * Eigen::Vector3d(vel[0], vel[1], vel[2]);
   for (int k = 0; k < 3; ++k) {
     wrench[k] = force[k];
     wrench[3 + k] = torque[k];

@@ -17,15 +17,18 @@ constexpr double kStep_s = 1.0 / control::kPolicyHz;
 
 TrackingMpc::TrackingMpc(const std::function<std::unique_ptr<TrackingEnv>()>& make, MpcOptions options)
     : options_(options), pool_(std::max(1, options.threads)), rng_(options.seed) {
-  if (options_.rollouts < 2) throw std::invalid_argument("mpc: rollouts " + std::to_string(options_.rollouts) + " (at least 2)");
+  if (options_.rollouts < 2)
+    throw std::invalid_argument("mpc: rollouts " + std::to_string(options_.rollouts) + " (at least 2)");
   if (options_.knots < 2) throw std::invalid_argument("mpc: knots " + std::to_string(options_.knots) + " (at least 2)");
-  if (options_.threads < 1) throw std::invalid_argument("mpc: threads " + std::to_string(options_.threads) + " (at least 1)");
+  if (options_.threads < 1)
+    throw std::invalid_argument("mpc: threads " + std::to_string(options_.threads) + " (at least 1)");
   if (!(options_.horizon_s >= kStep_s) || !std::isfinite(options_.horizon_s)) {
     throw std::invalid_argument("mpc: horizon " + std::to_string(options_.horizon_s) + " s (at least one 0.02 s step)");
   }
   if (!(options_.noise >= 0) || !std::isfinite(options_.noise)) throw std::invalid_argument("mpc: noise must be >= 0");
   if (!std::isfinite(options_.fall_penalty)) throw std::invalid_argument("mpc: fall_penalty must be finite");
-  if (!(options_.temperature >= 0) || !std::isfinite(options_.temperature)) throw std::invalid_argument("mpc: temperature must be >= 0");
+  if (!(options_.temperature >= 0) || !std::isfinite(options_.temperature))
+    throw std::invalid_argument("mpc: temperature must be >= 0");
   horizon_steps_ = static_cast<int>(std::lround(options_.horizon_s / kStep_s));
   knot_spacing_s_ = horizon_steps_ * kStep_s / (options_.knots - 1);
   for (int t = 0; t < options_.threads; ++t) workers_.push_back(make());
@@ -52,7 +55,8 @@ void TrackingMpc::action_at(const Plan& plan, double t_s, float* out) const {
 
 TrackingMpc::Plan TrackingMpc::shifted(const Plan& plan, double shift_s) const {
   Plan out(plan.size());
-  for (int k = 0; k < options_.knots; ++k) action_at(plan, k * knot_spacing_s_ + shift_s, out.data() + static_cast<std::ptrdiff_t>(k) * kJoints);
+  for (int k = 0; k < options_.knots; ++k)
+    action_at(plan, k * knot_spacing_s_ + shift_s, out.data() + static_cast<std::ptrdiff_t>(k) * kJoints);
   return out;
 }
 
@@ -76,7 +80,8 @@ double TrackingMpc::rollout(TrackingEnv& env, const TrackingEnv& plant, const Pl
 }
 
 void TrackingMpc::plan(const TrackingEnv& plant, std::span<float> action) {
-  if (action.size() != static_cast<std::size_t>(kJoints)) throw std::invalid_argument("mpc: the action buffer needs 29 floats");
+  if (action.size() != static_cast<std::size_t>(kJoints))
+    throw std::invalid_argument("mpc: the action buffer needs 29 floats");
   // candidates: 0 the last best plan shifted to now, 1 the zero plan (PD on the reference), then noise
   candidates_[0] = has_nominal_ ? shifted(nominal_, kStep_s) : nominal_;
   std::fill(candidates_[1].begin(), candidates_[1].end(), 0.0f);
@@ -87,7 +92,8 @@ void TrackingMpc::plan(const TrackingEnv& plant, std::span<float> action) {
   const int threads = pool_.threads();
   pool_.parallel_for(options_.rollouts, [&](int c) {
     TrackingEnv& env = *workers_[static_cast<std::size_t>(c % threads)];  // index c runs on worker c % threads
-    returns_[static_cast<std::size_t>(c)] = rollout(env, plant, candidates_[static_cast<std::size_t>(c)], steps_[static_cast<std::size_t>(c)]);
+    returns_[static_cast<std::size_t>(c)] =
+        rollout(env, plant, candidates_[static_cast<std::size_t>(c)], steps_[static_cast<std::size_t>(c)]);
   });
   std::size_t best = 0;
   for (std::size_t c = 1; c < returns_.size(); ++c) {

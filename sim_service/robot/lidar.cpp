@@ -20,8 +20,7 @@ double frac(double x) { return x - std::floor(x); }
 }  // namespace
 
 LivoxPattern::LivoxPattern(LivoxConfig config) : config_(config) {
-  if (config_.points_per_scan <= 0 || config_.period_s <= 0 ||
-      config_.max_elevation_deg <= config_.min_elevation_deg)
+  if (config_.points_per_scan <= 0 || config_.period_s <= 0 || config_.max_elevation_deg <= config_.min_elevation_deg)
     throw std::invalid_argument("LivoxPattern: bad config");
 }
 
@@ -70,9 +69,9 @@ std::vector<LidarPoint> LivoxPattern::scan(const RayCaster& caster, const double
     const double r = dist[static_cast<std::size_t>(i)];  // unit directions: r is in metres
     if (r < 0 || r < config_.min_range_m || r > config_.max_range_m) continue;
     const double* d = &dirs[3 * static_cast<std::size_t>(i)];
-    out.push_back(LidarPoint{static_cast<float>(d[0] * r), static_cast<float>(d[1] * r),
-                             static_cast<float>(d[2] * r), static_cast<float>(1.0 / std::max(1.0, r)),
-                             offsets[static_cast<std::size_t>(i)], geom[static_cast<std::size_t>(i)]});
+    out.push_back(LidarPoint{static_cast<float>(d[0] * r), static_cast<float>(d[1] * r), static_cast<float>(d[2] * r),
+                             static_cast<float>(1.0 / std::max(1.0, r)), offsets[static_cast<std::size_t>(i)],
+                             geom[static_cast<std::size_t>(i)]});
   }
   return out;
 }

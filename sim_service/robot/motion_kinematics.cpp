@@ -21,7 +21,8 @@ void set_qpos(const mjModel* model, mjData* data, const motion::RobotMotion& mot
   qpos[4] = q.x();
   qpos[5] = q.y();
   qpos[6] = q.z();
-  for (std::size_t i = 0; i < robot::g1::kNumJoints; ++i) qpos[model->jnt_qposadr[i + 1]] = motion.joint_pos[f][static_cast<Eigen::Index>(i)];
+  for (std::size_t i = 0; i < robot::g1::kNumJoints; ++i)
+    qpos[model->jnt_qposadr[i + 1]] = motion.joint_pos[f][static_cast<Eigen::Index>(i)];
 }
 
 Eigen::Vector3d angular_velocity(const Eigen::Quaterniond& q0, const Eigen::Quaterniond& q1, double dt) {
@@ -50,7 +51,8 @@ motion::BodyTrajectories forward_kinematics(const mjModel* model, const motion::
       const double* x = data->xpos + 3 * b;
       const double* q = data->xquat + 4 * b;
       out.pos_w[static_cast<std::size_t>(f)][static_cast<std::size_t>(b - 1)] = Eigen::Vector3d(x[0], x[1], x[2]);
-      out.quat_w[static_cast<std::size_t>(f)][static_cast<std::size_t>(b - 1)] = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
+      out.quat_w[static_cast<std::size_t>(f)][static_cast<std::size_t>(b - 1)] =
+          Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
     }
   }
   // central differences inside, one-sided at the ends
@@ -79,18 +81,21 @@ motion::BodyTrajectories forward_kinematics(const mjModel* model, const motion::
 
 namespace {
 
-msg::Pose pose_in(const Eigen::Quaterniond& root_q, const Eigen::Vector3d& root_p, const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
+msg::Pose pose_in(const Eigen::Quaterniond& root_q, const Eigen::Vector3d& root_p, const Eigen::Vector3d& p,
+                  const Eigen::Quaterniond& q) {
   msg::Pose out;
   const Eigen::Vector3d local = root_q.conjugate() * (p - root_p);
   const Eigen::Quaterniond lq = (root_q.conjugate() * q).normalized();
   for (int k = 0; k < 3; ++k) out.position[static_cast<std::size_t>(k)] = static_cast<float>(local[k]);
-  out.quat_wxyz = {static_cast<float>(lq.w()), static_cast<float>(lq.x()), static_cast<float>(lq.y()), static_cast<float>(lq.z())};
+  out.quat_wxyz = {static_cast<float>(lq.w()), static_cast<float>(lq.x()), static_cast<float>(lq.y()),
+                   static_cast<float>(lq.z())};
   return out;
 }
 
 std::size_t body_index(const motion::BodyTrajectories& bodies, std::string_view name) {
   const auto it = std::find(bodies.body_names.begin(), bodies.body_names.end(), name);
-  if (it == bodies.body_names.end()) throw std::invalid_argument("reference frames: no body '" + std::string(name) + "'");
+  if (it == bodies.body_names.end())
+    throw std::invalid_argument("reference frames: no body '" + std::string(name) + "'");
   return static_cast<std::size_t>(it - bodies.body_names.begin());
 }
 
@@ -100,7 +105,8 @@ std::vector<msg::ReferenceFrame> reference_frames(const motion::RobotMotion& m, 
                                                   const std::vector<std::array<std::uint8_t, 10>>& labels) {
   namespace g1 = robot::g1;
   const auto n = static_cast<std::size_t>(m.num_frames());
-  if (!labels.empty() && labels.size() != n) throw std::invalid_argument("reference frames: label rows do not match the frames");
+  if (!labels.empty() && labels.size() != n)
+    throw std::invalid_argument("reference frames: label rows do not match the frames");
   // the head is part of the torso link: its pose stands for the head's
   const std::size_t head = body_index(bodies, g1::kTorso), lw = body_index(bodies, g1::kLeftWrist),
                     rw = body_index(bodies, g1::kRightWrist);
@@ -119,7 +125,8 @@ std::vector<msg::ReferenceFrame> reference_frames(const motion::RobotMotion& m, 
       r.root_lin_vel_w[k] = static_cast<float>(bodies.lin_vel_w[f][0][static_cast<Eigen::Index>(k)]);
       r.root_ang_vel_w[k] = static_cast<float>(bodies.ang_vel_w[f][0][static_cast<Eigen::Index>(k)]);
     }
-    r.root_quat_wxyz = {static_cast<float>(q.w()), static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z())};
+    r.root_quat_wxyz = {static_cast<float>(q.w()), static_cast<float>(q.x()), static_cast<float>(q.y()),
+                        static_cast<float>(q.z())};
     r.head_b = pose_in(q, p, bodies.pos_w[f][head], bodies.quat_w[f][head]);
     r.left_wrist_b = pose_in(q, p, bodies.pos_w[f][lw], bodies.quat_w[f][lw]);
     r.right_wrist_b = pose_in(q, p, bodies.pos_w[f][rw], bodies.quat_w[f][rw]);

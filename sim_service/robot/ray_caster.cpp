@@ -4,8 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 
 namespace scenebot::sim {
@@ -33,8 +33,8 @@ inline V4 vmax(V4 a, V4 b) { return a > b ? a : b; }
 #endif
 
 // lpnt = mat' * (pnt - pos), lvec = mat' * vec (as engine_ray.c's ray_map).
-inline void ray_map(const double* pos, const double* mat, const double* pnt, const double* vec,
-                    double* lpnt, double* lvec) {
+inline void ray_map(const double* pos, const double* mat, const double* pnt, const double* vec, double* lpnt,
+                    double* lvec) {
   const double dif[3] = {pnt[0] - pos[0], pnt[1] - pos[1], pnt[2] - pos[2]};
   lpnt[0] = mat[0] * dif[0] + mat[3] * dif[1] + mat[6] * dif[2];
   lpnt[1] = mat[1] * dif[0] + mat[4] * dif[1] + mat[7] * dif[2];
@@ -166,8 +166,7 @@ inline double ray_cylinder(const double* pos, const double* mat, const double* s
   return x;
 }
 
-inline double ray_box(const double* pos, const double* mat, const double* size, const double* pnt,
-                      const double* vec) {
+inline double ray_box(const double* pos, const double* mat, const double* size, const double* pnt, const double* vec) {
   static constexpr int iface[3][2] = {{1, 2}, {0, 2}, {0, 1}};
   double lpnt[3], lvec[3];
   ray_map(pos, mat, pnt, vec, lpnt, lvec);
@@ -241,11 +240,23 @@ void RayCaster::update(const mjData* data) {
     double c[3] = {0, 0, 0}, h[3];
     const double* s = g.size;
     switch (g.type) {
-      case mjGEOM_SPHERE: h[0] = h[1] = h[2] = s[0]; break;
-      case mjGEOM_CAPSULE: h[0] = h[1] = s[0]; h[2] = s[0] + s[1]; break;
-      case mjGEOM_CYLINDER: h[0] = h[1] = s[0]; h[2] = s[1]; break;
+      case mjGEOM_SPHERE:
+        h[0] = h[1] = h[2] = s[0];
+        break;
+      case mjGEOM_CAPSULE:
+        h[0] = h[1] = s[0];
+        h[2] = s[0] + s[1];
+        break;
+      case mjGEOM_CYLINDER:
+        h[0] = h[1] = s[0];
+        h[2] = s[1];
+        break;
       case mjGEOM_ELLIPSOID:
-      case mjGEOM_BOX: h[0] = s[0]; h[1] = s[1]; h[2] = s[2]; break;
+      case mjGEOM_BOX:
+        h[0] = s[0];
+        h[1] = s[1];
+        h[2] = s[2];
+        break;
       case mjGEOM_HFIELD: {
         const double* hs = m_->hfield_size + 4 * m_->geom_dataid[id];
         h[0] = hs[0];
@@ -254,20 +265,22 @@ void RayCaster::update(const mjData* data) {
         c[2] = 0.5 * (hs[2] - hs[3]);
         break;
       }
-      default: h[0] = h[1] = h[2] = m_->geom_rbound[id]; break;  // meshes: the bounding sphere
+      default:
+        h[0] = h[1] = h[2] = m_->geom_rbound[id];
+        break;  // meshes: the bounding sphere
     }
     finite_.push_back(g);
     for (int i = 0; i < 3; ++i) {
       const double ci = g.pos[i] + g.mat[3 * i] * c[0] + g.mat[3 * i + 1] * c[1] + g.mat[3 * i + 2] * c[2];
-      const double hi = std::fabs(g.mat[3 * i]) * h[0] + std::fabs(g.mat[3 * i + 1]) * h[1] +
-                        std::fabs(g.mat[3 * i + 2]) * h[2];
+      const double hi =
+          std::fabs(g.mat[3 * i]) * h[0] + std::fabs(g.mat[3 * i + 1]) * h[1] + std::fabs(g.mat[3 * i + 2]) * h[2];
       const double pad = 1e-7 + 1e-9 * (std::fabs(ci) + hi);  // conservative: never cull a hit
       box_.push_back(ci - hi - pad);
     }
     for (int i = 0; i < 3; ++i) {
       const double ci = g.pos[i] + g.mat[3 * i] * c[0] + g.mat[3 * i + 1] * c[1] + g.mat[3 * i + 2] * c[2];
-      const double hi = std::fabs(g.mat[3 * i]) * h[0] + std::fabs(g.mat[3 * i + 1]) * h[1] +
-                        std::fabs(g.mat[3 * i + 2]) * h[2];
+      const double hi =
+          std::fabs(g.mat[3 * i]) * h[0] + std::fabs(g.mat[3 * i + 1]) * h[1] + std::fabs(g.mat[3 * i + 2]) * h[2];
       const double pad = 1e-7 + 1e-9 * (std::fabs(ci) + hi);
       box_.push_back(ci + hi + pad);
     }
@@ -339,15 +352,24 @@ void RayCaster::build(int index, int begin, int end) {
 
 double RayCaster::hit_geom(const Geom& g, const double pnt[3], const double vec[3]) const {
   switch (g.type) {
-    case mjGEOM_PLANE: return ray_plane(g.pos, g.mat, g.size, pnt, vec);
-    case mjGEOM_SPHERE: return ray_sphere(g.pos, g.size[0] * g.size[0], pnt, vec);
-    case mjGEOM_CAPSULE: return ray_capsule(g.pos, g.mat, g.size, pnt, vec);
-    case mjGEOM_ELLIPSOID: return ray_ellipsoid(g.pos, g.mat, g.size, pnt, vec);
-    case mjGEOM_CYLINDER: return ray_cylinder(g.pos, g.mat, g.size, pnt, vec);
-    case mjGEOM_BOX: return ray_box(g.pos, g.mat, g.size, pnt, vec);
-    case mjGEOM_HFIELD: return mj_rayHfield(m_, d_, g.id, pnt, vec);
-    case mjGEOM_MESH: return mj_rayMesh(m_, d_, g.id, pnt, vec);
-    default: return -1;
+    case mjGEOM_PLANE:
+      return ray_plane(g.pos, g.mat, g.size, pnt, vec);
+    case mjGEOM_SPHERE:
+      return ray_sphere(g.pos, g.size[0] * g.size[0], pnt, vec);
+    case mjGEOM_CAPSULE:
+      return ray_capsule(g.pos, g.mat, g.size, pnt, vec);
+    case mjGEOM_ELLIPSOID:
+      return ray_ellipsoid(g.pos, g.mat, g.size, pnt, vec);
+    case mjGEOM_CYLINDER:
+      return ray_cylinder(g.pos, g.mat, g.size, pnt, vec);
+    case mjGEOM_BOX:
+      return ray_box(g.pos, g.mat, g.size, pnt, vec);
+    case mjGEOM_HFIELD:
+      return mj_rayHfield(m_, d_, g.id, pnt, vec);
+    case mjGEOM_MESH:
+      return mj_rayMesh(m_, d_, g.id, pnt, vec);
+    default:
+      return -1;
   }
 }
 
@@ -465,8 +487,7 @@ void RayCaster::cast_batch(const double* pnts, const double* vecs, int n, double
   for (int i = 0; i < n; ++i) dist[i] = cast(pnts + 3 * i, vecs + 3 * i, geomid ? geomid + i : nullptr);
 }
 
-void RayCaster::cast_batch_from(const double pnt[3], const double* vecs, int n, double* dist,
-                                int* geomid) const {
+void RayCaster::cast_batch_from(const double pnt[3], const double* vecs, int n, double* dist, int* geomid) const {
   for (int i = 0; i < n; ++i) dist[i] = cast(pnt, vecs + 3 * i, geomid ? geomid + i : nullptr);
 }
 

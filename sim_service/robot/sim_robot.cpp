@@ -65,7 +65,8 @@ SimRobot::SimRobot(const std::string& scene, SimRobotOptions options)
   data_ = make_data(model_.get(), "default");
   if (options_.start_pose) {
     const auto& [x, y, yaw] = *options_.start_pose;
-    if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(yaw)) throw std::invalid_argument("start pose: not finite");
+    if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(yaw))
+      throw std::invalid_argument("start pose: not finite");
     mjtNum* q = data_->qpos;  // free joint: position, quaternion wxyz
     const mjtNum turn[4] = {std::cos(yaw / 2), 0, 0, std::sin(yaw / 2)};
     mjtNum rotated[4];
@@ -241,8 +242,9 @@ void SimRobot::check_capacity() const {
   const mjModel* m = model_.get();
   if (d->warning[mjWARN_CNSTRFULL].number > 0 || d->warning[mjWARN_CONTACTFULL].number > 0) {
     throw std::runtime_error(scene_path_ + ": at " + std::to_string(d->time) + " s the scene needs more than its " +
-                             (d->warning[mjWARN_CNSTRFULL].number > 0 ? "njmax=" + std::to_string(m->njmax) + " constraint rows"
-                                                                      : "nconmax=" + std::to_string(m->nconmax) + " contacts") +
+                             (d->warning[mjWARN_CNSTRFULL].number > 0
+                                  ? "njmax=" + std::to_string(m->njmax) + " constraint rows"
+                                  : "nconmax=" + std::to_string(m->nconmax) + " contacts") +
                              " (MuJoCo dropped them): raise <size> in the scene or in common/assets/g1.xml");
   }
 }
@@ -251,9 +253,10 @@ void SimRobot::copy_state_from(const SimRobot& other) {
   if (this == &other) return;
   const mjModel* a = model_.get();
   const mjModel* b = other.model_.get();
-  if (a->nq != b->nq || a->nv != b->nv || a->nu != b->nu || a->na != b->na || a->nbody != b->nbody || a->ngeom != b->ngeom ||
-      a->nmocap != b->nmocap || a->nsensordata != b->nsensordata) {
-    throw std::invalid_argument("SimRobot::copy_state_from: " + other.scene_path_ + " is not the same model as " + scene_path_);
+  if (a->nq != b->nq || a->nv != b->nv || a->nu != b->nu || a->na != b->na || a->nbody != b->nbody ||
+      a->ngeom != b->ngeom || a->nmocap != b->nmocap || a->nsensordata != b->nsensordata) {
+    throw std::invalid_argument("SimRobot::copy_state_from: " + other.scene_path_ + " is not the same model as " +
+                                scene_path_);
   }
   mj_copyData(data_.get(), a, other.data_.get());
   targets_ = other.targets_;

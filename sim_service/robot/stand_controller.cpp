@@ -9,8 +9,9 @@ namespace {
 
 int require(const mjModel* m, mjtObj type, const std::string& name) {
   const int id = mj_name2id(m, type, name.c_str());
-  if (id < 0) throw std::invalid_argument("G1 model: no " + std::string(type == mjOBJ_SITE ? "site" : "body/joint") +
-                                          " named '" + name + "'");
+  if (id < 0)
+    throw std::invalid_argument("G1 model: no " + std::string(type == mjOBJ_SITE ? "site" : "body/joint") + " named '" +
+                                name + "'");
   return id;
 }
 
@@ -23,7 +24,8 @@ StandController::StandController(const mjModel* model, Gains gains)
       pelvis_body_(require(model, mjOBJ_BODY, std::string(robot::g1::kPelvis))),
       left_sole_site_(require(model, mjOBJ_SITE, "left_foot_site")),
       right_sole_site_(require(model, mjOBJ_SITE, "right_foot_site")) {
-  if (model->nu < static_cast<int>(robot::g1::kNumJoints)) throw std::invalid_argument("G1 model: fewer than 29 actuators");
+  if (model->nu < static_cast<int>(robot::g1::kNumJoints))
+    throw std::invalid_argument("G1 model: fewer than 29 actuators");
   for (std::size_t i = 0; i < robot::g1::kNumJoints; ++i) {
     const int j = require(model, mjOBJ_JOINT, std::string(robot::g1::kJoints[i].name) + "_joint");
     qpos_adr_[i] = model->jnt_qposadr[j];

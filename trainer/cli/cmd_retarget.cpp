@@ -68,8 +68,8 @@ int run_retarget(const RetargetArgs& a) {
     std::printf("  speed            %.0f frames/s (%.3f s)\n", out.num_frames() / std::max(seconds, 1e-9), seconds);
   }
   std::printf("  joint limits     %d violations\n", q.joint_limit_violations);
-  std::printf("  stance slide     %.2f mm/frame mean, %.2f mm max over %d planted frames\n", q.mean_stance_slide_m * 1000,
-              q.max_stance_slide_m * 1000, q.stance_frames);
+  std::printf("  stance slide     %.2f mm/frame mean, %.2f mm max over %d planted frames\n",
+              q.mean_stance_slide_m * 1000, q.max_stance_slide_m * 1000, q.stance_frames);
   std::printf("  lowest sole      %+.1f mm\n", q.lowest_sole_m * 1000);
   return 0;
 }
@@ -81,8 +81,11 @@ namespace scenebot::cli {
 void add_retarget_command(CLI::App& app, int& exit_code) {
   auto a = std::make_shared<RetargetArgs>();
   auto* cmd = app.add_subcommand("retarget", "retarget a human motion to the G1 (or convert a G1 motion)");
-  cmd->add_option("input", a->input, "BVH, holosoma joint .npy, OMOMO .pt, G1 .csv or .npz")->required()->check(CLI::ExistingFile);
-  cmd->add_option("-o,--output", a->output, "G1 motion: .csv (Unitree layout) or .npz (BeyondMimic layout)")->required();
+  cmd->add_option("input", a->input, "BVH, holosoma joint .npy, OMOMO .pt, G1 .csv or .npz")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("-o,--output", a->output, "G1 motion: .csv (Unitree layout) or .npz (BeyondMimic layout)")
+      ->required();
   cmd->add_option("--format", a->format, "input format, when the extension does not tell")
       ->check(CLI::IsMember({"bvh", "csv", "npz", "npy", "pt"}));
   cmd->add_option("--fps", a->fps, "output frame rate")->check(CLI::Range(1.0, 1000.0));

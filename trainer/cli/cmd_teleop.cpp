@@ -51,10 +51,13 @@ struct TeleopArgs {
 void say(const std::string& line) { std::fprintf(stderr, "teleop: %s\n", line.c_str()); }
 
 int run_teleop(const TeleopArgs& a) {
-  const scenebot::config::TransportChoice t = scenebot::config::service_transport_choice(a.config, a.dds, a.domain, "teleop");
+  const scenebot::config::TransportChoice t =
+      scenebot::config::service_transport_choice(a.config, a.dds, a.domain, "teleop");
   std::fprintf(stderr, "scenebot teleop: transport %s\n", t.summary().c_str());
   scenebot::deploy::TeleopSession session(t, a.source, say);
-  std::fprintf(stderr, "scenebot teleop (dds %s domain %d): 1-0 toggle labels, c clear, r release, a arm, g active, d disarm, x e-stop, z clear e-stop, q quit\n",
+  std::fprintf(stderr,
+               "scenebot teleop (dds %s domain %d): 1-0 toggle labels, c clear, r release, a arm, g active, d disarm, "
+               "x e-stop, z clear e-stop, q quit\n",
                std::string(scenebot::transport::to_string(t.config.vendor)).c_str(), t.config.domain_id);
   RawTerminal terminal;
   if (!terminal.active) {
@@ -93,9 +96,13 @@ namespace scenebot::cli {
 
 void add_teleop_command(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<TeleopArgs>();
-  CLI::App* cmd = app.add_subcommand("teleop", "Keyboard teleop: contact labels to the reference, arm/e-stop to the robot bridge, the bridge's state live");
-  cmd->add_option("--dds", args->dds, "DDS vendor (wins over env SCENEBOT_DDS and --config)")->check(CLI::IsMember({"fastdds", "cyclonedds"}));
-  cmd->add_option("--domain", args->domain, "DDS domain id (wins over env SCENEBOT_DOMAIN and --config)")->check(CLI::Range(0, 232));
+  CLI::App* cmd = app.add_subcommand(
+      "teleop",
+      "Keyboard teleop: contact labels to the reference, arm/e-stop to the robot bridge, the bridge's state live");
+  cmd->add_option("--dds", args->dds, "DDS vendor (wins over env SCENEBOT_DDS and --config)")
+      ->check(CLI::IsMember({"fastdds", "cyclonedds"}));
+  cmd->add_option("--domain", args->domain, "DDS domain id (wins over env SCENEBOT_DOMAIN and --config)")
+      ->check(CLI::Range(0, 232));
   cmd->add_option("--config", args->config, "YAML file with a `transport:` section")->check(CLI::ExistingFile);
   cmd->add_option("--source", args->source, "name in the commands' source field (each command adds #N)");
   cmd->callback([args, &exit_code] { exit_code = run_teleop(*args); });

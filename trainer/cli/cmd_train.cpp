@@ -54,16 +54,19 @@ namespace scenebot::cli {
 
 void add_train_command(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<TrainArgs>();
-  CLI::App* cmd = app.add_subcommand("train", "Train the tracking policy with PPO (resumes from the output's checkpoint)");
+  CLI::App* cmd =
+      app.add_subcommand("train", "Train the tracking policy with PPO (resumes from the output's checkpoint)");
   cmd->add_option("config", args->config, "training config (YAML)")->required()->check(CLI::ExistingFile);
   cmd->add_option("-o,--output", args->output, "output folder (overrides the config's)");
   cmd->add_option("--iterations", args->iterations, "total iterations (overrides the config's)");
   cmd->add_option("--max-iterations", args->max_iterations, "stop after this many iterations in this run");
   cmd->add_option("--workers", args->workers, "0: roll out in-process; N: wait for N scenebot-worker processes");
   cmd->add_option("--envs", args->envs, "in-process environments (overrides the config's)");
-  cmd->add_option("--ablation", args->ablation, "train with a switch of the paper's ablations on (the config's env field)")
+  cmd->add_option("--ablation", args->ablation,
+                  "train with a switch of the paper's ablations on (the config's env field)")
       ->check(CLI::IsMember(scenebot::rl::kAblationNames));
-  cmd->add_option("--init-from", args->init_from, "start from another run's checkpoint.pt (overrides the config's init_from)")
+  cmd->add_option("--init-from", args->init_from,
+                  "start from another run's checkpoint.pt (overrides the config's init_from)")
       ->check(CLI::ExistingFile);
   cmd->add_flag("--fresh", args->fresh, "ignore an existing checkpoint (it is overwritten at the first save)");
   cmd->callback([args, &exit_code] { exit_code = run_train(*args); });

@@ -84,10 +84,10 @@ void Ppo::warm_start(const Ppo& source, const std::vector<std::int64_t>& obs_col
     const torch::Tensor& src = from[item.key()];
     item.value().copy_(remap(item.key(), src, torch::zeros({src.size(0)}, src.options())));
   }
-  // The optimizer goes on from the source's rate and Adam state (step, moments, remapped): a fresh
-  // Adam's first steps move every weight by the full rate (m / sqrt(v) = sign(g)), which undid a
-  // walking policy within 20 iterations even at its adapted rate. A new input has no momentum and
-  // its row's mean second moment, so its weights move at the pace of their neighbours'.
+  // The optimizer goes on from the source's rate and Adam state (step, moments, remapped), as a
+  // resume would: a fresh Adam's first steps move every weight by the full rate (m / sqrt(v) =
+  // sign(g)). A new input has no momentum and its row's mean second moment, so its weights move at
+  // the pace of their neighbours'.
   learning_rate_ = source.learning_rate_;
   optimizer_ = std::make_unique<torch::optim::Adam>(model_->parameters(), torch::optim::AdamOptions(learning_rate_));
   const auto key = [](const torch::Tensor& p) { return c10::guts::to_string(p.unsafeGetTensorImpl()); };

@@ -224,8 +224,8 @@ struct Learner {
     fs::rename(tmp, path);  // atomic: a reader sees the old checkpoint or the new one
   }
 
-  /// Starts from another run's checkpoint (`init_from`): its networks and normalizers (carry_over),
-  /// the optimizer and the iteration afresh.
+  /// Starts from another run's checkpoint (`init_from`): its networks, optimizer state and
+  /// normalizers (carry_over); the iteration afresh.
   void init_from(const std::string& path) {
     torch::serialize::InputArchive a;
     try {
@@ -310,7 +310,7 @@ struct Learner {
         carry_over(a, dim.toInt(), /*renormalize=*/false);
         spdlog::warn(
             "{}: observation layout {} -> {}: networks carried over by segment (the new inputs' weights 0), "
-            "optimizer restarted",
+            "with their Adam state and normalizers",
             path, from.version(), config.env.layout_version);
       } else {
         if (dim.toInt() != obs_dim || hidden.toStringRef() != hidden_text(config.ppo.hidden)) {
