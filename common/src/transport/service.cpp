@@ -37,7 +37,7 @@ Service::Service(std::string name, config::TransportChoice choice, const BeforeP
   if (before) before();
   participant_ = Participant::create(choice_.config);
   heartbeat_ = std::make_unique<Heartbeat>(*participant_, name_, beat_period);
-  heartbeat_->update(Lifecycle::kUnconfigured, "configuring");
+  heartbeat_->publish_now(Lifecycle::kUnconfigured, "configuring");
 }
 
 Service::~Service() {
