@@ -7,6 +7,8 @@
 
 #include "scenebot/control/observation.hpp"
 #include "scenebot/robot/g1.hpp"
+#include "scenebot/sim/motion_kinematics.hpp"
+#include "scenebot/sim/mujoco.hpp"
 
 namespace scenebot::sim {
 
@@ -29,6 +31,10 @@ TrackingMpc::TrackingMpc(const std::function<std::unique_ptr<TrackingEnv>()>& ma
   if (!std::isfinite(options_.fall_penalty)) throw std::invalid_argument("mpc: fall_penalty must be finite");
   if (!(options_.temperature >= 0) || !std::isfinite(options_.temperature))
     throw std::invalid_argument("mpc: temperature must be >= 0");
+  if (!(options_.feedback >= 0) || !std::isfinite(options_.feedback))
+    throw std::invalid_argument("mpc: feedback must be >= 0");
+  if (!(options_.balance >= 0) || !std::isfinite(options_.balance))
+    throw std::invalid_argument("mpc: balance must be >= 0");
   horizon_steps_ = static_cast<int>(std::lround(options_.horizon_s / kStep_s));
   knot_spacing_s_ = horizon_steps_ * kStep_s / (options_.knots - 1);
   for (int t = 0; t < options_.threads; ++t) workers_.push_back(make());
@@ -60,6 +66,56 @@ TrackingMpc::Plan TrackingMpc::shifted(const Plan& plan, double shift_s) const {
   return out;
 }
 
+void TrackingMpc::cache_reference_com(const TrackingEnv& plant) {
+  const TrackingReference* ref = plant.reference().get();
+  if (options_.balance <= 0 || ref == com_of_) return;
+  const mjModel* m = plant.robot().model();
+  DataPtr d = make_data(m);
+  const motion::RobotMotion& motion = ref->motion;
+  const int pelvis = 1;  // the robot's root body (SimRobot checks it: the free joint on "pelvis" first)
+  ref_com_.resize(static_cast<std::size_t>(motion.num_frames()));
+  for (int f = 0; f < motion.num_frames(); ++f) {
+    set_qpos(m, d.get(), motion, f);
+    mj_kinematics(m, d.get());
+    mj_comPos(m, d.get());
+    ref_com_[static_cast<std::size_t>(f)] = Eigen::Vector3d(d->subtree_com + 3 * pelvis);
+  }
+  ref_com_vel_.assign(ref_com_.size(), Eigen::Vector3d::Zero());
+  for (std::size_t f = 1; f + 1 < ref_com_.size(); ++f)
+    ref_com_vel_[f] = (ref_com_[f + 1] - ref_com_[f - 1]) * (0.5 * motion.fps);
+  com_of_ = ref;
+}
+
+void TrackingMpc::add_feedback(const TrackingEnv& env, float* action) const {
+  const mjData* d = env.robot().data();
+  const mjtNum* qpos = d->qpos + 7;  // the pelvis free joint, then the 29 hinges
+  const auto f = static_cast<std::size_t>(env.frame());
+  if (options_.feedback > 0) {
+    const auto& q_ref = env.reference()->motion.joint_pos[f];
+    for (int j = 0; j < kJoints; ++j) {
+      const auto jj = static_cast<std::size_t>(j);
+      const double gain = options_.feedback * (robot::g1::kJoints[jj].hold_kp / robot::g1::training_kp(jj) - 1.0);
+      action[j] += static_cast<float>(gain * (q_ref[j] - qpos[j]) / robot::g1::action_scale(jj));
+    }
+  }
+  if (options_.balance > 0) {
+    constexpr int kLeftAnklePitch = 4, kLeftAnkleRoll = 5, kRightAnklePitch = 10, kRightAnkleRoll = 11;
+    const int pelvis = 1;
+    const Eigen::Vector3d e = Eigen::Vector3d(d->subtree_com + 3 * pelvis) - ref_com_[f];
+    const Eigen::Vector3d v = Eigen::Vector3d(d->qvel[0], d->qvel[1], d->qvel[2]) - ref_com_vel_[f];
+    const double yaw = 2.0 * std::atan2(d->qpos[6], d->qpos[3]);  // about z only (heading)
+    const double c = std::cos(yaw), s = std::sin(yaw);
+    const double ex = c * e.x() + s * e.y(), ey = -s * e.x() + c * e.y();
+    const double vx = c * v.x() + s * v.y(), vy = -s * v.x() + c * v.y();
+    const double pitch = options_.balance * (15.0 * ex + 2.0 * vx);
+    const double roll = -options_.balance * (15.0 * ey + 2.0 * vy);
+    for (int j : {kLeftAnklePitch, kRightAnklePitch})
+      action[j] += static_cast<float>(pitch / robot::g1::action_scale(static_cast<std::size_t>(j)));
+    for (int j : {kLeftAnkleRoll, kRightAnkleRoll})
+      action[j] += static_cast<float>(roll / robot::g1::action_scale(static_cast<std::size_t>(j)));
+  }
+}
+
 double TrackingMpc::rollout(TrackingEnv& env, const TrackingEnv& plant, const Plan& plan, long& steps) const {
   env.copy_state_from(plant);
   float action[kJoints];
@@ -67,6 +123,7 @@ double TrackingMpc::rollout(TrackingEnv& env, const TrackingEnv& plant, const Pl
   steps = 0;
   for (int s = 0; s < horizon_steps_; ++s) {
     action_at(plan, s * kStep_s, action);
+    add_feedback(env, action);
     const StepResult r = env.step(std::span<const float>(action, kJoints));
     ++steps;
     ret += r.reward;
@@ -82,6 +139,7 @@ double TrackingMpc::rollout(TrackingEnv& env, const TrackingEnv& plant, const Pl
 void TrackingMpc::plan(const TrackingEnv& plant, std::span<float> action) {
   if (action.size() != static_cast<std::size_t>(kJoints))
     throw std::invalid_argument("mpc: the action buffer needs 29 floats");
+  cache_reference_com(plant);
   // candidates: 0 the last best plan shifted to now, 1 the zero plan (PD on the reference), then noise
   candidates_[0] = has_nominal_ ? shifted(nominal_, kStep_s) : nominal_;
   std::fill(candidates_[1].begin(), candidates_[1].end(), 0.0f);
@@ -113,6 +171,7 @@ void TrackingMpc::plan(const TrackingEnv& plant, std::span<float> action) {
   }
   has_nominal_ = true;
   action_at(nominal_, 0.0, action.data());
+  add_feedback(plant, action.data());
   ++stats_.replans;
   for (const long s : steps_) stats_.rollout_steps += s;
   stats_.best_return = returns_[best];

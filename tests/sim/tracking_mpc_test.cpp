@@ -1,6 +1,6 @@
-// The sampling MPC over the training environment: a rollout copy steps exactly as its plant, the
-// planner keeps the G1 up longer than PD on the reference alone, and its actions follow the seed
-// whatever the thread count.
+// The sampling MPC over the training environment: a rollout copy steps exactly as its plant, with
+// its balance feedback the planner holds the G1 up where PD on the reference falls, and its actions
+// follow the seed whatever the thread count.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -52,7 +52,8 @@ TEST(TrackingMpc, ARolloutCopyStepsExactlyAsItsPlant) {
     const ss::StepResult b = copy.step(action);
     ASSERT_EQ(a.reward, b.reward) << "step " << k;
     ASSERT_EQ(a.termination, b.termination) << "step " << k;
-    for (std::size_t i = 0; i < plant.observation().size(); ++i) ASSERT_EQ(plant.observation()[i], copy.observation()[i]) << "step " << k << ", input " << i;
+    for (std::size_t i = 0; i < plant.observation().size(); ++i)
+      ASSERT_EQ(plant.observation()[i], copy.observation()[i]) << "step " << k << ", input " << i;
   }
   EXPECT_EQ(plant.pushes(), copy.pushes());
   EXPECT_GT(plant.pushes(), 1);
@@ -61,54 +62,79 @@ TEST(TrackingMpc, ARolloutCopyStepsExactlyAsItsPlant) {
   EXPECT_THROW(shorter.copy_state_from(plant), std::invalid_argument);
 }
 
-// Not yet: up to the clip's end. Measured here: PD alone falls after 43 steps, the MPC at 16 x 0.3 s
-// after 56 (32 x 0.5 s with noise 0.4 on deploy/motions/stand.csv: 1.10 of 2.96 s). The test holds
-// what is true today (it plans better than its own zero plan, every replan counted); raise it to the
-// clip's end when the planner balances the G1.
-TEST(TrackingMpc, StaysUpLongerThanPdOnTheReference) {
-  const RobotMotion reference = standing(150);  // 3 s
-  ss::TrackingEnv pd(g1::asset_path("g1_flat.xml"), reference, {}, mpc_env());
-  pd.reset(0);
-  const std::vector<float> zero(29, 0.0f);
-  int pd_steps = 0;
-  for (ss::Termination t = ss::Termination::kNone; t == ss::Termination::kNone;) {
-    t = pd.step(zero).termination;
-    ++pd_steps;
+int steps_until_the_end(ss::TrackingEnv& plant, ss::TrackingMpc* mpc, ss::Termination& end) {
+  plant.reset(0);
+  std::vector<float> action(29, 0.0f);
+  int steps = 0;
+  for (end = ss::Termination::kNone; end == ss::Termination::kNone; ++steps) {
+    if (mpc) mpc->plan(plant, action);
+    end = plant.step(action).termination;
   }
+  return steps;
+}
 
-  // predictive sampling (the best plan), then MPPI (the return-weighted mean of the plans)
-  for (const double temperature : {0.0, 1.0}) {
+// PD on the reference falls: the waving arm sags under the training gains until the wrist is
+// 0.25 m under its reference (step 43). With the joint feedback the arm follows, but the ankles' PD
+// is a third of m g h and the G1 tips over; every sampled plan on its own fell too (16 x 0.3 s reached
+// step 56). With the balance feedback as well, the zero plan and the sampled plans stand to the end.
+TEST(TrackingMpc, WithTheBalanceFeedbackTheStandingReferenceHoldsToTheEnd) {
+  const RobotMotion reference = standing(150);  // 3 s
+  const auto make = [&] {
+    return std::make_unique<ss::TrackingEnv>(g1::asset_path("g1_flat.xml"), reference, Labels{}, mpc_env());
+  };
+  ss::TrackingEnv plant(g1::asset_path("g1_flat.xml"), reference, {}, mpc_env());
+  ss::Termination end{};
+  const int pd_steps = steps_until_the_end(plant, nullptr, end);
+  EXPECT_EQ(end, ss::Termination::kFall);
+  EXPECT_LT(pd_steps, 100);
+
+  struct Case {
+    int rollouts;
+    double noise, feedback, balance, temperature;
+    bool holds;
+  };
+  for (const Case c : {Case{2, 0.0, 0.5, 0.0, 0.0, false}, Case{2, 0.0, 0.5, 1.0, 0.0, true},
+                       Case{16, 0.2, 0.5, 1.0, 0.0, true}, Case{16, 0.2, 0.5, 1.0, 1.0, true}}) {
     ss::MpcOptions mo;
-    mo.rollouts = 16;
+    mo.rollouts = c.rollouts;
     mo.horizon_s = 0.3;
     mo.knots = 3;
-    mo.noise = 0.2;
-    mo.temperature = temperature;
-    ss::TrackingMpc mpc([&] { return std::make_unique<ss::TrackingEnv>(g1::asset_path("g1_flat.xml"), reference, Labels{}, mpc_env()); },
-                        mo);
-    ss::TrackingEnv plant(g1::asset_path("g1_flat.xml"), reference, {}, mpc_env());
+    mo.noise = c.noise;
+    mo.feedback = c.feedback;
+    mo.temperature = c.temperature;
+    mo.balance = c.balance;
+    ss::TrackingMpc mpc(make, mo);
+    double pelvis_offset = 0;
     plant.reset(0);
     std::vector<float> action(29);
     int steps = 0;
-    ss::Termination end = ss::Termination::kNone;
-    double min_height = 1e9;
-    while (end == ss::Termination::kNone) {
+    for (end = ss::Termination::kNone; end == ss::Termination::kNone; ++steps) {
       mpc.plan(plant, action);
       end = plant.step(action).termination;
-      min_height = std::min(min_height, plant.robot().data()->qpos[2]);
-      ++steps;
+      const auto* d = plant.robot().data();
+      pelvis_offset =
+          std::max(pelvis_offset, std::hypot(d->qpos[0], d->qpos[1]));  // the reference's pelvis stays at x = y = 0
     }
     const auto& s = mpc.stats();
-    std::printf("PD on the reference falls after %d steps; the MPC (16 x 0.3 s, temperature %.1f) reaches step %d (%s), pelvis at "
-                "least %.3f m; best plans: shifted %ld, zero %ld, noisy %ld\n",
-                pd_steps, temperature, steps, std::string(ss::termination_name(end)).c_str(), min_height, s.best_counts[0],
-                s.best_counts[1], s.best_counts[2]);
-    EXPECT_LT(pd_steps, 149);
-    EXPECT_GT(steps, pd_steps + 5) << "temperature " << temperature;
+    std::printf(
+        "balance %.1f, feedback %.1f, %d x 0.3 s, noise %.1f, temperature %.1f: step %d (%s), pelvis at most %.1f "
+        "mm off; PD alone falls at step %d; best plans: shifted %ld, zero %ld, noisy %ld\n",
+        c.balance, c.feedback, c.rollouts, c.noise, c.temperature, steps,
+        std::string(ss::termination_name(end)).c_str(), pelvis_offset * 1e3, pd_steps, s.best_counts[0],
+        s.best_counts[1], s.best_counts[2]);
     EXPECT_EQ(s.replans, steps);
+    if (!c.holds) {  // the joint feedback alone: the ankles are still a third of m g h
+      EXPECT_EQ(end, ss::Termination::kFall);
+      continue;
+    }
+    EXPECT_EQ(end, ss::Termination::kTimeOut) << c.rollouts << " rollouts, temperature " << c.temperature;
+    EXPECT_EQ(steps, reference.num_frames() - 1);
+    EXPECT_LT(pelvis_offset, 0.1);
     EXPECT_EQ(s.best_counts[0] + s.best_counts[1] + s.best_counts[2], steps);
-    EXPECT_GT(s.best_counts[2], 0);  // noise found better plans than the nominal at least once
-    EXPECT_GT(s.rollout_steps, static_cast<long>(steps) * 16);  // every candidate simulated more than one step
+    if (c.noise > 0) {
+      EXPECT_GT(s.best_counts[2], 0);  // noise found better plans than the nominal at least once
+    }
+    EXPECT_GE(s.rollout_steps, static_cast<long>(steps) * c.rollouts);
   }
 }
 
@@ -121,8 +147,11 @@ TEST(TrackingMpc, TheSeedAloneDecidesTheActionsWhateverTheThreads) {
     mo.horizon_s = 0.1;
     mo.threads = threads;
     mo.seed = 7;
-    ss::TrackingMpc mpc([&] { return std::make_unique<ss::TrackingEnv>(g1::asset_path("g1_flat.xml"), reference, Labels{}, mpc_env()); },
-                        mo);
+    ss::TrackingMpc mpc(
+        [&] {
+          return std::make_unique<ss::TrackingEnv>(g1::asset_path("g1_flat.xml"), reference, Labels{}, mpc_env());
+        },
+        mo);
     ss::TrackingEnv plant(g1::asset_path("g1_flat.xml"), reference, {}, mpc_env());
     plant.reset(0);
     std::vector<float> action(29);
@@ -137,7 +166,9 @@ TEST(TrackingMpc, TheSeedAloneDecidesTheActionsWhateverTheThreads) {
 
 TEST(TrackingMpc, OptionsOutOfRangeAreRefused) {
   const RobotMotion reference = standing(20);
-  const auto make = [&] { return std::make_unique<ss::TrackingEnv>(g1::asset_path("g1_flat.xml"), reference, Labels{}, mpc_env()); };
+  const auto make = [&] {
+    return std::make_unique<ss::TrackingEnv>(g1::asset_path("g1_flat.xml"), reference, Labels{}, mpc_env());
+  };
   ss::MpcOptions one;
   one.rollouts = 1;
   EXPECT_THROW(ss::TrackingMpc(make, one), std::invalid_argument);
@@ -150,6 +181,14 @@ TEST(TrackingMpc, OptionsOutOfRangeAreRefused) {
   ss::MpcOptions cold;
   cold.temperature = -1;
   EXPECT_THROW(ss::TrackingMpc(make, cold), std::invalid_argument);
+  for (const double bad : {-1.0, std::nan("")}) {
+    ss::MpcOptions limp;
+    limp.feedback = bad;
+    EXPECT_THROW(ss::TrackingMpc(make, limp), std::invalid_argument);
+    ss::MpcOptions tipsy;
+    tipsy.balance = bad;
+    EXPECT_THROW(ss::TrackingMpc(make, tipsy), std::invalid_argument);
+  }
 }
 
 }  // namespace

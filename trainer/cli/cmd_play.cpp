@@ -127,10 +127,11 @@ int run_mpc(const MpcArgs& a) {
   const auto clips = selected_clips(c, a.config, a.only);
   const auto& o = a.mpc;
   std::printf(
-      "sampling MPC: %d rollouts x %.2f s (%d knots, noise %.2f, temperature %.2f), %d thread(s), seed %llu; %zu "
-      "clip(s) of %s\n",
-      o.rollouts, o.horizon_s, o.knots, o.noise, o.temperature, o.threads, static_cast<unsigned long long>(o.seed),
-      clips.size(), a.config.c_str());
+      "sampling MPC: %d rollouts x %.2f s (%d knots, noise %.2f, temperature %.2f, feedback %.2f, balance %.2f), %d "
+      "thread(s), seed "
+      "%llu; %zu clip(s) of %s\n",
+      o.rollouts, o.horizon_s, o.knots, o.noise, o.temperature, o.feedback, o.balance, o.threads,
+      static_cast<unsigned long long>(o.seed), clips.size(), a.config.c_str());
   std::printf("%s", kTableHeader);
   int completed = 0;
   for (std::size_t i = 0; i < clips.size(); ++i) {
@@ -195,6 +196,14 @@ void add_mpc_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--temperature", args->mpc.temperature,
                   "0: the best plan (predictive sampling); > 0: MPPI's return-weighted mean")
       ->check(CLI::Range(0.0, 1e6))
+      ->capture_default_str();
+  cmd->add_option("--feedback", args->mpc.feedback,
+                  "joint stiffness feedback in every rollout: 0 off, 1 Unitree's hold gains around the reference")
+      ->check(CLI::Range(0.0, 10.0))
+      ->capture_default_str();
+  cmd->add_option("--balance", args->mpc.balance,
+                  "centre-of-mass balance feedback on the ankles in every rollout (0 off, 1 StandController's gains)")
+      ->check(CLI::Range(0.0, 10.0))
       ->capture_default_str();
   cmd->add_option("--threads", args->mpc.threads, "rollout threads")->check(CLI::Range(1, 256))->capture_default_str();
   cmd->add_option("--seed", args->mpc.seed, "noise seed")->capture_default_str();

@@ -7,8 +7,10 @@
 // action space (with the reference-offset rule a zero plan is PD tracking of the reference); the
 // candidates are the last best plan shifted to now, the zero plan, and the last best plus Gaussian
 // noise on its knots. With a temperature the new plan is instead MPPI's (Williams et al. 2017):
-// the candidates averaged with weights exp((return - best return) / temperature). No DDS: the same
-// controller interface (an action per step) as the policy.
+// the candidates averaged with weights exp((return - best return) / temperature). Every rollout,
+// and the action executed, adds joint and centre-of-mass feedback to the plan (MpcOptions::feedback,
+// ::balance): on the training gains no open-loop plan keeps the G1 up. No DDS: the same controller
+// interface (an action per step) as the policy.
 //
 // Deterministic for a seed whatever the thread count: the noise is drawn in candidate order
 // before the rollouts, and each rollout starts from a full copy of the plant's state.
@@ -32,6 +34,17 @@ struct MpcOptions {
   double noise = 0.2;          ///< std of the knots' perturbations, in action units
   double fall_penalty = 50.0;  ///< subtracted from a rollout's return when it ends in a fall
   double temperature = 0;      ///< 0: the best candidate (predictive sampling); > 0: MPPI's weighted mean
+  /// Joint feedback inside every rollout and in the executed action: the plan's action plus the
+  /// offset that makes each joint as stiff around the reference as Unitree's hold gains would
+  /// (target += (hold_kp / kp - 1) (q_ref - q)); 0 = off, 1 = the hold stiffness, between: a share.
+  double feedback = 0.5;
+  /// Balance feedback inside every rollout and in the executed action, StandController's rule
+  /// about the reference instead of the soles' middle: both ankles' targets move by
+  /// balance x (15 rad/m x CoM error + 2 rad/(m/s) x pelvis velocity error), the errors against the
+  /// reference's centre of mass in the robot's heading frame (pitch from forward, roll from sideways).
+  /// The G1 is an inverted pendulum on its ankles (their PD is 1/3 of m g h): without it every
+  /// candidate falls within a second on a standing reference. 0 = off.
+  double balance = 1.0;
   int threads = 2;
   std::uint64_t seed = 1;
 };
@@ -39,10 +52,10 @@ struct MpcOptions {
 /// What the last replan saw (for logs and the benchmark).
 struct MpcStats {
   long replans = 0;
-  long rollout_steps = 0;        ///< environment steps simulated by all replans
-  double best_return = 0;        ///< of the last replan
-  double nominal_return = 0;     ///< the shifted previous plan's, last replan
-  int best_candidate = 0;        ///< 0 nominal, 1 zero plan, 2.. noisy
+  long rollout_steps = 0;           ///< environment steps simulated by all replans
+  double best_return = 0;           ///< of the last replan
+  double nominal_return = 0;        ///< the shifted previous plan's, last replan
+  int best_candidate = 0;           ///< 0 nominal, 1 zero plan, 2.. noisy
   long best_counts[3] = {0, 0, 0};  ///< how often the nominal, the zero plan, a noisy plan won
 };
 
@@ -68,6 +81,10 @@ class TrackingMpc final {
   /// The plan re-timed so that its first knot is `shift_s` later (the previous plan shifted to now).
   Plan shifted(const Plan& plan, double shift_s) const;
   double rollout(TrackingEnv& env, const TrackingEnv& plant, const Plan& plan, long& steps) const;
+  /// Adds the joint feedback (options_.feedback) at `env`'s state to the 29 actions in `action`.
+  void add_feedback(const TrackingEnv& env, float* action) const;
+  /// The reference's centre of mass and its velocity per frame (for `balance`), once per reference.
+  void cache_reference_com(const TrackingEnv& plant);
 
   MpcOptions options_;
   int horizon_steps_ = 0;
@@ -75,6 +92,8 @@ class TrackingMpc final {
   std::vector<std::unique_ptr<TrackingEnv>> workers_;  ///< one per thread
   core::ThreadPool pool_;
   std::mt19937_64 rng_;
+  const TrackingReference* com_of_ = nullptr;  ///< the reference ref_com_ belongs to
+  std::vector<Eigen::Vector3d> ref_com_, ref_com_vel_;
   Plan nominal_;
   bool has_nominal_ = false;
   std::vector<Plan> candidates_;
