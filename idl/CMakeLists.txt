@@ -16,12 +16,18 @@ foreach(idl ${SCENEBOT_IDL_FILES})
     ${gen}/src/${stem}_fastdds.cpp ${gen}/src/${stem}_cyclonedds.cpp ${gen}/src/${stem}_type_ops.cpp)
   list(APPEND msg_sources ${gen}/src/${stem}_type_ops.cpp)
   if(SCENEBOT_WITH_FASTDDS)
-    set(out ${gen}/fastdds/${stem}.cxx ${gen}/fastdds/${stem}PubSubTypes.cxx)
-    add_custom_command(OUTPUT ${out} ${gen}/fastdds/${stem}.h ${gen}/fastdds/${stem}PubSubTypes.h
+    # ${stem}.cxx (the types and their accessors) is compiled inside the glue ${stem}_fastdds.cpp,
+    # which includes it so the accessors inline into the conversions (gen_wire.py says why).
+    add_custom_command(OUTPUT ${gen}/fastdds/${stem}.cxx ${gen}/fastdds/${stem}PubSubTypes.cxx
+                              ${gen}/fastdds/${stem}.h ${gen}/fastdds/${stem}PubSubTypes.h
       COMMAND ${CMAKE_COMMAND} -E make_directory ${gen}/fastdds
       COMMAND ${FASTDDSGEN} -replace -d ${gen}/fastdds ${idl} > ${gen}/fastdds/${stem}.log
       DEPENDS ${idl} COMMENT "fastddsgen ${stem}.idl" VERBATIM)
-    list(APPEND fast_sources ${out})
+    list(APPEND fast_sources ${gen}/fastdds/${stem}PubSubTypes.cxx)
+    # (-fno-semantic-interposition: in position-independent code GCC would not inline an exported
+    # function, which the accessors are)
+    set_source_files_properties(${gen}/src/${stem}_fastdds.cpp PROPERTIES
+      OBJECT_DEPENDS ${gen}/fastdds/${stem}.cxx COMPILE_OPTIONS "-fno-semantic-interposition")
     list(APPEND msg_sources ${gen}/src/${stem}_fastdds.cpp)
   endif()
   if(SCENEBOT_WITH_CYCLONEDDS)
@@ -44,9 +50,9 @@ set_source_files_properties(${fast_sources} ${cyclone_sources} PROPERTIES COMPIL
 
 add_library(scenebot_msgs STATIC ${msg_sources} ${fast_sources} ${cyclone_sources})
 add_library(scenebot::msgs ALIAS scenebot_msgs)
-target_include_directories(scenebot_msgs
-  PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${gen}/include
-  PRIVATE ${gen})
+target_include_directories(scenebot_msgs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${gen}/include)
+# the vendors' generated code (fastdds/, cyclonedds/) is not written to our warning standard
+target_include_directories(scenebot_msgs SYSTEM PRIVATE ${gen})
 target_compile_definitions(scenebot_msgs PUBLIC
   SCENEBOT_WITH_FASTDDS=$<BOOL:${SCENEBOT_WITH_FASTDDS}>
   SCENEBOT_WITH_CYCLONEDDS=$<BOOL:${SCENEBOT_WITH_CYCLONEDDS}>)

@@ -373,6 +373,13 @@ def emit_fast(stem, structs):
         out.append(f"    [](const void* w, void* n) {{ from_fast(*static_cast<const {s.fast}*>(w), *static_cast<{s.neutral}*>(n)); }},")
         out.append("};")
     out.append("}  // namespace scenebot::msg::fast_ops")
+    # fastddsgen's accessors (w.q(), w.motor_state()) are out-of-line functions of its .cxx: compiled
+    # apart, each is a call, ~400 per LowState_ and direction (Fast DDS one hop 1.15-1.25x bare, issue
+    # #22). Compiled here, in this translation unit (and nowhere else, idl/CMakeLists.txt), GCC inlines
+    # them into the conversions above. Last in the file: its `using namespace` reaches nothing of ours.
+    out.append("")
+    out.append("// fastddsgen's type implementation, in this translation unit so that its accessors inline above.")
+    out.append(f'#include "fastdds/{stem}.cxx"')
     return "\n".join(out) + "\n"
 
 
