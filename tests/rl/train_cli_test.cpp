@@ -13,6 +13,7 @@
 #include <sstream>
 #include <thread>
 
+#include "scenebot/control/contact_labels.hpp"
 #include "scenebot/control/policy.hpp"
 #include "scenebot/core/data.hpp"
 #include "support/process.hpp"
@@ -315,6 +316,19 @@ TEST(TrainCli, StartsFromAnotherRunsNetworks) {
       scenebot::control::SafeTensors::read((dir / "local" / "policy.safetensors").string()), "local");
   EXPECT_TRUE(policy.ablation().local);
   EXPECT_EQ(policy.obs_dim(), static_cast<int>(scenebot::control::Layout({.local = true}).dim()));
+  // the normalizers keep the source's count; an input the source saw constant (the pelvis-on-terrain
+  // label of a walk) restarts at spread 1, where re-estimating it would leave 1e-4 (a label turning
+  // on would read 10)
+  const auto source_policy = scenebot::control::Policy::from_safetensors(
+      scenebot::control::SafeTensors::read((dir / "out" / "policy.safetensors").string()), "source");
+  namespace contact = scenebot::control::contact;
+  const std::size_t pelvis_label = contact::label_index(contact::kPelvis, contact::kTerrain);
+  const auto column = [&](const scenebot::control::Policy& p) {
+    return p.layout().offset(scenebot::control::Segment::kContactLabels) + pelvis_label;
+  };
+  EXPECT_LT(source_policy.stddev()[column(source_policy)], 1e-3f);
+  EXPECT_GT(policy.stddev()[column(policy)], 0.3f);
+  EXPECT_LT(policy.stddev()[column(policy)], 1.01f);
   // resuming the local run takes its own checkpoint, not the source again
   Process resumed({scenebot_exe(), "train", cfg, "--iterations", "8", "--ablation", "local", "--init-from", from, "-o",
                    (dir / "local").string()});

@@ -235,7 +235,7 @@ struct Learner {
       if (format.toInt() != kCheckpointFormat)
         throw std::runtime_error("checkpoint format " + std::to_string(format.toInt()));
       a.read("obs_dim", dim);
-      carry_over(a, dim.toInt(), /*renormalize=*/true);
+      carry_over(a, dim.toInt());
     } catch (const c10::Error& e) {
       throw std::runtime_error(config.source + ": field 'init_from': " + path + ": not a usable SceneBot checkpoint (" +
                                std::string(e.what_without_backtrace()) + ")");
@@ -249,13 +249,13 @@ struct Learner {
   /// on another observation layout than this run's (another version, or a Local run's): the
   /// columns are matched by segment (control::kSegments); a segment the source lacks gets zero
   /// weights, so the networks compute what the source's did until learning moves them
-  /// (Ppo::warm_start). The normalizers keep their means and spreads; a new input starts at mean 0,
-  /// spread 1. With `renormalize` (init_from: another task) they count as one iteration's samples,
-  /// so inputs the source never saw vary (contact labels on a walking policy) are re-estimated
-  /// within a few iterations; without (a run resumed across a layout bump) they keep their count:
-  /// re-weighting a tuned policy's inputs by its first batch after the resume undid it within 20
-  /// iterations, so the new inputs stay unnormalized (the arms' references: O(1) rad and rad/s).
-  void carry_over(torch::serialize::InputArchive& a, std::int64_t dim, bool renormalize) {
+  /// (Ppo::warm_start). The normalizers keep their means, spreads and sample count: re-weighting a
+  /// tuned policy's inputs by its first batches undid it within 20 iterations, on a resume across
+  /// a layout bump and on init_from alike (the walking policy on the sits: 2.4 s of survival to
+  /// 0.26 s in 50 iterations). A new input, and one the source saw constant (a pelvis or wrist label
+  /// on a walking policy: its spread would be 1e-4, so a label turning on would read 10), starts at
+  /// spread 1 (new: mean 0; constant: its value): O(1) inputs (radians, rad/s, 0/1 labels).
+  void carry_over(torch::serialize::InputArchive& a, std::int64_t dim) {
     c10::IValue hidden;
     a.read("hidden", hidden);
     if (hidden.toStringRef() != hidden_text(config.ppo.hidden)) {
@@ -277,14 +277,15 @@ struct Learner {
     a.read("priv_norm", pn);
     const auto rescaled = [&](const std::vector<double>& state, const std::vector<std::int64_t>& map) {
       const std::size_t n = map.size(), m = (state.size() - 1) / 2;
-      const double count = renormalize ? static_cast<double>(config.envs) * config.steps_per_env : state[0];
+      const double count = state[0];
       std::vector<double> out(1 + 2 * n);
       out[0] = count;
       for (std::size_t j = 0; j < n; ++j) {
         const bool known = map[j] >= 0 && state[0] >= 2;
         const auto i = static_cast<std::size_t>(std::max<std::int64_t>(map[j], 0));
+        const double variance = known ? state[1 + m + i] / state[0] : 0.0;
         out[1 + j] = known ? state[1 + i] : 0.0;
-        out[1 + n + j] = known ? state[1 + m + i] / state[0] * count : count;  // the same variance, or 1
+        out[1 + n + j] = (variance > 1e-6 ? variance : 1.0) * count;  // the same variance, or 1
       }
       return out;
     };
@@ -307,7 +308,7 @@ struct Learner {
       const control::Layout from = checkpoint_layout(dim.toInt());
       if (from.version() != config.env.layout_version &&
           from.has(control::Segment::kRootState) != config.env.ablation.local) {  // resumed across a layout bump
-        carry_over(a, dim.toInt(), /*renormalize=*/false);
+        carry_over(a, dim.toInt());
         spdlog::warn(
             "{}: observation layout {} -> {}: networks carried over by segment (the new inputs' weights 0), "
             "with their Adam state and normalizers",
