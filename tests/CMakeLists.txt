@@ -134,6 +134,9 @@ endif()
 # --- scene reconstruction ----------------------------------------------------------------------
 find_package(nlohmann_json 3 REQUIRED)
 scenebot_gtest(scene_test SOURCES scene/scene_test.cpp LIBS scenebot::trainer nlohmann_json::nlohmann_json)
+# scene_stages_test: each stage of the reconstruction alone (trainer/scene/stages.hpp, private to the library)
+scenebot_gtest(scene_stages_test SOURCES scene/stages_test.cpp LIBS scenebot::trainer)
+target_include_directories(scene_stages_test PRIVATE ${CMAKE_SOURCE_DIR}/trainer/scene)
 target_compile_definitions(scene_test PRIVATE SCENEBOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 # reference_check_test: scenebot check (balance and the labels' reach) on the generated sit and edits of it;
 # the case that runs the `scenebot` command (it links libtorch) is its own binary, out of the ASan stage

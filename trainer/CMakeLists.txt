@@ -12,7 +12,8 @@ target_include_directories(scenebot_retarget PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/
 target_link_libraries(scenebot_retarget PUBLIC scenebot::sim scenebot::common)
 
 find_package(nlohmann_json 3 REQUIRED)
-add_library(scenebot_scene STATIC scene/tracks.cpp scene/reconstruct.cpp scene/reference_check.cpp scene/scene_export.cpp
+add_library(scenebot_scene STATIC scene/tracks.cpp scene/contact_edges.cpp scene/plateaus.cpp scene/grasp.cpp
+  scene/carving.cpp scene/labels.cpp scene/reconstruct.cpp scene/reference_check.cpp scene/scene_export.cpp
             scene/truth.cpp)
 target_include_directories(scenebot_scene PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(scenebot_scene PUBLIC scenebot::sim scenebot::common PRIVATE nlohmann_json::nlohmann_json)

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <numeric>
 
+#include "scene/synthetic_motions.hpp"
 #include "scenebot/core/data.hpp"
 #include "scenebot/motion/formats.hpp"
 #include "scenebot/retarget/retargeter.hpp"
@@ -25,63 +26,16 @@ namespace {
 namespace g1 = scenebot::robot::g1;
 namespace sc = scenebot::scene;
 using scenebot::motion::RobotMotion;
+using scenebot::test::carry;
+using scenebot::test::default_pose;
+using scenebot::test::kStandHeight;
+using scenebot::test::stand_on_platform;
 
 class Scene : public testing::Test {
  protected:
   void SetUp() override { model_ = scenebot::sim::load_model(g1::asset_path("g1.xml")); }
   scenebot::sim::ModelPtr model_;
 };
-
-scenebot::motion::JointVector default_pose() {
-  scenebot::motion::JointVector q;
-  for (std::size_t j = 0; j < g1::kNumJoints; ++j) q[static_cast<Eigen::Index>(j)] = g1::kJoints[j].default_rad;
-  return q;
-}
-
-// Default-pose root height: the soles at z 0.
-constexpr double kStandHeight = 0.7842;
-
-// The G1 standing still on a platform of height h for 2 s, then stepping down sideways (moving
-// through the air off the platform's footprint) and standing on the floor.
-RobotMotion stand_on_platform(double h) {
-  RobotMotion m;
-  m.fps = 50;
-  for (int f = 0; f < 200; ++f) {
-    const double t = f / m.fps;
-    double x = 0, z = kStandHeight + h;
-    if (t > 2.0 && t <= 3.0) {  // a smooth move: 1 m sideways, down to the floor
-      const double s = 0.5 - 0.5 * std::cos(M_PI * (t - 2.0));
-      x = 1.0 * s;
-      z = kStandHeight + h * (1 - s) + 0.15 * std::sin(M_PI * s);
-    } else if (t > 3.0) {
-      x = 1.0;
-      z = kStandHeight;
-    }
-    m.root_pos_w.emplace_back(x, 0.0, z);
-    m.root_quat_w.emplace_back(Eigen::Quaterniond::Identity());
-    m.joint_pos.push_back(default_pose());
-  }
-  return m;
-}
-
-// Carrying: the arms open, close in on a box (shoulder roll, 0.5-1 s), then the root walks 1.5 m
-// forward while rising 10 cm (1-4 s) and stands.
-RobotMotion carry() {
-  RobotMotion m;
-  m.fps = 50;
-  for (int f = 0; f < 250; ++f) {
-    const double t = f / m.fps;
-    scenebot::motion::JointVector q = default_pose();
-    const double open = 0.25 * std::clamp((1.0 - t) / 0.5, 0.0, 1.0);  // 0.25 rad open, closed by 1 s
-    q[16] = open;                                                      // left shoulder roll (+ opens to the left)
-    q[23] = -open;                                                     // right shoulder roll
-    const double s = std::clamp((t - 1.0) / 3.0, 0.0, 1.0);
-    m.root_pos_w.emplace_back(1.5 * s, 0.0, kStandHeight + 0.10 * std::sin(M_PI * s));
-    m.root_quat_w.emplace_back(Eigen::Quaterniond::Identity());
-    m.joint_pos.push_back(q);
-  }
-  return m;
-}
 
 // Puts the rebuilt object of a scene at its reconstructed pose of frame `f`.
 void place_object(scenebot::sim::SimRobot& sim, const sc::ObjectModel& object, int f) {
