@@ -292,6 +292,25 @@ TEST(Eval, ViaDdsTheStandingPolicyStands) {
 // The four-category training config (trainer/configs/scenes.yaml) builds the scenes of its clips
 // the way the suite does: the climb gets terrain and contact labels, the carry an object with
 // hand labels, each generated sit a seat with the pelvis labelled; the walk stays on flat ground.
+// `scenebot play` and `scenebot mpc` on a config whose clip builds its scene (a generated sit):
+// the scene is built in a scratch folder, played, and the folder removed.
+TEST(Eval, PlayAndMpcBuildTheScenesTheyNeed) {
+  const fs::path dir = temp_dir();
+  const std::string cfg = write(dir / "sit.yaml",
+                                "iterations: 1\noutput: out\nmotions:\n"
+                                "  - {name: sit_0.40, generate: sit, seat_height_m: 0.40}\n");
+  Process play({scenebot_exe(), "play", stand_policy(), cfg});
+  ASSERT_EQ(play.wait(300s), 0) << play.output();
+  EXPECT_NE(play.output().find("| sit_0.40 | "), std::string::npos) << play.output();
+  Process mpc({scenebot_exe(), "mpc", cfg, "--rollouts", "2", "--horizon", "0.04", "--noise", "0"});
+  ASSERT_EQ(mpc.wait(300s), 0) << mpc.output();
+  EXPECT_NE(mpc.output().find("| sit_0.40 | "), std::string::npos) << mpc.output();
+  for (const int pid : {play.pid(), mpc.pid()}) {
+    EXPECT_FALSE(fs::exists(fs::temp_directory_path() / ("scenebot_play_" + std::to_string(pid) + "_scenes")));
+  }
+  fs::remove_all(dir);
+}
+
 TEST(Eval, TrainingClipsBuildTheirScenes) {
   if (!scenebot::data::shared_data_dir()) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
   rl::TrainConfig config = rl::load_train_config(std::string(SCENEBOT_SOURCE_DIR) + "/trainer/configs/scenes.yaml");

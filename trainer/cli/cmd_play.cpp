@@ -2,6 +2,7 @@
 // exploration noise, from each clip's first frame: survival and tracking errors, and a plot.
 // `scenebot mpc CONFIG`: the same clips and scores under the sampling MPC (sim::TrackingMpc), no
 // policy at all: whether a clip can be tracked in its scene.
+#include <unistd.h>
 #include <Eigen/Geometry>
 
 #include <algorithm>
@@ -10,6 +11,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <stdexcept>
+#include <string>
+#include <system_error>
 #include <vector>
 
 #include "commands.hpp"
@@ -38,10 +41,24 @@ void move_clip(scenebot::rl::Clip& clip, const std::vector<double>& move, double
   }
 }
 
-// The config's clips, only the one named when `only` is set.
+// Where the clips that build their scene (reconstruct:, generate:) put it while they play: a
+// scratch folder removed at the end (also when a load throws).
+struct SceneScratch {
+  std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("scenebot_play_" + std::to_string(::getpid()) + "_scenes");
+  SceneScratch() = default;
+  SceneScratch(const SceneScratch&) = delete;
+  SceneScratch& operator=(const SceneScratch&) = delete;
+  ~SceneScratch() {
+    std::error_code ignored;
+    std::filesystem::remove_all(dir, ignored);
+  }
+};
+
+// The config's clips, only the one named when `only` is set; scenes built in `scratch`.
 std::vector<scenebot::rl::Clip> selected_clips(const scenebot::rl::TrainConfig& c, const std::string& config,
-                                               const std::string& only) {
-  auto clips = scenebot::rl::load_clips(c);
+                                               const std::string& only, const SceneScratch& scratch) {
+  auto clips = scenebot::rl::load_clips(c, scratch.dir.string());
   if (!only.empty()) {
     std::erase_if(clips, [&](const scenebot::rl::Clip& clip) { return clip.name != only; });
     if (clips.empty()) throw std::invalid_argument(config + ": no clip named '" + only + "'");
@@ -89,7 +106,8 @@ void write_plot(const scenebot::rl::PlayResult& r, const std::string& title, con
 int run_play(const PlayArgs& a) {
   const scenebot::rl::TrainConfig c = scenebot::rl::load_train_config(a.config);
   const scenebot::control::Policy policy = scenebot::control::Policy::load(a.policy);
-  auto clips = selected_clips(c, a.config, a.only);
+  const SceneScratch scratch;
+  auto clips = selected_clips(c, a.config, a.only, scratch);
   const bool moved = a.move[0] != 0 || a.move[1] != 0 || a.turn_deg != 0;
   for (auto& clip : clips) {
     if (!moved) break;
@@ -124,7 +142,8 @@ struct MpcArgs {
 
 int run_mpc(const MpcArgs& a) {
   const scenebot::rl::TrainConfig c = scenebot::rl::load_train_config(a.config);
-  const auto clips = selected_clips(c, a.config, a.only);
+  const SceneScratch scratch;
+  const auto clips = selected_clips(c, a.config, a.only, scratch);
   const auto& o = a.mpc;
   std::printf(
       "sampling MPC: %d rollouts x %.2f s (%d knots, noise %.2f, temperature %.2f, feedback %.2f, balance %.2f), %d "
