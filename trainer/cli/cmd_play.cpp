@@ -68,14 +68,25 @@ std::vector<scenebot::rl::Clip> selected_clips(const scenebot::rl::TrainConfig& 
 
 constexpr const char* kTableHeader =
     "| clip | survived | ended by | body error | joint error | legs / waist / arms / wrists | root error (max) | "
-    "reward/step |\n"
-    "|---|---|---|---|---|---|---|---|\n";
+    "reward/step | contacts |\n"
+    "|---|---|---|---|---|---|---|---|---|\n";
+
+// The labelled contacts the simulation showed, and what the category's success asks for: the seat
+// touched, the object held ("-" for a clip without labels).
+std::string contacts(const scenebot::rl::PlayResult& r) {
+  if (std::isnan(r.contact_accuracy)) return "-";
+  std::string out = std::to_string(static_cast<int>(std::lround(100 * r.contact_accuracy))) + " % of labelled";
+  if (r.wants_seat) out += r.seat_touched ? ", seat touched" : ", seat not touched";
+  if (r.has_object) out += r.object_held ? ", object held" : ", object not held";
+  return out;
+}
 
 void print_row(const scenebot::rl::PlayResult& r) {
   const auto g = scenebot::rl::joint_group_errors(r);
-  std::printf("| %s | %.2f of %.2f s | %s | %.1f cm | %.3f rad | %.3f / %.3f / %.3f / %.3f | %.1f cm (%.1f) | %.3f |\n",
-              r.clip.c_str(), r.survived_s, r.duration_s, r.ended_by.c_str(), 100 * r.body_error_m, r.joint_error_rad,
-              g[0], g[1], g[2], g[3], 100 * r.root_error_m, 100 * r.max_root_error_m, r.mean_reward);
+  std::printf(
+      "| %s | %.2f of %.2f s | %s | %.1f cm | %.3f rad | %.3f / %.3f / %.3f / %.3f | %.1f cm (%.1f) | %.3f | %s |\n",
+      r.clip.c_str(), r.survived_s, r.duration_s, r.ended_by.c_str(), 100 * r.body_error_m, r.joint_error_rad, g[0],
+      g[1], g[2], g[3], 100 * r.root_error_m, 100 * r.max_root_error_m, r.mean_reward, contacts(r).c_str());
 }
 
 // Every joint's mean error, largest first: which joints a policy lets go.
