@@ -251,10 +251,10 @@ struct Learner {
   /// weights, so the networks compute what the source's did until learning moves them
   /// (Ppo::warm_start). The normalizers keep their means, spreads and sample count: re-weighting a
   /// tuned policy's inputs by its first batches undid it within 20 iterations, on a resume across
-  /// a layout bump and on init_from alike (the walking policy on the sits: 2.4 s of survival to
-  /// 0.26 s in 50 iterations). A new input, and one the source saw constant (a pelvis or wrist label
-  /// on a walking policy: its spread would be 1e-4, so a label turning on would read 10), starts at
-  /// spread 1 (new: mean 0; constant: its value): O(1) inputs (radians, rad/s, 0/1 labels).
+  /// a layout bump and on init_from alike (the walking policy started on the sits survived 0.26 s
+  /// of the held-out ones at iteration 49 that way, 4.41 s with the counts kept). A new input, and one the source saw
+  /// constant (a pelvis or wrist label on a walking policy: its spread would be 1e-4, so a label turning on would read
+  /// 10), starts at spread 1 (new: mean 0; constant: its value): O(1) inputs (radians, rad/s, 0/1 labels).
   void carry_over(torch::serialize::InputArchive& a, std::int64_t dim) {
     c10::IValue hidden;
     a.read("hidden", hidden);
