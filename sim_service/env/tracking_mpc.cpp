@@ -15,6 +15,7 @@ namespace scenebot::sim {
 namespace {
 constexpr int kJoints = static_cast<int>(robot::g1::kNumJoints);
 constexpr double kStep_s = 1.0 / control::kPolicyHz;
+constexpr int kPelvisBody = 1;  // the robot's root body (SimRobot checks it: the free joint on "pelvis" first)
 }  // namespace
 
 TrackingMpc::TrackingMpc(const std::function<std::unique_ptr<TrackingEnv>()>& make, MpcOptions options)
@@ -72,13 +73,12 @@ void TrackingMpc::cache_reference_com(const TrackingEnv& plant) {
   const mjModel* m = plant.robot().model();
   DataPtr d = make_data(m);
   const motion::RobotMotion& motion = ref->motion;
-  const int pelvis = 1;  // the robot's root body (SimRobot checks it: the free joint on "pelvis" first)
   ref_com_.resize(static_cast<std::size_t>(motion.num_frames()));
   for (int f = 0; f < motion.num_frames(); ++f) {
     set_qpos(m, d.get(), motion, f);
     mj_kinematics(m, d.get());
     mj_comPos(m, d.get());
-    ref_com_[static_cast<std::size_t>(f)] = Eigen::Vector3d(d->subtree_com + 3 * pelvis);
+    ref_com_[static_cast<std::size_t>(f)] = Eigen::Vector3d(d->subtree_com + 3 * kPelvisBody);
   }
   ref_com_vel_.assign(ref_com_.size(), Eigen::Vector3d::Zero());
   for (std::size_t f = 1; f + 1 < ref_com_.size(); ++f)
@@ -100,8 +100,7 @@ void TrackingMpc::add_feedback(const TrackingEnv& env, float* action) const {
   }
   if (options_.balance > 0) {
     constexpr int kLeftAnklePitch = 4, kLeftAnkleRoll = 5, kRightAnklePitch = 10, kRightAnkleRoll = 11;
-    const int pelvis = 1;
-    const Eigen::Vector3d e = Eigen::Vector3d(d->subtree_com + 3 * pelvis) - ref_com_[f];
+    const Eigen::Vector3d e = Eigen::Vector3d(d->subtree_com + 3 * kPelvisBody) - ref_com_[f];
     const Eigen::Vector3d v = Eigen::Vector3d(d->qvel[0], d->qvel[1], d->qvel[2]) - ref_com_vel_[f];
     const double yaw = 2.0 * std::atan2(d->qpos[6], d->qpos[3]);  // about z only (heading)
     const double c = std::cos(yaw), s = std::sin(yaw);

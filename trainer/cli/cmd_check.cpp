@@ -65,13 +65,8 @@ int run_check(const CheckArgs& a) {
   for (const std::string& input : a.inputs) checked.push_back(check_input(g1.get(), input, a.input_fps));
   const fs::path work = a.output.empty() ? fs::temp_directory_path() / ("scenebot_check_" + std::to_string(::getpid()))
                                          : fs::path(a.output);
-  struct RemoveScratch {  // the scenes built for --train/--suite without -o go, also when a load throws
-    fs::path dir;
-    ~RemoveScratch() {
-      std::error_code ignored;
-      if (!dir.empty()) fs::remove_all(dir, ignored);
-    }
-  } scratch{a.output.empty() ? work : fs::path()};
+  // the scenes built for --train/--suite without -o go, also when a load throws
+  const scenebot::cli::ScratchFolder scratch(a.output.empty() ? work : fs::path());
   if (!a.train.empty()) {
     const scenebot::rl::TrainConfig config = scenebot::rl::load_train_config(a.train);
     for (const auto* list : {&config.motions, &config.validation}) {

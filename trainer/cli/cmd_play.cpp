@@ -12,7 +12,6 @@
 #include <filesystem>
 #include <stdexcept>
 #include <string>
-#include <system_error>
 #include <vector>
 
 #include "commands.hpp"
@@ -42,23 +41,15 @@ void move_clip(scenebot::rl::Clip& clip, const std::vector<double>& move, double
 }
 
 // Where the clips that build their scene (reconstruct:, generate:) put it while they play: a
-// scratch folder removed at the end (also when a load throws).
-struct SceneScratch {
-  std::filesystem::path dir =
-      std::filesystem::temp_directory_path() / ("scenebot_play_" + std::to_string(::getpid()) + "_scenes");
-  SceneScratch() = default;
-  SceneScratch(const SceneScratch&) = delete;
-  SceneScratch& operator=(const SceneScratch&) = delete;
-  ~SceneScratch() {
-    std::error_code ignored;
-    std::filesystem::remove_all(dir, ignored);
-  }
-};
+// scratch folder removed at the end.
+std::filesystem::path scene_scratch() {
+  return std::filesystem::temp_directory_path() / ("scenebot_play_" + std::to_string(::getpid()) + "_scenes");
+}
 
 // The config's clips, only the one named when `only` is set; scenes built in `scratch`.
 std::vector<scenebot::rl::Clip> selected_clips(const scenebot::rl::TrainConfig& c, const std::string& config,
-                                               const std::string& only, const SceneScratch& scratch) {
-  auto clips = scenebot::rl::load_clips(c, scratch.dir.string());
+                                               const std::string& only, const scenebot::cli::ScratchFolder& scratch) {
+  auto clips = scenebot::rl::load_clips(c, scratch.dir().string());
   if (!only.empty()) {
     std::erase_if(clips, [&](const scenebot::rl::Clip& clip) { return clip.name != only; });
     if (clips.empty()) throw std::invalid_argument(config + ": no clip named '" + only + "'");
@@ -117,7 +108,7 @@ void write_plot(const scenebot::rl::PlayResult& r, const std::string& title, con
 int run_play(const PlayArgs& a) {
   const scenebot::rl::TrainConfig c = scenebot::rl::load_train_config(a.config);
   const scenebot::control::Policy policy = scenebot::control::Policy::load(a.policy);
-  const SceneScratch scratch;
+  const scenebot::cli::ScratchFolder scratch(scene_scratch());
   auto clips = selected_clips(c, a.config, a.only, scratch);
   const bool moved = a.move[0] != 0 || a.move[1] != 0 || a.turn_deg != 0;
   for (auto& clip : clips) {
@@ -153,13 +144,12 @@ struct MpcArgs {
 
 int run_mpc(const MpcArgs& a) {
   const scenebot::rl::TrainConfig c = scenebot::rl::load_train_config(a.config);
-  const SceneScratch scratch;
+  const scenebot::cli::ScratchFolder scratch(scene_scratch());
   const auto clips = selected_clips(c, a.config, a.only, scratch);
   const auto& o = a.mpc;
   std::printf(
-      "sampling MPC: %d rollouts x %.2f s (%d knots, noise %.2f, temperature %.2f, feedback %.2f, balance %.2f), %d "
-      "thread(s), seed "
-      "%llu; %zu clip(s) of %s\n",
+      "sampling MPC: %d rollouts x %.2f s (%d knots, noise %.2f, temperature %.2f, feedback %.2f, balance %.2f), "
+      "%d thread(s), seed %llu; %zu clip(s) of %s\n",
       o.rollouts, o.horizon_s, o.knots, o.noise, o.temperature, o.feedback, o.balance, o.threads,
       static_cast<unsigned long long>(o.seed), clips.size(), a.config.c_str());
   std::printf("%s", kTableHeader);
