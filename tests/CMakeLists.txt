@@ -226,7 +226,8 @@ add_dependencies(eval_test scenebot-launch scenebot-sim scenebot-robot scenebot-
                  scenebot-policy)
 foreach(case GeneratedSitIsFeasibleAndReachesTheSeat SuiteErrorsNameTheFileLineAndField SuccessRulesPerCategory
         StandingPolicyStandsButDoesNotSit CommandsWriteTheTableAndTheVideo ViaDdsTheStandingPolicyStands
-        TrainingClipsBuildTheirScenes PlayAndMpcBuildTheScenesTheyNeed)
+        TrainingClipsBuildTheirScenes PlayAndMpcBuildTheScenesTheyNeed
+        TheMpcHasARowInTheTableAndAColumnInTheCheck)
   scenebot_next_domain(domain)
   add_test(NAME eval.${case} COMMAND eval_test --gtest_filter=Eval.${case})
   set_tests_properties(eval.${case} PROPERTIES ENVIRONMENT "SCENEBOT_TEST_DOMAIN=${domain}" LABELS "integration" TIMEOUT 600)

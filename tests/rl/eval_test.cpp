@@ -311,6 +311,38 @@ TEST(Eval, PlayAndMpcBuildTheScenesTheyNeed) {
   fs::remove_all(dir);
 }
 
+// The MPC without a policy: `scenebot eval --mpc` scores the suite with it (a row of its own),
+// `scenebot check --mpc` puts whether it tracks each training clip to the end beside the check.
+TEST(Eval, TheMpcHasARowInTheTableAndAColumnInTheCheck) {
+  const fs::path dir = temp_dir();
+  const std::string suite = write(
+      dir / "suite.yaml", "sequences:\n  - {category: free, name: stand, motion: " + stand_clip() + ", fps: 30}\n");
+  const std::vector<std::string> small{"--mpc-rollouts", "4", "--mpc-horizon", "0.3"};
+  std::vector<std::string> eval{scenebot_exe(), "eval", "--suite", suite, "--mpc", "-o", (dir / "eval").string()};
+  eval.insert(eval.end(), small.begin(), small.end());
+  Process e(eval);
+  ASSERT_EQ(e.wait(300s), 0) << e.output();
+  EXPECT_NE(e.output().find("| MPC (simulation only) | 100 % (1/1) |"), std::string::npos) << e.output();
+  std::ifstream csv(dir / "eval" / "table.csv");
+  const std::string table((std::istreambuf_iterator<char>(csv)), std::istreambuf_iterator<char>());
+  EXPECT_NE(table.find("sequence,MPC (simulation only),free,stand,1,1,"), std::string::npos) << table;
+
+  Process none({scenebot_exe(), "eval", "--suite", suite, "-o", (dir / "none").string()});
+  EXPECT_EQ(none.wait(60s), 1);
+  EXPECT_NE(none.output().find("give --policy, --mpc or both"), std::string::npos) << none.output();
+
+  const std::string cfg =
+      write(dir / "stand.yaml",
+            "iterations: 1\noutput: out\nmotions:\n  - {name: stand, motion: " + stand_clip() + ", fps: 30}\n");
+  std::vector<std::string> check{scenebot_exe(), "check", "--train", cfg, "--mpc"};
+  check.insert(check.end(), small.begin(), small.end());
+  Process c(check);
+  ASSERT_EQ(c.wait(300s), 0) << c.output();
+  EXPECT_NE(c.output().find("feasible    to the end"), std::string::npos) << c.output();
+  EXPECT_NE(c.output().find("the MPC tracked 1 of 1 to the end"), std::string::npos) << c.output();
+  fs::remove_all(dir);
+}
+
 TEST(Eval, TrainingClipsBuildTheirScenes) {
   if (!scenebot::data::shared_data_dir()) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
   rl::TrainConfig config = rl::load_train_config(std::string(SCENEBOT_SOURCE_DIR) + "/trainer/configs/scenes.yaml");

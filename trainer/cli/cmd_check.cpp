@@ -1,9 +1,12 @@
 // `scenebot check MOTION|SCENE_DIR... [--train CONFIG] [--suite SUITE]`: can a body follow these
 // references? Balance (the zero-moment point against the support) and the contact labels, per
-// frame (scene/reference_check.hpp); a table, and a PNG per clip with -o.
+// frame (scene/reference_check.hpp); a table, and a PNG per clip with -o. With --mpc, also
+// whether the sampling MPC tracks each clip of --train/--suite to its end, no assist force: the
+// data engine's feasibility column (a clip no controller tracks is a reference, scene or label defect).
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,6 +21,7 @@
 #include "scenebot/robot/g1.hpp"
 #include "scenebot/scene/reference_check.hpp"
 #include "scenebot/sim/mujoco.hpp"
+#include "scenebot/sim/tracking_mpc.hpp"
 
 namespace {
 
@@ -30,12 +34,32 @@ struct CheckArgs {
   std::string suite;
   std::string output;
   double input_fps = 0;
+  bool mpc = false;
+  scenebot::sim::MpcOptions mpc_options;
 };
 
 struct Checked {
   std::string name;
   sc::ReferenceCheck check;
+  std::optional<scenebot::rl::Clip> clip;  ///< a training or suite clip: what the MPC plays
+  scenebot::rl::EnvConfig env;             ///< its config's environment
+  std::string mpc;                         ///< the MPC's outcome ("" where not run)
 };
+
+/// The MPC's outcome on a clip: "to the end" or where it fell, and the contacts it made.
+std::string mpc_outcome(const Checked& c, const scenebot::sim::MpcOptions& o, int& tracked) {
+  const scenebot::rl::PlayResult r = scenebot::cli::play_mpc_with_progress(*c.clip, o, c.env);
+  const bool to_end = r.ended_by == "clip end";
+  tracked += to_end;
+  char head[96];
+  if (to_end) {
+    std::snprintf(head, sizeof head, "to the end");
+  } else {
+    std::snprintf(head, sizeof head, "%s at %.2f of %.2f s", r.ended_by.c_str(), r.survived_s, r.duration_s);
+  }
+  const std::string contacts = scenebot::cli::contacts_summary(r);
+  return std::string(head) + (contacts == "-" ? "" : ", " + contacts);
+}
 
 /// A scene folder (scenebot reconstruct's: motion.csv, labels.csv, scene.xml) or a motion file.
 Checked check_input(const mjModel* g1, const std::string& input, double input_fps) {
@@ -50,11 +74,14 @@ Checked check_input(const mjModel* g1, const std::string& input, double input_fp
                             ? scenebot::motion::read_labels_csv((dir / "labels.csv").string())
                             : scenebot::motion::LabelTrack{};
     return {dir.filename().string(),
-            sc::check_reference(g1, motion, labels, sc::read_scene_geometry((dir / "scene.xml").string()))};
+            sc::check_reference(g1, motion, labels, sc::read_scene_geometry((dir / "scene.xml").string())),
+            {},
+            {},
+            {}};
   }
   const auto motion =
       scenebot::retarget::to_robot_motion(scenebot::retarget::load_motion(input, "", input_fps), g1, 50);
-  return {fs::path(input).stem().string(), sc::check_reference(g1, motion, {}, {})};
+  return {fs::path(input).stem().string(), sc::check_reference(g1, motion, {}, {}), {}, {}, {}};
 }
 
 int run_check(const CheckArgs& a) {
@@ -72,23 +99,40 @@ int run_check(const CheckArgs& a) {
     for (const auto* list : {&config.motions, &config.validation}) {
       for (auto& clip : scenebot::rl::load_clips(config, *list, list == &config.motions ? "motions" : "validation",
                                                  (work / "scenes").string())) {
-        checked.push_back({clip.name, std::move(clip.check)});
+        const std::string name = clip.name;
+        sc::ReferenceCheck check = std::move(clip.check);
+        checked.push_back({name, std::move(check), std::move(clip), config.env, {}});
       }
     }
   }
   if (!a.suite.empty()) {
     const scenebot::rl::EvalSuite suite = scenebot::rl::load_eval_suite(a.suite);
-    for (auto& s : scenebot::rl::prepare_suite(suite, work.string()))
-      checked.push_back({s.clip.name, std::move(s.clip.check)});
+    for (auto& s : scenebot::rl::prepare_suite(suite, work.string())) {
+      const std::string name = s.clip.name;
+      sc::ReferenceCheck check = std::move(s.clip.check);
+      checked.push_back({name, std::move(check), std::move(s.clip), suite.env, {}});
+    }
+  }
+  int mpc_runs = 0, mpc_tracked = 0;
+  if (a.mpc) {
+    const auto& o = a.mpc_options;
+    std::printf("the sampling MPC (%d rollouts x %.2f s, %d knots, no assist) on every clip of --train/--suite\n",
+                o.rollouts, o.horizon_s, o.knots);
+    for (Checked& c : checked) {
+      if (!c.clip) continue;
+      c.mpc = mpc_outcome(c, o, mpc_tracked);
+      ++mpc_runs;
+    }
   }
   int infeasible = 0;
-  std::printf("%-28s %7s %8s %9s %7s %8s  %s\n", "clip", "frames", "outside", "worst (m)", "flight", "labels",
-              "verdict");
+  std::printf("%-28s %7s %8s %9s %7s %8s  %-10s  %s\n", "clip", "frames", "outside", "worst (m)", "flight", "labels",
+              "verdict", a.mpc ? "MPC" : "");
   for (const Checked& c : checked) {
     const sc::ReferenceCheck& r = c.check;
     infeasible += !r.feasible();
-    std::printf("%-28s %7zu %8d %9.3f %7d %8d  %s\n", c.name.c_str(), r.frames.size(), r.frames_outside,
-                r.worst_outside_m, r.frames_flight, r.frames_unreachable, r.feasible() ? "feasible" : "INFEASIBLE");
+    std::printf("%-28s %7zu %8d %9.3f %7d %8d  %-10s  %s\n", c.name.c_str(), r.frames.size(), r.frames_outside,
+                r.worst_outside_m, r.frames_flight, r.frames_unreachable, r.feasible() ? "feasible" : "INFEASIBLE",
+                a.mpc ? (c.clip ? c.mpc.c_str() : "- (not a --train/--suite clip)") : "");
     for (const sc::Span& s : r.infeasible) std::printf("%-28s   %s\n", "", s.why.c_str());
     if (!a.output.empty()) {
       fs::create_directories(a.output);
@@ -97,6 +141,13 @@ int run_check(const CheckArgs& a) {
   }
   std::printf("%zu clip(s): %zu feasible, %d infeasible\n", checked.size(),
               checked.size() - static_cast<std::size_t>(infeasible), infeasible);
+  if (a.mpc) {
+    std::printf(
+        "the MPC tracked %d of %d to the end. Where neither passes, the check's lines name the defect: the reference "
+        "(balance, flight) or the labels (out of reach); where the check passes and the MPC does not, the scene or "
+        "the MPC's own limits\n",
+        mpc_tracked, mpc_runs);
+  }
   if (!a.output.empty()) std::printf("pictures: %s/<clip>_check.png\n", a.output.c_str());
   return infeasible > 0 ? 3 : 0;
 }
@@ -121,6 +172,10 @@ void add_check_command(CLI::App& app, int& exit_code) {
   cmd->add_option("-o,--output", a->output, "folder for a PNG per clip (and the scenes built for --train/--suite)");
   cmd->add_option("--input-fps", a->input_fps, "input frame rate (G1 CSV: 30, holosoma npy: 120, OMOMO: 30)")
       ->check(CLI::Range(1.0, 1000.0));
+  cmd->add_flag("--mpc", a->mpc,
+                "also track every clip of --train/--suite with the sampling MPC, no assist force (scenebot mpc): the "
+                "feasibility column; tens of times slower than real time");
+  add_mpc_options(cmd, a->mpc_options, "--mpc-");
   cmd->callback([a, &exit_code] { exit_code = run_check(*a); });
 }
 

@@ -9,6 +9,7 @@
 #include "eval_dds.hpp"
 #include "rollout_video.hpp"
 #include "scenebot/rl/eval.hpp"
+#include "scenebot/sim/tracking_mpc.hpp"
 
 namespace {
 
@@ -19,10 +20,13 @@ struct EvalArgs {
   std::string policy, suite, out = "eval_out", method = "SceneBot (ours)";
   std::vector<std::string> ablations;  // NAME=POLICY
   bool zeroed_row = true;
-  bool via_dds = false, videos = false;
+  bool via_dds = false, videos = false, mpc = false;
+  scenebot::sim::MpcOptions mpc_options;
   std::string dds = "cyclonedds";
   int domain = 60;
 };
+
+constexpr const char* kMpcMethod = "MPC (simulation only)";
 
 struct Method {
   std::string name, policy;
@@ -30,10 +34,15 @@ struct Method {
 };
 
 int run_eval(const EvalArgs& a) {
+  if (a.policy.empty() && !a.mpc) throw std::invalid_argument("eval: give --policy, --mpc or both");
+  if (a.policy.empty() && !a.ablations.empty()) throw std::invalid_argument("eval: --ablation needs --policy");
+  if (a.policy.empty() && (a.videos || a.via_dds))
+    throw std::invalid_argument("eval: --videos and --via-dds play the policy: give --policy");
   const rl::EvalSuite suite = rl::load_eval_suite(a.suite);
   // every method, checked before any work: names, files, layouts
-  std::vector<Method> methods{{a.method, a.policy, suite.env}};
-  if (a.zeroed_row) {
+  std::vector<Method> methods;
+  if (!a.policy.empty()) methods.push_back({a.method, a.policy, suite.env});
+  if (a.zeroed_row && !a.policy.empty()) {
     Method m{a.method + ", labels zeroed at test time", a.policy, suite.env};
     m.env.ablation.no_labels = true;
     methods.push_back(m);
@@ -63,16 +72,16 @@ int run_eval(const EvalArgs& a) {
                 c.clip.motion.duration_s(), c.clip.origin.c_str());
   }
   std::vector<rl::MethodResult> results;
+  auto progress = [](const rl::SequenceResult& r) {
+    std::printf("  %-8s %-28s %s  %.2f of %.2f s (%s), E_root %.3f m, E_ori %.3f rad, E_joint %.3f rad\n",
+                rl::category_name(r.category), r.name.c_str(), r.success ? "success" : "failure", r.play.survived_s,
+                r.play.duration_s, r.play.ended_by.c_str(), r.play.root_error_m, r.play.root_orientation_error_rad,
+                r.play.joint_error_rad);
+    std::fflush(stdout);
+  };
   for (const Method& m : methods) {
     const scenebot::control::Policy policy = scenebot::control::Policy::load(m.policy);
     std::printf("%s%s: %s\n", m.name.c_str(), a.via_dds ? " (deployment services over DDS)" : "", m.policy.c_str());
-    auto progress = [](const rl::SequenceResult& r) {
-      std::printf("  %-8s %-28s %s  %.2f of %.2f s (%s), E_root %.3f m, E_ori %.3f rad, E_joint %.3f rad\n",
-                  rl::category_name(r.category), r.name.c_str(), r.success ? "success" : "failure", r.play.survived_s,
-                  r.play.duration_s, r.play.ended_by.c_str(), r.play.root_error_m, r.play.root_orientation_error_rad,
-                  r.play.joint_error_rad);
-      std::fflush(stdout);
-    };
     if (a.via_dds) {
       scenebot::cli::DdsEvalOptions o;
       o.dds = a.dds;
@@ -83,10 +92,19 @@ int run_eval(const EvalArgs& a) {
       results.push_back(rl::evaluate(m.name, policy, clips, m.env, progress));
     }
   }
+  if (a.mpc) {  // the sampling MPC: no training, the scene part of its model (sim::TrackingMpc)
+    const auto& o = a.mpc_options;
+    std::printf("%s: %d rollouts x %.2f s, %d knots, noise %.2f, feedback %.2f, balance %.2f, %d thread(s)\n",
+                kMpcMethod, o.rollouts, o.horizon_s, o.knots, o.noise, o.feedback, o.balance, o.threads);
+    results.push_back(rl::evaluate(
+        kMpcMethod, [&](const rl::Clip& clip) { return scenebot::cli::play_mpc_with_progress(clip, o, suite.env); },
+        clips, progress));
+  }
   std::printf("\n%s\n", rl::table_markdown(results).c_str());
   rl::ReportInputs report;
   report.title = "SceneBot sim-to-sim evaluation" + std::string(a.via_dds ? " (via DDS)" : "");
-  report.subtitle = "policy " + a.policy + ", suite " + a.suite + ", " + std::to_string(clips.size()) + " sequence(s)";
+  report.subtitle = (a.policy.empty() ? std::string("the MPC") : "policy " + a.policy) + ", suite " + a.suite + ", " +
+                    std::to_string(clips.size()) + " sequence(s)";
   if (a.videos) {
     const scenebot::control::Policy policy = scenebot::control::Policy::load(methods.front().policy);
     for (const rl::EvalClip& clip : clips) {
@@ -113,10 +131,8 @@ namespace scenebot::cli {
 void add_eval_command(CLI::App& app, int& exit_code) {
   auto a = std::make_shared<EvalArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "eval", "Sim-to-sim evaluation of a policy (and its ablations) over a suite: the paper's table");
-  cmd->add_option("--policy", a->policy, "policy file (.safetensors, from scenebot train)")
-      ->required()
-      ->check(CLI::ExistingFile);
+      "eval", "Sim-to-sim evaluation of a policy (and its ablations) or of the MPC over a suite: the paper's table");
+  cmd->add_option("--policy", a->policy, "policy file (.safetensors, from scenebot train)")->check(CLI::ExistingFile);
   cmd->add_option("--suite", a->suite, "evaluation suite (YAML; trainer/configs/eval_suite.yaml)")
       ->required()
       ->check(CLI::ExistingFile);
@@ -136,6 +152,10 @@ void add_eval_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--dds", a->dds, "DDS vendor for --via-dds")
       ->check(CLI::IsMember({"fastdds", "cyclonedds"}))
       ->capture_default_str();
+  cmd->add_flag("--mpc", a->mpc,
+                "also a row for the sampling MPC (no policy, no training: can the sequences be tracked at all?); "
+                "tens of times slower than real time");
+  add_mpc_options(cmd, a->mpc_options, "--mpc-");
   cmd->add_option("--domain", a->domain, "DDS domain for --via-dds")->check(CLI::Range(0, 232))->capture_default_str();
   cmd->callback([a, &exit_code] { exit_code = run_eval(*a); });
 }

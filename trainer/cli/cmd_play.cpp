@@ -62,9 +62,11 @@ constexpr const char* kTableHeader =
     "reward/step | contacts |\n"
     "|---|---|---|---|---|---|---|---|---|\n";
 
-// The labelled contacts the simulation showed, and what the category's success asks for: the seat
-// touched, the object held ("-" for a clip without labels).
-std::string contacts(const scenebot::rl::PlayResult& r) {
+}  // namespace
+
+namespace scenebot::cli {
+
+std::string contacts_summary(const rl::PlayResult& r) {
   if (std::isnan(r.contact_accuracy)) return "-";
   std::string out = std::to_string(static_cast<int>(std::lround(100 * r.contact_accuracy))) + " % of labelled";
   if (r.wants_seat) out += r.seat_touched ? ", seat touched" : ", seat not touched";
@@ -72,12 +74,17 @@ std::string contacts(const scenebot::rl::PlayResult& r) {
   return out;
 }
 
+}  // namespace scenebot::cli
+
+namespace {
+
 void print_row(const scenebot::rl::PlayResult& r) {
   const auto g = scenebot::rl::joint_group_errors(r);
   std::printf(
       "| %s | %.2f of %.2f s | %s | %.1f cm | %.3f rad | %.3f / %.3f / %.3f / %.3f | %.1f cm (%.1f) | %.3f | %s |\n",
       r.clip.c_str(), r.survived_s, r.duration_s, r.ended_by.c_str(), 100 * r.body_error_m, r.joint_error_rad, g[0],
-      g[1], g[2], g[3], 100 * r.root_error_m, 100 * r.max_root_error_m, r.mean_reward, contacts(r).c_str());
+      g[1], g[2], g[3], 100 * r.root_error_m, 100 * r.max_root_error_m, r.mean_reward,
+      scenebot::cli::contacts_summary(r).c_str());
 }
 
 // Every joint's mean error, largest first: which joints a policy lets go.
@@ -155,12 +162,9 @@ int run_mpc(const MpcArgs& a) {
   std::printf("%s", kTableHeader);
   int completed = 0;
   for (std::size_t i = 0; i < clips.size(); ++i) {
-    scenebot::core::ProgressBar bar("mpc " + clips[i].name, clips[i].motion.num_frames() - 1);
     scenebot::sim::MpcStats stats;
     const auto start = std::chrono::steady_clock::now();
-    const auto r = scenebot::rl::play_mpc(
-        clips[i], o, c.env, 0, {}, [&](int done, int) { bar.update(done); }, &stats);
-    bar.finish();
+    const auto r = scenebot::cli::play_mpc_with_progress(clips[i], o, c.env, &stats);
     const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     completed += r.ended_by == "clip end";
     print_row(r);
@@ -177,6 +181,42 @@ int run_mpc(const MpcArgs& a) {
 }  // namespace
 
 namespace scenebot::cli {
+
+rl::PlayResult play_mpc_with_progress(const rl::Clip& clip, const sim::MpcOptions& options, const rl::EnvConfig& env,
+                                      sim::MpcStats* stats) {
+  core::ProgressBar bar("mpc " + clip.name, clip.motion.num_frames() - 1);
+  auto r = rl::play_mpc(
+      clip, options, env, 0, {}, [&](int done, int) { bar.update(done); }, stats);
+  bar.finish();
+  return r;
+}
+
+void add_mpc_options(CLI::App* cmd, sim::MpcOptions& o, const std::string& prefix) {
+  cmd->add_option(prefix + "rollouts", o.rollouts, "candidate plans per replan")
+      ->check(CLI::Range(2, 4096))
+      ->capture_default_str();
+  cmd->add_option(prefix + "horizon", o.horizon_s, "lookahead, s")->check(CLI::Range(0.02, 5.0))->capture_default_str();
+  cmd->add_option(prefix + "knots", o.knots, "spline knots over the horizon")
+      ->check(CLI::Range(2, 50))
+      ->capture_default_str();
+  cmd->add_option(prefix + "noise", o.noise, "std of the knots' perturbations (action units)")
+      ->check(CLI::Range(0.0, 10.0))
+      ->capture_default_str();
+  cmd->add_option(prefix + "temperature", o.temperature,
+                  "0: the best plan (predictive sampling); > 0: MPPI's return-weighted mean")
+      ->check(CLI::Range(0.0, 1e6))
+      ->capture_default_str();
+  cmd->add_option(prefix + "feedback", o.feedback,
+                  "joint stiffness feedback in every rollout: 0 off, 1 Unitree's hold gains around the reference")
+      ->check(CLI::Range(0.0, 10.0))
+      ->capture_default_str();
+  cmd->add_option(prefix + "balance", o.balance,
+                  "centre-of-mass balance feedback on the ankles in every rollout (0 off, 1 StandController's gains)")
+      ->check(CLI::Range(0.0, 10.0))
+      ->capture_default_str();
+  cmd->add_option(prefix + "threads", o.threads, "rollout threads")->check(CLI::Range(1, 256))->capture_default_str();
+  cmd->add_option(prefix + "seed", o.seed, "noise seed")->capture_default_str();
+}
 
 void add_play_command(CLI::App& app, int& exit_code) {
   auto args = std::make_shared<PlayArgs>();
@@ -201,32 +241,7 @@ void add_mpc_command(CLI::App& app, int& exit_code) {
   cmd->add_option("config", args->config, "training config naming the clips")->required()->check(CLI::ExistingFile);
   cmd->add_option("--clip", args->only, "only the clip of this name");
   cmd->add_option("--plot", args->plot, "PNG of pelvis height and body error over time (first clip)");
-  cmd->add_option("--rollouts", args->mpc.rollouts, "candidate plans per replan")
-      ->check(CLI::Range(2, 4096))
-      ->capture_default_str();
-  cmd->add_option("--horizon", args->mpc.horizon_s, "lookahead, s")
-      ->check(CLI::Range(0.02, 5.0))
-      ->capture_default_str();
-  cmd->add_option("--knots", args->mpc.knots, "spline knots over the horizon")
-      ->check(CLI::Range(2, 50))
-      ->capture_default_str();
-  cmd->add_option("--noise", args->mpc.noise, "std of the knots' perturbations (action units)")
-      ->check(CLI::Range(0.0, 10.0))
-      ->capture_default_str();
-  cmd->add_option("--temperature", args->mpc.temperature,
-                  "0: the best plan (predictive sampling); > 0: MPPI's return-weighted mean")
-      ->check(CLI::Range(0.0, 1e6))
-      ->capture_default_str();
-  cmd->add_option("--feedback", args->mpc.feedback,
-                  "joint stiffness feedback in every rollout: 0 off, 1 Unitree's hold gains around the reference")
-      ->check(CLI::Range(0.0, 10.0))
-      ->capture_default_str();
-  cmd->add_option("--balance", args->mpc.balance,
-                  "centre-of-mass balance feedback on the ankles in every rollout (0 off, 1 StandController's gains)")
-      ->check(CLI::Range(0.0, 10.0))
-      ->capture_default_str();
-  cmd->add_option("--threads", args->mpc.threads, "rollout threads")->check(CLI::Range(1, 256))->capture_default_str();
-  cmd->add_option("--seed", args->mpc.seed, "noise seed")->capture_default_str();
+  add_mpc_options(cmd, args->mpc, "--");
   cmd->callback([args, &exit_code] { exit_code = run_mpc(*args); });
 }
 

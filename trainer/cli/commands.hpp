@@ -4,8 +4,19 @@
 #include <CLI/CLI.hpp>
 
 #include <filesystem>
+#include <string>
 #include <system_error>
 #include <utility>
+
+namespace scenebot::sim {
+struct MpcOptions;
+struct MpcStats;
+}  // namespace scenebot::sim
+namespace scenebot::rl {
+struct Clip;
+struct EnvConfig;
+struct PlayResult;
+}  // namespace scenebot::rl
 
 namespace scenebot::cli {
 
@@ -25,6 +36,18 @@ class ScratchFolder final {
  private:
   std::filesystem::path dir_;
 };
+
+/// The sampling MPC's options as flags of `cmd`, each named `prefix` + its name: "--" for
+/// `scenebot mpc` (--rollouts), "--mpc-" where the MPC runs beside other work (--mpc-rollouts).
+void add_mpc_options(CLI::App* cmd, sim::MpcOptions& options, const std::string& prefix);
+
+/// The labelled contacts a run showed, and what its category's success asks for: "74 % of
+/// labelled, seat touched" ("-" for a clip without labels).
+std::string contacts_summary(const rl::PlayResult& r);
+
+/// rl::play_mpc with a progress bar on the terminal ("mpc CLIP").
+rl::PlayResult play_mpc_with_progress(const rl::Clip& clip, const sim::MpcOptions& options, const rl::EnvConfig& env,
+                                      sim::MpcStats* stats = nullptr);
 
 void add_demo_command(CLI::App& app, int& exit_code);
 void add_retarget_command(CLI::App& app, int& exit_code);

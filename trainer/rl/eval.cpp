@@ -30,10 +30,14 @@ std::string csv_field(const std::string& v) {
 
 const char* category_name(Category c) {
   switch (c) {
-    case Category::kFree: return "free";
-    case Category::kTerrain: return "terrain";
-    case Category::kObject: return "object";
-    case Category::kSit: return "sit";
+    case Category::kFree:
+      return "free";
+    case Category::kTerrain:
+      return "terrain";
+    case Category::kObject:
+      return "object";
+    case Category::kSit:
+      return "sit";
   }
   return "?";
 }
@@ -57,12 +61,15 @@ EvalSuite load_eval_suite(const std::string& path) {
     Fields f(seqs[i], path, prefix);
     EvalSequence s;
     std::string category;
-    f.get<std::string>("category", category, [](const std::string& c) {
-      return c == "free" || c == "terrain" || c == "object" || c == "sit";
-    }, "expected free, terrain, object or sit");
+    f.get<std::string>(
+        "category", category,
+        [](const std::string& c) { return c == "free" || c == "terrain" || c == "object" || c == "sit"; },
+        "expected free, terrain, object or sit");
     if (category.empty()) throw ConfigError(f.where(seqs[i]) + ": field '" + prefix + ".category': missing");
-    s.category = category == "free" ? Category::kFree : category == "terrain" ? Category::kTerrain
-               : category == "object" ? Category::kObject : Category::kSit;
+    s.category = category == "free"      ? Category::kFree
+                 : category == "terrain" ? Category::kTerrain
+                 : category == "object"  ? Category::kObject
+                                         : Category::kSit;
     s.clip = read_clip(f, seqs[i], base, prefix);
     suite.sequences.push_back(std::move(s));
   }
@@ -87,10 +94,14 @@ std::vector<EvalClip> prepare_suite(const EvalSuite& suite, const std::string& w
 bool success(Category category, const PlayResult& r) {
   if (r.fell) return false;
   switch (category) {
-    case Category::kFree: return true;
-    case Category::kTerrain: return r.max_root_height_error_m < 0.2;
-    case Category::kObject: return r.object_held;
-    case Category::kSit: return r.seat_touched;
+    case Category::kFree:
+      return true;
+    case Category::kTerrain:
+      return r.max_root_height_error_m < 0.2;
+    case Category::kObject:
+      return r.object_held;
+    case Category::kSit:
+      return r.seat_touched;
   }
   return false;
 }
@@ -107,15 +118,15 @@ void MethodResult::add(SequenceResult r) {
   sequences.push_back(std::move(r));
 }
 
-MethodResult evaluate(const std::string& method, const control::Policy& policy, const std::vector<EvalClip>& clips,
-                      const EnvConfig& env, const std::function<void(const SequenceResult&)>& progress) {
+MethodResult evaluate(const std::string& method, const Player& player, const std::vector<EvalClip>& clips,
+                      const std::function<void(const SequenceResult&)>& progress) {
   MethodResult m;
   m.method = method;
   for (const EvalClip& c : clips) {
     SequenceResult r;
     r.name = c.clip.name;
     r.category = c.category;
-    r.play = play(c.clip, policy, env);
+    r.play = player(c.clip);
     r.success = success(c.category, r.play);
     if (progress) progress(r);
     m.add(std::move(r));
@@ -123,10 +134,17 @@ MethodResult evaluate(const std::string& method, const control::Policy& policy, 
   return m;
 }
 
+MethodResult evaluate(const std::string& method, const control::Policy& policy, const std::vector<EvalClip>& clips,
+                      const EnvConfig& env, const std::function<void(const SequenceResult&)>& progress) {
+  return evaluate(
+      method, [&](const Clip& clip) { return play(clip, policy, env); }, clips, progress);
+}
+
 std::string table_markdown(const std::vector<MethodResult>& methods, bool paper) {
   std::ostringstream out;
   out << "| method |";
-  for (int c = 0; c < kNumCategories; ++c) out << " " << category_name(static_cast<Category>(c)) << " succ. | E_root (m) | E_ori (rad) | E_joint (rad) |";
+  for (int c = 0; c < kNumCategories; ++c)
+    out << " " << category_name(static_cast<Category>(c)) << " succ. | E_root (m) | E_ori (rad) | E_joint (rad) |";
   out << "\n|---|";
   for (int c = 0; c < kNumCategories; ++c) out << "---|---|---|---|";
   out << "\n";
@@ -162,15 +180,15 @@ std::string table_csv(const std::vector<MethodResult>& methods) {
     for (int c = 0; c < kNumCategories; ++c) {
       const auto& cell = m.cells[static_cast<std::size_t>(c)];
       if (cell.sequences == 0) continue;
-      out << "category," << csv_field(m.method) << "," << category_name(static_cast<Category>(c)) << ",," << cell.sequences << ","
-          << fixed(cell.success_rate(), 4) << "," << fixed(cell.root_position_error_m, 5) << ","
-          << fixed(cell.root_orientation_error_rad, 5) << "," << fixed(cell.joint_error_rad, 5) << ",,,\n";
+      out << "category," << csv_field(m.method) << "," << category_name(static_cast<Category>(c)) << ",,"
+          << cell.sequences << "," << fixed(cell.success_rate(), 4) << "," << fixed(cell.root_position_error_m, 5)
+          << "," << fixed(cell.root_orientation_error_rad, 5) << "," << fixed(cell.joint_error_rad, 5) << ",,,\n";
     }
     for (const SequenceResult& s : m.sequences) {
-      out << "sequence," << csv_field(m.method) << "," << category_name(s.category) << "," << csv_field(s.name) << ",1," << (s.success ? 1 : 0)
-          << "," << fixed(s.play.root_error_m, 5) << "," << fixed(s.play.root_orientation_error_rad, 5) << ","
-          << fixed(s.play.joint_error_rad, 5) << "," << fixed(s.play.survived_s, 3) << "," << fixed(s.play.duration_s, 3)
-          << "," << s.play.ended_by << "\n";
+      out << "sequence," << csv_field(m.method) << "," << category_name(s.category) << "," << csv_field(s.name) << ",1,"
+          << (s.success ? 1 : 0) << "," << fixed(s.play.root_error_m, 5) << ","
+          << fixed(s.play.root_orientation_error_rad, 5) << "," << fixed(s.play.joint_error_rad, 5) << ","
+          << fixed(s.play.survived_s, 3) << "," << fixed(s.play.duration_s, 3) << "," << s.play.ended_by << "\n";
     }
   }
   return out.str();
@@ -188,13 +206,15 @@ core::Image radar_plot(const std::vector<MethodResult>& methods, const std::stri
     const bool any = std::any_of(methods.begin(), methods.end(), [c](const MethodResult& m) {
       return m.cells[static_cast<std::size_t>(c)].sequences > 0;
     });
-    if (any) for (int k = 0; k < 3; ++k) axes.push_back({c, k});
+    if (any)
+      for (int k = 0; k < 3; ++k) axes.push_back({c, k});
   }
   core::Image img(720, 640);
   core::draw_text(img, img.width / 2, 12, title, core::colors::kBlack, 2, core::HAlign::kCenter);
   const int cx = 330, cy = 340, radius = 220;
   if (axes.size() < 3) {
-    core::draw_text(img, cx, cy, "no categories to plot", core::colors::kGrey, 2, core::HAlign::kCenter, core::VAlign::kMiddle);
+    core::draw_text(img, cx, cy, "no categories to plot", core::colors::kGrey, 2, core::HAlign::kCenter,
+                    core::VAlign::kMiddle);
     return img;
   }
   const double step = 2 * M_PI / static_cast<double>(axes.size());
@@ -215,7 +235,8 @@ core::Image radar_plot(const std::vector<MethodResult>& methods, const std::stri
     const auto [x, y] = at(i, 1.0);
     img.draw_line(cx, cy, x, y, core::colors::kLightGrey);
     const auto [lx, ly] = at(i, 1.13);
-    const std::string label = std::string(category_name(static_cast<Category>(axes[i].category))) + " " + kMetric[axes[i].metric];
+    const std::string label =
+        std::string(category_name(static_cast<Category>(axes[i].category))) + " " + kMetric[axes[i].metric];
     core::draw_text(img, lx, ly, label, core::colors::kBlack, 1, core::HAlign::kCenter, core::VAlign::kMiddle);
   }
   auto score = [&](const MethodResult& m, const Axis& a) {
@@ -234,7 +255,8 @@ core::Image radar_plot(const std::vector<MethodResult>& methods, const std::stri
       img.fill_circle(x0, y0, 3, color);
     }
     img.fill_rect(20, img.height - 24 - 16 * static_cast<int>(methods.size() - k), 12, 10, color);
-    core::draw_text(img, 38, img.height - 24 - 16 * static_cast<int>(methods.size() - k), methods[k].method, core::colors::kBlack);
+    core::draw_text(img, 38, img.height - 24 - 16 * static_cast<int>(methods.size() - k), methods[k].method,
+                    core::colors::kBlack);
   }
   core::draw_text(img, img.width - 10, img.height - 20,
                   "outward is better: success; errors as 1 - err/worst (worst 1 m, 0.5 rad)", core::colors::kGrey, 1,

@@ -25,6 +25,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -88,8 +89,14 @@ struct MethodResult {
   void add(SequenceResult r);
 };
 
+/// Plays one clip with a controller (a policy, the MPC) and scores it: what evaluate() tabulates.
+using Player = std::function<PlayResult(const Clip& clip)>;
+/// `player` on every clip, each scored by its category's success rule. `progress` is called after
+/// each sequence.
+MethodResult evaluate(const std::string& method, const Player& player, const std::vector<EvalClip>& clips,
+                      const std::function<void(const SequenceResult&)>& progress = {});
 /// `policy` on every clip, with `env` (its ablation switches included: the policy's layout must
-/// match). `progress` is called after each sequence.
+/// match).
 MethodResult evaluate(const std::string& method, const control::Policy& policy, const std::vector<EvalClip>& clips,
                       const EnvConfig& env, const std::function<void(const SequenceResult&)>& progress = {});
 
