@@ -102,7 +102,8 @@ void TrackingMpc::add_feedback(const TrackingEnv& env, float* action) const {
     constexpr int kLeftAnklePitch = 4, kLeftAnkleRoll = 5, kRightAnklePitch = 10, kRightAnkleRoll = 11;
     const Eigen::Vector3d e = Eigen::Vector3d(d->subtree_com + 3 * kPelvisBody) - ref_com_[f];
     const Eigen::Vector3d v = Eigen::Vector3d(d->qvel[0], d->qvel[1], d->qvel[2]) - ref_com_vel_[f];
-    const double yaw = 2.0 * std::atan2(d->qpos[6], d->qpos[3]);  // about z only (heading)
+    const double qw = d->qpos[3], qx = d->qpos[4], qy = d->qpos[5], qz = d->qpos[6];      // the heading: the
+    const double yaw = std::atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz));  // body x in the plane
     const double c = std::cos(yaw), s = std::sin(yaw);
     const double ex = c * e.x() + s * e.y(), ey = -s * e.x() + c * e.y();
     const double vx = c * v.x() + s * v.y(), vy = -s * v.x() + c * v.y();

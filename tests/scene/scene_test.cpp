@@ -683,10 +683,13 @@ struct ClimbRun {
   RobotMotion motion;
   sc::Reconstruction scene;
   std::vector<sc::TrueBox> truth;
+  double floor_m = 0;  ///< the capture's floor in the true scene's frame
 };
 
 // Retargets one holosoma climb (120 fps joint positions) and rebuilds it; the true boxes scaled
-// like the motion. Empty when the shared data is absent.
+// like the motion about the floor the capture stood on (seq 2's stands 32 mm over its file's
+// z = 0: its human stands 3.5 cm higher on the floor than on the boxes, toes and hips too, where
+// seq 1's human stands there as well). Empty when the shared data is absent.
 std::optional<ClimbRun> run_climb(const mjModel* model, const std::string& seq, const std::string& npy_name) {
   const auto npy = scenebot::data::shared_data_file("holosoma/climb/" + seq + "/" + npy_name);
   const auto obj = scenebot::data::shared_data_file("holosoma/climb/" + seq + "/multi_boxes.obj");
@@ -696,7 +699,8 @@ std::optional<ClimbRun> run_climb(const mjModel* model, const std::string& seq, 
   ClimbRun run;
   run.motion = retargeter.retarget(scenebot::motion::read_holosoma_npy(*npy), &report);
   run.scene = sc::reconstruct(model, run.motion);
-  run.truth = sc::read_true_boxes(*obj, report.scale);
+  run.floor_m = sc::capture_floor_height(sc::read_true_boxes(*obj, 1.0), report.planted_ankles_m, report.floor_ankle_m);
+  run.truth = sc::read_true_boxes(*obj, report.scale, run.floor_m);
   return run;
 }
 
@@ -748,22 +752,24 @@ TEST_F(Scene, HandsPressingOnTheHighBoxAreTerrainNotAnObject) {
   EXPECT_LT(feas.max_penetration_m, 0.01) << feas.worst_link << " at frame " << feas.worst_frame;
 }
 
-// Every true box a foot stands on for more than 1 s is rebuilt, its top close to the true one
-// (the truth scaled by the retarget's factor), and no climb rebuilds an object.
+// Every true box a foot stands on for more than 1 s is rebuilt, its top within 2 cm of the true
+// one (the truth scaled by the retarget's factor about the capture's floor), and no climb
+// rebuilds an object.
 TEST_F(Scene, EveryBoxStoodOnIsRebuilt) {
   struct Case {
     const char* seq;
     const char* npy;
-    double tolerance_m;
+    double floor_lo_m, floor_hi_m;  // where the capture's floor is found, in its file's frame
   };
-  // seq 2: its feet stand 2.5-3.0 cm under the scaled 0.47 m top (soles 0.313-0.342 m for 0.355),
-  // whatever the plateau does with them; its right sole stands 3 cm over the floor too. A gap of
-  // the retarget's vertical frame, not closed here: 3 cm for seq 2, the 2 cm elsewhere.
-  const Case cases[] = {{"mocap_climb_seq_0", "mocap_climb_seq_0_joint_positions_f900-3700.npy", 0.02},
-                        {"mocap_climb_seq_2", "mocap_climb_seq_2_joint_positions_f100-3110.npy", 0.03}};
+  const Case cases[] = {{"mocap_climb_seq_0", "mocap_climb_seq_0_joint_positions_f900-3700.npy", -0.01, 0.01},
+                        {"mocap_climb_seq_1", "mocap_climb_seq_1_joint_positions_f0-2422.npy", -0.01, 0.01},
+                        {"mocap_climb_seq_2", "mocap_climb_seq_2_joint_positions_f100-3110.npy", 0.025, 0.04}};
   for (const Case& k : cases) {
     const auto run = run_climb(model_.get(), k.seq, k.npy);
     if (!run) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
+    std::printf("%s: the capture's floor %+.1f mm over its file's z = 0\n", k.seq, 1000 * run->floor_m);
+    EXPECT_GT(run->floor_m, k.floor_lo_m) << k.seq;
+    EXPECT_LT(run->floor_m, k.floor_hi_m) << k.seq;
     EXPECT_FALSE(run->scene.object.has_value()) << k.seq;
     int stood = 0;
     for (const sc::BoxScore& s : sc::score_terrain(run->scene, run->truth)) {
@@ -772,7 +778,7 @@ TEST_F(Scene, EveryBoxStoodOnIsRebuilt) {
       if (s.stood_s <= 1.0) continue;
       ++stood;
       ASSERT_GE(s.rebuilt, 0) << k.seq << ": the box of top " << s.true_top_m << " m is not rebuilt";
-      EXPECT_LT(std::abs(s.top_error_m), k.tolerance_m) << k.seq << ": box of top " << s.true_top_m;
+      EXPECT_LT(std::abs(s.top_error_m), 0.02) << k.seq << ": box of top " << s.true_top_m;
       EXPECT_GE(s.precision, 0.8) << k.seq << ": box of top " << s.true_top_m;
     }
     EXPECT_EQ(stood, static_cast<int>(run->truth.size())) << k.seq;  // every box of these climbs is stood on
@@ -798,6 +804,13 @@ TEST(SceneTruth, TrueBoxesAreReadScaledAndBadFilesNamed) {
   const auto boxes = sc::read_true_boxes(tmpl, 0.5);
   ASSERT_EQ(boxes.size(), 1u);
   EXPECT_DOUBLE_EQ(boxes[0].top_m, 0.25);
+  EXPECT_DOUBLE_EQ(sc::read_true_boxes(tmpl, 0.5, 0.1)[0].top_m, 0.2);  // about a floor 0.1 m up
+  // an ankle resting 0.09 m over the box top, and 0.12 m over the floor: the floor is 0.03 m up
+  const std::array<std::vector<Eigen::Vector3d>, 2> ankles{
+      std::vector<Eigen::Vector3d>{{0.5, 1.0, 0.59}, {0.5, 1.1, 0.59}, {3.0, 3.0, 0.12}},
+      std::vector<Eigen::Vector3d>{{0.4, 1.0, 0.59}}};
+  EXPECT_NEAR(sc::capture_floor_height(sc::read_true_boxes(tmpl, 1.0), ankles, 0.12), 0.03, 1e-12);
+  EXPECT_EQ(sc::capture_floor_height(sc::read_true_boxes(tmpl, 1.0), {}, 0.12), 0.0);  // no ankle on a box
   ASSERT_EQ(boxes[0].footprint.size(), 4u);
   // a plateau over half of it, 1 cm too high
   sc::Reconstruction r;

@@ -26,7 +26,7 @@ namespace {
 struct PlayArgs {
   std::string policy, config, plot, only;
   std::vector<double> move{0, 0};
-  double turn_deg = 0;
+  double turn_deg = 0, from_s = 0;
   bool joints = false;
 };
 
@@ -134,7 +134,13 @@ int run_play(const PlayArgs& a) {
   std::printf("%s", kTableHeader);
   int completed = 0;
   for (std::size_t i = 0; i < clips.size(); ++i) {
-    const auto r = scenebot::rl::play(clips[i], policy, c.env);
+    const int last = clips[i].motion.num_frames() - 2;
+    const int start = static_cast<int>(std::lround(a.from_s * scenebot::control::kPolicyHz));
+    if (start > last) {
+      throw std::invalid_argument(clips[i].name + ": --from " + std::to_string(a.from_s) + " s is past its end (" +
+                                  std::to_string(clips[i].motion.duration_s()) + " s)");
+    }
+    const auto r = scenebot::rl::play(clips[i], policy, c.env, start);
     completed += r.ended_by == "clip end";
     print_row(r);
     if (a.joints) print_joints(r);
@@ -231,6 +237,8 @@ void add_play_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--move", args->move, "move every clip by X Y metres (flat clips; an invariance check)")->expected(2);
   cmd->add_option("--turn", args->turn_deg, "turn every clip by this many degrees about z through the origin");
   cmd->add_flag("--joints", args->joints, "also print every joint's mean error, largest first");
+  cmd->add_option("--from", args->from_s, "start this many seconds into each clip, on its reference state")
+      ->check(CLI::NonNegativeNumber);
   cmd->callback([args, &exit_code] { exit_code = run_play(*args); });
 }
 

@@ -38,9 +38,9 @@ int run_reconstruct(const ReconstructArgs& a) {
   // scene of a capture is in the human's frame, scaled with it about the origin
   double scale = 1.0;
   scenebot::motion::RobotMotion robot;
+  scenebot::retarget::RetargetReport report;
   if (in.human) {
     scenebot::retarget::Retargeter retargeter(model.get());
-    scenebot::retarget::RetargetReport report;
     robot = retargeter.retarget(*in.human, &report);
     scale = report.scale;
   } else {
@@ -108,18 +108,32 @@ int run_reconstruct(const ReconstructArgs& a) {
     }
   }
   if (!a.truth.empty()) {
-    // the true boxes, scaled like the motion, against the plateaus
+    // the true boxes, scaled like the motion, against the plateaus: about the file's z = 0 and
+    // about the floor the capture stood on (which the retarget put at the robot's z = 0)
+    const double floor_m = in.human ? sc::capture_floor_height(sc::read_true_boxes(a.truth, 1.0),
+                                                               report.planted_ankles_m, report.floor_ankle_m)
+                                    : 0.0;
     const auto truth = sc::read_true_boxes(a.truth, scale);
-    std::printf("  truth         %zu box(es) of %s at scale %.3f\n", truth.size(), a.truth.c_str(), scale);
-    for (const sc::BoxScore& s : sc::score_terrain(r, truth)) {
+    const auto on_floor = sc::score_terrain(r, sc::read_true_boxes(a.truth, scale, floor_m));
+    std::printf(
+        "  truth         %zu box(es) of %s at scale %.3f; the capture's floor %+.1f mm over the file's z = 0%s\n",
+        truth.size(), a.truth.c_str(), scale, 1000 * floor_m,
+        std::abs(floor_m) > 0.01 ? " (a floor the file does not hold: errors also given from the capture's floor)"
+                                 : "");
+    const auto scores = sc::score_terrain(r, truth);
+    for (std::size_t i = 0; i < scores.size(); ++i) {
+      const sc::BoxScore& s = scores[i];
       if (s.rebuilt < 0) {
         std::printf("    box top %.3f m (stood on %.1f s): not rebuilt\n", s.true_top_m, s.stood_s);
-      } else {
-        std::printf(
-            "    box top %.3f m (stood on %.1f s): plateau %d, top error %+.1f mm, %.0f%% of the plateau on the box, "
-            "%.0f%% of the box covered\n",
-            s.true_top_m, s.stood_s, s.rebuilt, 1000 * s.top_error_m, 100 * s.precision, 100 * s.coverage);
+        continue;
       }
+      std::printf("    box top %.3f m (stood on %.1f s): plateau %d, top error %+.1f mm", s.true_top_m, s.stood_s,
+                  s.rebuilt, 1000 * s.top_error_m);
+      if (std::abs(floor_m) > 0.01 && on_floor[i].rebuilt == s.rebuilt) {
+        std::printf(" (%+.1f mm from the capture's floor)", 1000 * on_floor[i].top_error_m);
+      }
+      std::printf(", %.0f%% of the plateau on the box, %.0f%% of the box covered\n", 100 * s.precision,
+                  100 * s.coverage);
     }
   }
   if (in.object && r.object) {

@@ -1,7 +1,9 @@
 # The climbing expert (issue #18 item 5): the holosoma climbs, their boxes rebuilt by the hindsight
 # reconstruction at every start (into OUTPUT/scenes/), started from the walking policy's networks
 # (walk_many, layout 3), the root assist holding the robot while it learns to step up and fading
-# out by iteration 1,500. Trained on seq 2 (onto a 0.36 m box, then a 0.72 m one, and down) and
+# out by iteration 3,000, and a fall only past 0.4 m of height error (the suite's 0.25 m ends a
+# step-up the moment the reference's foot rises over the box edge and the robot's lags: the first
+# try, with 0.25 m and the assist to 1,500, kept 1 s episodes and 2.3 s on seq 2 for 2,100 iterations). Trained on seq 2 (onto a 0.36 m box, then a 0.72 m one, and down) and
 # seq 0's first 7 s (its later stretches fail `scenebot check`: a right foot over 5 cm above its
 # box); judged on seq 1 (held out) and seq 2. The walk stays in the batch so the expert keeps
 # its feet under it on the floor.
@@ -33,7 +35,8 @@ env:
   pushes: true
   action_rule: reference_offset
   max_root_drift_m: 0.3
-  root_assist: {scale: 0.3, from_iteration: 0, until_iteration: 1500}
+  fall_height_error_m: 0.4
+  root_assist: {scale: 0.5, from_iteration: 0, until_iteration: 3000}
 motions:
   - name: climb_seq_2
     reconstruct: true

@@ -36,7 +36,7 @@ struct BodyTarget {
   int keypoint;  // -1: no position target
   FrameKind frame;
   double pos_w1, rot_w1, pos_w2, rot_w2;
-  int base;      // index into kTargets, or -1
+  int base;  // index into kTargets, or -1
 };
 
 constexpr BodyTarget kTargets[] = {
@@ -95,9 +95,11 @@ std::vector<bool> detect_stance(const std::vector<Vector3d>& ankle, double fps, 
   bool planted = false;
   for (int f = 0; f < n; ++f) {
     const int a = std::max(0, f - 1), b = std::min(n - 1, f + 1);
-    const double speed = b > a ? (ankle[static_cast<std::size_t>(b)] - ankle[static_cast<std::size_t>(a)]).norm() * fps / (b - a) : 0.0;
+    const double speed =
+        b > a ? (ankle[static_cast<std::size_t>(b)] - ankle[static_cast<std::size_t>(a)]).norm() * fps / (b - a) : 0.0;
     double support = ankle[static_cast<std::size_t>(f)].z();
-    for (int k = std::max(0, f - window); k <= std::min(n - 1, f + window); ++k) support = std::min(support, ankle[static_cast<std::size_t>(k)].z());
+    for (int k = std::max(0, f - window); k <= std::min(n - 1, f + window); ++k)
+      support = std::min(support, ankle[static_cast<std::size_t>(k)].z());
     const bool low = ankle[static_cast<std::size_t>(f)].z() - support < o.stance_height_m;
     planted = low && (planted ? speed < o.stance_exit_speed_m_s : speed < o.stance_enter_speed_m_s);
     stance[static_cast<std::size_t>(f)] = planted;
@@ -142,7 +144,8 @@ FootGeoms foot_geoms(const mjModel* m) {
 void write_frame(const mjModel* m, const double* qpos, motion::RobotMotion& out, std::size_t f) {
   out.root_pos_w[f] = Vector3d(qpos[0], qpos[1], qpos[2]);
   out.root_quat_w[f] = Quaterniond(qpos[3], qpos[4], qpos[5], qpos[6]).normalized();
-  for (std::size_t j = 0; j < g1::kNumJoints; ++j) out.joint_pos[f][static_cast<Eigen::Index>(j)] = qpos[m->jnt_qposadr[j + 1]];
+  for (std::size_t j = 0; j < g1::kNumJoints; ++j)
+    out.joint_pos[f][static_cast<Eigen::Index>(j)] = qpos[m->jnt_qposadr[j + 1]];
 }
 
 }  // namespace
@@ -156,8 +159,8 @@ struct Retargeter::Impl {
   int joint_dof[g1::kNumJoints];
   double lower[g1::kNumJoints], upper[g1::kNumJoints], q_default[g1::kNumJoints];
   FootGeoms feet;
-  double robot_leg_m = 0;         // hip roll -> knee -> ankle roll, default pose
-  double robot_arm_m = 0;         // shoulder roll -> elbow -> wrist roll (the wrist joint), default pose
+  double robot_leg_m = 0;           // hip roll -> knee -> ankle roll, default pose
+  double robot_arm_m = 0;           // shoulder roll -> elbow -> wrist roll (the wrist joint), default pose
   double robot_ankle_height_m = 0;  // ankle-roll origin above the ground, default pose
   RowJac jp[kNumTargets], jr[kNumTargets], jac;
   Vector3d point[kNumTargets];
@@ -190,7 +193,8 @@ struct Retargeter::Impl {
     // The human pelvis keypoint is the hip-joint centre; the G1's pelvis origin sits ~13 cm above
     // its hip joints. Track the pelvis at the midpoint of its hip-roll joints instead.
     for (auto& off : point_offset) off.setZero();
-    point_offset[0] = 0.5 * (pos("left_hip_roll_link") + pos("right_hip_roll_link")) - pos("pelvis");  // default pose: pelvis frame = world
+    point_offset[0] = 0.5 * (pos("left_hip_roll_link") + pos("right_hip_roll_link")) -
+                      pos("pelvis");  // default pose: pelvis frame = world
     robot_leg_m = (pos("left_hip_roll_link") - pos("left_knee_link")).norm() +
                   (pos("left_knee_link") - pos("left_ankle_roll_link")).norm();
     const double sole = std::min(box_bottom(m, d.get(), feet.geom[0]), box_bottom(m, d.get(), feet.geom[1]));
@@ -205,7 +209,8 @@ struct Retargeter::Impl {
   }
 
   void clamp_joints(double* qpos) const {
-    for (std::size_t j = 0; j < g1::kNumJoints; ++j) qpos[joint_qpos[j]] = std::clamp(qpos[joint_qpos[j]], lower[j], upper[j]);
+    for (std::size_t j = 0; j < g1::kNumJoints; ++j)
+      qpos[joint_qpos[j]] = std::clamp(qpos[joint_qpos[j]], lower[j], upper[j]);
   }
 
   // Gauss-Newton on the weighted targets; returns the mean position residual of stage 2.
@@ -244,7 +249,8 @@ struct Retargeter::Impl {
             e = kp[static_cast<std::size_t>(bt.keypoint)] - point[t];
             jac = jp[t];
           } else {
-            const Vector3d bone = kp[static_cast<std::size_t>(bt.keypoint)] - kp[static_cast<std::size_t>(kTargets[bt.base].keypoint)];
+            const Vector3d bone =
+                kp[static_cast<std::size_t>(bt.keypoint)] - kp[static_cast<std::size_t>(kTargets[bt.base].keypoint)];
             e = point[bt.base] + limb_scale * bone - point[t];
             jac = jp[t] - jp[bt.base];
           }
@@ -258,7 +264,8 @@ struct Retargeter::Impl {
         }
         if (wr > 0 && bt.frame != FrameKind::kNone) {
           const double* q = d->xquat + 4 * body_id[t];
-          const Vector3d e = rotation_error(frames[static_cast<std::size_t>(bt.frame)], Quaterniond(q[0], q[1], q[2], q[3]));
+          const Vector3d e =
+              rotation_error(frames[static_cast<std::size_t>(bt.frame)], Quaterniond(q[0], q[1], q[2], q[3]));
           h.noalias() += (wr * wr) * jr[t].transpose() * jr[t];
           g.noalias() += (wr * wr) * jr[t].transpose() * e;
         }
@@ -268,7 +275,8 @@ struct Retargeter::Impl {
         const double q = d->qpos[joint_qpos[j]];
         const double ws = q_prev ? o.smooth_weight : 0.0;
         h(v, v) += ws * ws + o.posture_weight * o.posture_weight;
-        g(v) += ws * ws * (q_prev ? q_prev[joint_qpos[j]] - q : 0.0) + o.posture_weight * o.posture_weight * (q_default[j] - q);
+        g(v) += ws * ws * (q_prev ? q_prev[joint_qpos[j]] - q : 0.0) +
+                o.posture_weight * o.posture_weight * (q_default[j] - q);
       }
       h.diagonal().array() += o.damping;
       Eigen::Matrix<double, kNv, 1> dq = h.ldlt().solve(g);
@@ -310,7 +318,9 @@ struct Retargeter::Impl {
     // keypoints per frame, in metres
     std::vector<std::array<Vector3d, kNumKeypoints>> kp(nn);
     for (std::size_t f = 0; f < nn; ++f) {
-      for (int k = 0; k < kNumKeypoints; ++k) kp[f][static_cast<std::size_t>(k)] = human.positions[f][static_cast<std::size_t>(idx[static_cast<std::size_t>(k)])];
+      for (int k = 0; k < kNumKeypoints; ++k)
+        kp[f][static_cast<std::size_t>(k)] =
+            human.positions[f][static_cast<std::size_t>(idx[static_cast<std::size_t>(k)])];
     }
 
     // height scaling: robot leg length over the human's (mean over the clip, both legs)
@@ -353,11 +363,22 @@ struct Retargeter::Impl {
         }
       }
       if (planted_z.empty()) {
-        for (std::size_t f = 0; f < nn; ++f) planted_z.push_back(std::min(kp[f][kLeftAnkle].z(), kp[f][kRightAnkle].z()));
+        for (std::size_t f = 0; f < nn; ++f)
+          planted_z.push_back(std::min(kp[f][kLeftAnkle].z(), kp[f][kRightAnkle].z()));
       }
       std::sort(planted_z.begin(), planted_z.end());
       const double rest = planted_z[planted_z.size() / 10];  // 10th percentile: the floor, not a box top
       const double dz = robot_ankle_height_m - rest;
+      if (report) {
+        report->floor_ankle_m = rest / scale;
+        for (int s = 0; s < 2; ++s) {
+          auto& out = report->planted_ankles_m[static_cast<std::size_t>(s)];
+          out.clear();
+          for (std::size_t f = 0; f < nn; ++f) {
+            if (stance[static_cast<std::size_t>(s)][f]) out.push_back(kp[f][s == 0 ? kLeftAnkle : kRightAnkle] / scale);
+          }
+        }
+      }
       for (auto& p : kp) {
         for (auto& x : p) x.z() += dz;
       }
@@ -397,7 +418,8 @@ struct Retargeter::Impl {
         const Vector3d start = kp[f][static_cast<std::size_t>(ankle)];
         const double yaw = anchor_yaw[ss][f];
         std::size_t e = f;
-        while (e < nn && stance[ss][e] && (kp[e][static_cast<std::size_t>(ankle)] - start).norm() < o.stance_release_m) {
+        while (e < nn && stance[ss][e] &&
+               (kp[e][static_cast<std::size_t>(ankle)] - start).norm() < o.stance_release_m) {
           anchor[ss][e] = start;
           anchor_yaw[ss][e] = yaw;
           foot_pitch[ss][e] = 0.0;
@@ -444,8 +466,8 @@ struct Retargeter::Impl {
       for (int s = 0; s < 2; ++s) {
         const auto ss = static_cast<std::size_t>(s);
         const double pitch = foot_pitch[ss][f];  // 0 while planted: a planted foot is flat
-        frames[static_cast<std::size_t>(s == 0 ? FrameKind::kLeftFoot : FrameKind::kRightFoot)] =
-            Quaterniond(Eigen::AngleAxisd(anchor_yaw[ss][f], Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch, Vector3d::UnitY()));
+        frames[static_cast<std::size_t>(s == 0 ? FrameKind::kLeftFoot : FrameKind::kRightFoot)] = Quaterniond(
+            Eigen::AngleAxisd(anchor_yaw[ss][f], Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch, Vector3d::UnitY()));
       }
       int iterations = o.iterations;
       if (f == 0) {
@@ -472,7 +494,8 @@ struct Retargeter::Impl {
       // human's) is ended rather than dragged along: the foot then follows the human.
       bool released = false;
       for (int s = 0; s < 2; ++s) {
-        if (o.lock_stance_feet && stance[static_cast<std::size_t>(s)][f] && last_error[kAnkleTarget[s]] > o.stance_hold_m) {
+        if (o.lock_stance_feet && stance[static_cast<std::size_t>(s)][f] &&
+            last_error[kAnkleTarget[s]] > o.stance_hold_m) {
           release(s, f);
           released = true;
           ++released_frames;
@@ -511,7 +534,8 @@ struct Retargeter::Impl {
       report->mean_keypoint_error_m = residual_sum / n;
       report->body_error_m.clear();
       for (int t = 0; t < kNumTargets; ++t) {
-        if (kTargets[t].keypoint >= 0) report->body_error_m.emplace_back(kTargets[t].body, body_error_sum[static_cast<std::size_t>(t)] / n);
+        if (kTargets[t].keypoint >= 0)
+          report->body_error_m.emplace_back(kTargets[t].body, body_error_sum[static_cast<std::size_t>(t)] / n);
       }
       double jitter = 0;
       for (std::size_t f = 1; f + 1 < nn; ++f) {
@@ -575,7 +599,8 @@ MotionQuality measure_quality(const mjModel* m, const motion::RobotMotion& motio
   double slide_sum = 0;
   for (int s = 0; s < 2; ++s) {
     const auto ss = static_cast<std::size_t>(s);
-    if (stance[ss].size() != nn) throw std::invalid_argument("measure_quality: stance mask length differs from the motion");
+    if (stance[ss].size() != nn)
+      throw std::invalid_argument("measure_quality: stance mask length differs from the motion");
     for (std::size_t f = 1; f < nn; ++f) {
       if (!(stance[ss][f] && stance[ss][f - 1])) continue;
       const double slide = (sole[ss][f] - sole[ss][f - 1]).head<2>().norm();

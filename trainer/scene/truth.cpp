@@ -23,7 +23,7 @@ bool in_box(const TerrainBox& b, const Eigen::Vector2d& p) {
 
 }  // namespace
 
-std::vector<TrueBox> read_true_boxes(const std::string& path, double scale) {
+std::vector<TrueBox> read_true_boxes(const std::string& path, double scale, double floor_m) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error(path + ": cannot read");
   std::vector<Eigen::Vector3d> v;
@@ -31,13 +31,15 @@ std::vector<TrueBox> read_true_boxes(const std::string& path, double scale) {
     if (tag == "v") {
       Eigen::Vector3d p;
       if (!(in >> p.x() >> p.y() >> p.z())) throw std::runtime_error(path + ": a vertex without 3 numbers");
+      p.z() -= floor_m;
       v.push_back(p * scale);
     } else {
       std::string rest;
       std::getline(in, rest);
     }
   }
-  if (v.size() < 8 || v.size() % 8) throw std::runtime_error(path + ": " + std::to_string(v.size()) + " vertices, not 8 a box");
+  if (v.size() < 8 || v.size() % 8)
+    throw std::runtime_error(path + ": " + std::to_string(v.size()) + " vertices, not 8 a box");
   std::vector<TrueBox> boxes;
   for (std::size_t b = 0; b < v.size(); b += 8) {
     TrueBox t;
@@ -57,6 +59,22 @@ std::vector<TrueBox> read_true_boxes(const std::string& path, double scale) {
     boxes.push_back(t);
   }
   return boxes;
+}
+
+double capture_floor_height(const std::vector<TrueBox>& unscaled,
+                            const std::array<std::vector<Eigen::Vector3d>, 2>& planted_ankles_m, double floor_ankle_m) {
+  std::vector<double> rest;  // planted ankles' heights over the true top under them
+  for (const auto& foot : planted_ankles_m) {
+    for (const Eigen::Vector3d& a : foot) {
+      for (const TrueBox& b : unscaled) {
+        const double over = a.z() - b.top_m;
+        if (in_polygon(b.footprint, a.head<2>()) && over > 0 && over < 0.2) rest.push_back(over);
+      }
+    }
+  }
+  if (rest.empty()) return 0;
+  std::nth_element(rest.begin(), rest.begin() + static_cast<std::ptrdiff_t>(rest.size() / 2), rest.end());
+  return floor_ankle_m - rest[rest.size() / 2];
 }
 
 std::vector<BoxScore> score_terrain(const Reconstruction& r, const std::vector<TrueBox>& truth, double tol) {
@@ -111,7 +129,8 @@ std::vector<BoxScore> score_terrain(const Reconstruction& r, const std::vector<T
 
 ObjectScore score_object(const ObjectModel& o, const std::vector<Eigen::Vector3d>& truth) {
   ObjectScore s;
-  for (int f = o.grasp_begin; f < o.grasp_end && f < static_cast<int>(truth.size()) && f < static_cast<int>(o.pos_w.size()); ++f) {
+  for (int f = o.grasp_begin;
+       f < o.grasp_end && f < static_cast<int>(truth.size()) && f < static_cast<int>(o.pos_w.size()); ++f) {
     const Eigen::Vector3d d = o.pos_w[static_cast<std::size_t>(f)] - truth[static_cast<std::size_t>(f)];
     s.mean_xy_m += d.head<2>().norm();
     s.mean_3d_m += d.norm();

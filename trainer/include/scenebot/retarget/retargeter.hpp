@@ -23,8 +23,24 @@ enum class Skeleton { kLafan1Bvh, kSmplh, kHolosomaMocap };
 
 /// Canonical human keypoints, named for the anatomy (not any file format).
 enum Keypoint : int {
-  kPelvis, kLeftHip, kLeftKnee, kLeftAnkle, kLeftToe, kRightHip, kRightKnee, kRightAnkle, kRightToe,
-  kSpine, kNeck, kHead, kLeftShoulder, kLeftElbow, kLeftWrist, kRightShoulder, kRightElbow, kRightWrist,
+  kPelvis,
+  kLeftHip,
+  kLeftKnee,
+  kLeftAnkle,
+  kLeftToe,
+  kRightHip,
+  kRightKnee,
+  kRightAnkle,
+  kRightToe,
+  kSpine,
+  kNeck,
+  kHead,
+  kLeftShoulder,
+  kLeftElbow,
+  kLeftWrist,
+  kRightShoulder,
+  kRightElbow,
+  kRightWrist,
   kNumKeypoints
 };
 
@@ -35,21 +51,21 @@ Skeleton detect_skeleton(const motion::HumanMotion& human);
 const char* to_string(Skeleton skeleton);
 
 struct RetargetOptions {
-  double fps = 50.0;               ///< output rate
-  int first_frame_iterations = 30; ///< Gauss-Newton iterations from the default pose
-  int iterations = 4;              ///< per frame, warm-started from the previous frame
-  double damping = 1e-4;           ///< Levenberg-Marquardt damping
-  double smooth_weight = 0.3;      ///< on joint-angle change per frame (1/rad): jitter suppression
-  double posture_weight = 0.02;    ///< towards the default pose (1/rad): resolves redundancy
-  double height_scale = 0.0;       ///< human -> robot; 0: robot leg length / human leg length
-  bool lock_stance_feet = true;    ///< hold a stance foot where its stance began
-  bool ground_align = true;        ///< no sole below the ground; stance ankles at standing height
-  double stance_enter_speed_m_s = 0.25;  ///< human ankle speed (scaled) below which a foot is planted
-  double stance_exit_speed_m_s = 0.45;   ///< ... and above which it lifts off (hysteresis)
-  double stance_height_m = 0.03;         ///< ... and within this of its local support height
-  double stance_release_m = 0.06;        ///< a plant ends when the human ankle leaves its spot by this
-  double stance_hold_m = 0.008;          ///< ... or when the IK cannot hold the robot's ankle within this
-  int stance_min_frames = 3;             ///< shorter plants are ignored
+  double fps = 50.0;                                  ///< output rate
+  int first_frame_iterations = 30;                    ///< Gauss-Newton iterations from the default pose
+  int iterations = 4;                                 ///< per frame, warm-started from the previous frame
+  double damping = 1e-4;                              ///< Levenberg-Marquardt damping
+  double smooth_weight = 0.3;                         ///< on joint-angle change per frame (1/rad): jitter suppression
+  double posture_weight = 0.02;                       ///< towards the default pose (1/rad): resolves redundancy
+  double height_scale = 0.0;                          ///< human -> robot; 0: robot leg length / human leg length
+  bool lock_stance_feet = true;                       ///< hold a stance foot where its stance began
+  bool ground_align = true;                           ///< no sole below the ground; stance ankles at standing height
+  double stance_enter_speed_m_s = 0.25;               ///< human ankle speed (scaled) below which a foot is planted
+  double stance_exit_speed_m_s = 0.45;                ///< ... and above which it lifts off (hysteresis)
+  double stance_height_m = 0.03;                      ///< ... and within this of its local support height
+  double stance_release_m = 0.06;                     ///< a plant ends when the human ankle leaves its spot by this
+  double stance_hold_m = 0.008;                       ///< ... or when the IK cannot hold the robot's ankle within this
+  int stance_min_frames = 3;                          ///< shorter plants are ignored
   std::function<void(int done, int total)> progress;  ///< called per output frame (may be empty)
 };
 
@@ -58,18 +74,24 @@ struct RetargetReport {
   Skeleton skeleton = Skeleton::kLafan1Bvh;
   int frames = 0;
   double duration_s = 0;
-  double scale = 0;                      ///< human -> robot
-  int joint_limit_violations = 0;        ///< joint samples outside the model's ranges (should be 0)
-  double mean_stance_slide_m = 0;        ///< per frame, horizontal sole motion of planted feet
+  double scale = 0;                ///< human -> robot
+  int joint_limit_violations = 0;  ///< joint samples outside the model's ranges (should be 0)
+  double mean_stance_slide_m = 0;  ///< per frame, horizontal sole motion of planted feet
   double max_stance_slide_m = 0;
-  double lowest_sole_m = 0;              ///< lowest sole point over the clip (0 = on the ground)
-  double mean_keypoint_error_m = 0;      ///< IK residual over the position targets
+  double lowest_sole_m = 0;                                  ///< lowest sole point over the clip (0 = on the ground)
+  double mean_keypoint_error_m = 0;                          ///< IK residual over the position targets
   std::vector<std::pair<std::string, double>> body_error_m;  ///< mean residual per robot body
-  double jitter_rad_s2 = 0;              ///< mean |joint acceleration|
-  double seconds = 0;                    ///< wall time of the retarget
-  int released_plants = 0;               ///< plants ended because the robot could not hold them
+  double jitter_rad_s2 = 0;                                  ///< mean |joint acceleration|
+  double seconds = 0;                                        ///< wall time of the retarget
+  int released_plants = 0;                                   ///< plants ended because the robot could not hold them
   /// stance[foot][frame]: 0 left, 1 right (the plants that were held)
   std::array<std::vector<bool>, 2> stance;
+  /// The human's planted ankle height taken for the floor's (its 10th percentile), in the input's
+  /// metres: the ground alignment puts it at the G1's standing ankle height.
+  double floor_ankle_m = 0;
+  /// The human's ankles where the plants were detected, per foot, in the input's metres and frame
+  /// (a true scene of the capture is in that frame: scene::capture_floor_height).
+  std::array<std::vector<Eigen::Vector3d>, 2> planted_ankles_m;
 };
 
 class Retargeter final {
