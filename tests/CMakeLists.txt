@@ -227,7 +227,7 @@ add_dependencies(eval_test scenebot-launch scenebot-sim scenebot-robot scenebot-
 foreach(case GeneratedSitIsFeasibleAndReachesTheSeat SuiteErrorsNameTheFileLineAndField SuccessRulesPerCategory
         StandingPolicyStandsButDoesNotSit CommandsWriteTheTableAndTheVideo ViaDdsTheStandingPolicyStands
         TrainingClipsBuildTheirScenes PlayAndMpcBuildTheScenesTheyNeed
-        TheMpcHasARowInTheTableAndAColumnInTheCheck)
+        TheMpcHasARowInTheTableAndAColumnInTheCheck MirroredSceneClipsRebuildTheirMirroredScene)
   scenebot_next_domain(domain)
   add_test(NAME eval.${case} COMMAND eval_test --gtest_filter=Eval.${case})
   set_tests_properties(eval.${case} PROPERTIES ENVIRONMENT "SCENEBOT_TEST_DOMAIN=${domain}" LABELS "integration" TIMEOUT 600)

@@ -343,6 +343,53 @@ TEST(Eval, TheMpcHasARowInTheTableAndAColumnInTheCheck) {
   fs::remove_all(dir);
 }
 
+// A reconstructed clip with `mirror`: its mirror rebuilds its own scene from the mirrored motion:
+// the boxes mirrored through the x-z plane, the left foot's labels the right foot's. In a suite
+// the line is two sequences.
+TEST(Eval, MirroredSceneClipsRebuildTheirMirroredScene) {
+  if (!scenebot::data::shared_data_dir()) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
+  const fs::path dir = temp_dir();
+  const std::string suite = write(
+      dir / "suite.yaml",
+      "sequences:\n  - {category: terrain, name: climb, reconstruct: true, mirror: true, fps: 120, end_s: 8,\n"
+      "     motion: \"data:holosoma/climb/mocap_climb_seq_2/mocap_climb_seq_2_joint_positions_f100-3110.npy\"}\n");
+  const auto clips = rl::prepare_suite(rl::load_eval_suite(suite), dir.string());
+  ASSERT_EQ(clips.size(), 2u);
+  const rl::Clip& a = clips[0].clip;
+  const rl::Clip& b = clips[1].clip;
+  EXPECT_EQ(b.name, "climb_mirror");
+  EXPECT_EQ(clips[1].category, rl::Category::kTerrain);
+  ASSERT_EQ(a.motion.num_frames(), b.motion.num_frames());
+  for (int f = 0; f < a.motion.num_frames(); f += 25) {
+    const auto i = static_cast<std::size_t>(f);
+    EXPECT_NEAR(b.motion.root_pos_w[i].y(), -a.motion.root_pos_w[i].y(), 1e-6) << "frame " << f;
+    EXPECT_NEAR(b.motion.root_pos_w[i].x(), a.motion.root_pos_w[i].x(), 1e-6) << "frame " << f;
+  }
+  int same = 0, labelled = 0;  // left foot x terrain (4) against right foot x terrain (6)
+  for (std::size_t f = 0; f < a.labels.size(); ++f) {
+    labelled += a.labels[f][6] != 0;
+    same += a.labels[f][6] != 0 && b.labels[f][4] != 0;
+  }
+  std::printf("right foot on terrain %d frames, the mirror's left foot on those %d\n", labelled, same);
+  ASSERT_GT(labelled, 100);
+  EXPECT_GE(same, labelled * 95 / 100);
+  const auto ga = scenebot::scene::read_scene_geometry(a.scene);
+  const auto gb = scenebot::scene::read_scene_geometry(b.scene);
+  ASSERT_EQ(ga.terrain.size(), gb.terrain.size());
+  ASSERT_GE(ga.terrain.size(), 1u);
+  for (std::size_t k = 0; k < ga.terrain.size(); ++k) {
+    bool found = false;  // a box of the mirror at (x, -y) with the same top
+    for (const auto& m : gb.terrain) {
+      found =
+          found ||
+          (std::abs(m.top_m - ga.terrain[k].top_m) < 0.01 && std::abs(m.min.y() + ga.terrain[k].max.y()) < 0.02 &&
+           std::abs(m.max.y() + ga.terrain[k].min.y()) < 0.02 && std::abs(m.min.x() - ga.terrain[k].min.x()) < 0.02);
+    }
+    EXPECT_TRUE(found) << "box " << k << " top " << ga.terrain[k].top_m << " has no mirror";
+  }
+  fs::remove_all(dir);
+}
+
 TEST(Eval, TrainingClipsBuildTheirScenes) {
   if (!scenebot::data::shared_data_dir()) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
   rl::TrainConfig config = rl::load_train_config(std::string(SCENEBOT_SOURCE_DIR) + "/trainer/configs/scenes.yaml");

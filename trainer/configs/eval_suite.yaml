@@ -3,10 +3,13 @@
 #   free     Unitree's G1 retargets of LAFAN1 walks, runs and dances (shared data, g1_lafan1_csv):
 #            walk1_subject1 0-12 s is a training clip of the walking recipes, the other nine are
 #            clips or stretches no recipe trains on
-#   terrain  the holosoma climbing capture (shared data, human joint positions at 120 Hz): retargeted
-#            to the G1 here, its boxes rebuilt by the hindsight scene reconstruction
-#   object   the OMOMO large-box carry (shared data, holosoma's G1 retarget): the box rebuilt from the
-#            hands by the reconstruction (not the true box)
+#   terrain  the three holosoma climbing captures (shared data, human joint positions at 120 Hz):
+#            retargeted to the G1 here, their boxes rebuilt by the hindsight scene reconstruction;
+#            seq 1 whole, seq 0's first 7 s (onto its low boxes: its later stretches fail
+#            `scenebot check`), seq 2 whole (onto a 0.36 m box, then a 0.72 m one, and down). The
+#            climbing expert (climb.yaml) trains on seq 2 and seq 0's excerpt: only seq 1 is unseen
+#   object   the OMOMO large-box carry (shared data, holosoma's G1 retarget) and its left/right
+#            mirror: the box rebuilt from the hands by the reconstruction (not the true box)
 #   sit      generated here (the shared data has no sitting clip): a G1 sitting down on a seat and
 #            standing up, feet planted; the seat rebuilt by the reconstruction
 # Everything is rebuilt into the evaluation's output folder (scenes/<name>/) at every run.
@@ -31,9 +34,21 @@ sequences:
     reconstruct: true
     motion: "data:holosoma/climb/mocap_climb_seq_1/mocap_climb_seq_1_joint_positions_f0-2422.npy"
     fps: 120
+  - category: terrain
+    name: climb_seq_0_start
+    reconstruct: true
+    motion: "data:holosoma/climb/mocap_climb_seq_0/mocap_climb_seq_0_joint_positions_f900-3700.npy"
+    fps: 120
+    end_s: 7
+  - category: terrain
+    name: climb_seq_2
+    reconstruct: true
+    motion: "data:holosoma/climb/mocap_climb_seq_2/mocap_climb_seq_2_joint_positions_f100-3110.npy"
+    fps: 120
   - category: object
     name: largebox_003
     reconstruct: true
+    mirror: true
     motion: "data:holosoma/g1_wbt_npz/sub3_largebox_003_mj_w_obj.npz"
   - {category: sit, name: sit_0.38, generate: sit, seat_height_m: 0.38}
   - {category: sit, name: sit_0.33, generate: sit, seat_height_m: 0.33}

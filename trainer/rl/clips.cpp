@@ -288,71 +288,89 @@ std::vector<Clip> load_clips(const TrainConfig& config, const std::string& scene
   return load_clips(config, config.motions, "motions", scene_dir);
 }
 
+namespace {
+
+// One clip of the config; `mirrored`: its left/right mirror, a clip with a scene rebuilt from the
+// mirrored motion (the reconstruction's rules are the same for either side).
+Clip load_clip(const mjModel* model, const TrainConfig& config, ClipConfig c, const std::string& scene_dir,
+               bool mirrored) {
+  const std::string where = config.source + ": clip '" + c.name + "'";
+  if (mirrored) c.name += "_mirror";
+  std::string origin = c.motion;
+  if (!c.generate.empty() || c.reconstruct) {  // build its scene (and labels) first
+    if (scene_dir.empty())
+      throw std::invalid_argument(where + ": builds its scene, but no folder for scenes was given");
+    motion::RobotMotion robot =
+        c.generate.empty()
+            ? retarget::to_robot_motion(retarget::load_motion(c.motion, "", c.fps), model, control::kPolicyHz)
+            : generate_sit_motion(c.seat_height_m);
+    if (mirrored) robot = motion::mirror(robot);
+    char seat[64];
+    std::snprintf(seat, sizeof seat, "generated (sit, %.2f m seat)", c.seat_height_m);
+    origin =
+        (mirrored ? "mirrored, " : "") + (c.generate.empty() ? "reconstructed from " + c.motion : std::string(seat));
+    const scene::SceneConfig sc{};
+    const scene::Reconstruction r = scene::reconstruct(model, robot, sc);
+    const fs::path dir = fs::path(scene_dir) / c.name;
+    scene::export_scene(r, robot, dir.string(), sc);
+    origin += " -> " + dir.string() + " (" + std::to_string(r.terrain.size()) + " terrain box(es)" +
+              (r.object ? ", an object)" : ")");
+    c.motion = (dir / "motion.csv").string();
+    c.scene = (dir / "scene.xml").string();
+    c.labels = (dir / "labels.csv").string();
+    c.fps = control::kPolicyHz;
+  }
+  const retarget::LoadedMotion loaded = retarget::load_motion(c.motion, "", c.fps);
+  const motion::RobotMotion full = retarget::to_robot_motion(loaded, model, control::kPolicyHz);
+  Clip clip;
+  clip.name = c.name;
+  clip.origin = origin;
+  clip.scene = c.scene.empty() || c.scene == "flat" ? robot::g1::asset_path("g1_flat.xml")
+                                                    : sim::SimRobot::resolve_scene(c.scene);
+  clip.weight = c.weight;
+  clip.motion = cut(full, c.start_s, c.end_s, where);
+  const int first = static_cast<int>(std::lround(c.start_s * control::kPolicyHz));
+  if (!c.labels.empty()) {
+    const LabelTrack raw = motion::read_labels_csv(c.labels);
+    const double raw_fps = loaded.robot ? loaded.robot->fps : loaded.human ? loaded.human->fps : control::kPolicyHz;
+    const int raw_frames = loaded.robot ? loaded.robot->num_frames() : static_cast<int>(raw.size());
+    if (static_cast<int>(raw.size()) != raw_frames) {
+      throw std::runtime_error(c.labels + ": " + std::to_string(raw.size()) + " label rows for a motion of " +
+                               std::to_string(raw_frames) + " frames (" + c.motion + ")");
+    }
+    for (int f = 0; f < clip.motion.num_frames(); ++f) {  // nearest source frame at 50 Hz
+      const double t = (first + f) / control::kPolicyHz;
+      const auto k =
+          static_cast<std::size_t>(std::clamp(static_cast<int>(std::lround(t * raw_fps)), 0, raw_frames - 1));
+      clip.labels.push_back(raw[k]);
+    }
+  }
+  clip.check = check_clip(model, clip, first);
+  if (!clip.check.feasible()) spdlog::warn("{}: {}", where, clip.check.summary());
+  return clip;
+}
+
+}  // namespace
+
 std::vector<Clip> load_clips(const TrainConfig& config, const std::vector<ClipConfig>& configs,
                              const std::string& field, const std::string& scene_dir) {
   const auto model = sim::load_model(robot::g1::asset_path("g1.xml"));
   std::vector<Clip> clips;
-  for (ClipConfig c : configs) {
-    const std::string where = config.source + ": clip '" + c.name + "'";
-    std::string origin = c.motion;
-    if (!c.generate.empty() || c.reconstruct) {  // build its scene (and labels) first
-      if (scene_dir.empty())
-        throw std::invalid_argument(where + ": builds its scene, but no folder for scenes was given");
-      const motion::RobotMotion robot =
-          c.generate.empty()
-              ? retarget::to_robot_motion(retarget::load_motion(c.motion, "", c.fps), model.get(), control::kPolicyHz)
-              : generate_sit_motion(c.seat_height_m);
-      char seat[64];
-      std::snprintf(seat, sizeof seat, "generated (sit, %.2f m seat)", c.seat_height_m);
-      origin = c.generate.empty() ? "reconstructed from " + c.motion : std::string(seat);
-      const scene::SceneConfig sc{};
-      const scene::Reconstruction r = scene::reconstruct(model.get(), robot, sc);
-      const fs::path dir = fs::path(scene_dir) / c.name;
-      scene::export_scene(r, robot, dir.string(), sc);
-      origin += " -> " + dir.string() + " (" + std::to_string(r.terrain.size()) + " terrain box(es)" +
-                (r.object ? ", an object)" : ")");
-      c.motion = (dir / "motion.csv").string();
-      c.scene = (dir / "scene.xml").string();
-      c.labels = (dir / "labels.csv").string();
-      c.fps = control::kPolicyHz;
+  for (const ClipConfig& c : configs) {
+    clips.push_back(load_clip(model.get(), config, c, scene_dir, false));
+    if (!c.mirror) continue;
+    if (c.reconstruct || !c.generate.empty()) {  // its mirror rebuilds its own scene
+      clips.push_back(load_clip(model.get(), config, c, scene_dir, true));
+      continue;
     }
-    const retarget::LoadedMotion loaded = retarget::load_motion(c.motion, "", c.fps);
-    const motion::RobotMotion full = retarget::to_robot_motion(loaded, model.get(), control::kPolicyHz);
-    Clip clip;
-    clip.name = c.name;
-    clip.origin = origin;
-    clip.scene = c.scene.empty() || c.scene == "flat" ? robot::g1::asset_path("g1_flat.xml")
-                                                      : sim::SimRobot::resolve_scene(c.scene);
-    clip.weight = c.weight;
-    clip.motion = cut(full, c.start_s, c.end_s, where);
-    const int first = static_cast<int>(std::lround(c.start_s * control::kPolicyHz));
-    if (!c.labels.empty()) {
-      const LabelTrack raw = motion::read_labels_csv(c.labels);
-      const double raw_fps = loaded.robot ? loaded.robot->fps : loaded.human ? loaded.human->fps : control::kPolicyHz;
-      const int raw_frames = loaded.robot ? loaded.robot->num_frames() : static_cast<int>(raw.size());
-      if (static_cast<int>(raw.size()) != raw_frames) {
-        throw std::runtime_error(c.labels + ": " + std::to_string(raw.size()) + " label rows for a motion of " +
-                                 std::to_string(raw_frames) + " frames (" + c.motion + ")");
-      }
-      for (int f = 0; f < clip.motion.num_frames(); ++f) {  // nearest source frame at 50 Hz
-        const double t = (first + f) / control::kPolicyHz;
-        const auto k =
-            static_cast<std::size_t>(std::clamp(static_cast<int>(std::lround(t * raw_fps)), 0, raw_frames - 1));
-        clip.labels.push_back(raw[k]);
-      }
-    }
-    clip.check = check_clip(model.get(), clip, first);
-    if (!clip.check.feasible()) spdlog::warn("{}: {}", where, clip.check.summary());
-    clips.push_back(std::move(clip));
-    if (c.mirror) {  // its left/right mirror too: the motion and the labels of the swapped links
-      Clip m = clips.back();
-      m.name += "_mirror";
-      m.origin = "mirrored " + m.origin;
-      m.motion = motion::mirror(m.motion);
-      for (auto& row : m.labels) row = control::contact::mirrored(row);
-      m.check = check_clip(model.get(), m, first);  // flat ground only: the same floor
-      clips.push_back(std::move(m));
-    }
+    // a flat-ground clip: the motion and the labels of the swapped links, on the same floor
+    Clip m = clips.back();
+    m.name += "_mirror";
+    m.origin = "mirrored " + m.origin;
+    m.motion = motion::mirror(m.motion);
+    for (auto& row : m.labels) row = control::contact::mirrored(row);
+    m.check = check_clip(model.get(), m, static_cast<int>(std::lround(c.start_s * control::kPolicyHz)));
+    clips.push_back(std::move(m));
   }
   if (clips.empty() && field == "motions") throw std::invalid_argument(config.source + ": field 'motions': no clips");
   return clips;

@@ -98,9 +98,10 @@ ClipConfig read_clip(Fields& f, const YAML::Node& node, const fs::path& base, co
   }
   if (clip.end_s > 0 && clip.end_s <= clip.start_s)
     throw ConfigError(where + ": field '" + prefix + ".end_s': must exceed start_s");
-  if (clip.mirror && (clip.scene != "flat" || clip.reconstruct)) {
+  if (clip.mirror && clip.scene != "flat" && !clip.reconstruct) {
     throw ConfigError(where + ": field '" + prefix +
-                      ".mirror': only flat-ground clips can be mirrored (the scene is not)");
+                      ".mirror': a clip with a given scene cannot be mirrored (the scene is not); flat-ground, "
+                      "reconstructed and generated clips can");
   }
   if (clip.name.empty()) clip.name = fs::path(clip.motion).stem().string();
   return clip;

@@ -80,13 +80,13 @@ std::vector<EvalClip> prepare_suite(const EvalSuite& suite, const std::string& w
                                     const std::function<void(const std::string&)>& log) {
   TrainConfig loader;
   loader.source = suite.source;
-  for (const EvalSequence& s : suite.sequences) loader.motions.push_back(s.clip);
-  std::vector<Clip> clips = load_clips(loader, (std::filesystem::path(work_dir) / "scenes").string());
   std::vector<EvalClip> out;
-  for (std::size_t i = 0; i < clips.size(); ++i) {
-    const ClipConfig& c = suite.sequences[i].clip;
-    if (log && (c.reconstruct || !c.generate.empty())) log(clips[i].name + ": " + clips[i].origin);
-    out.push_back({suite.sequences[i].category, std::move(clips[i])});
+  for (const EvalSequence& s : suite.sequences) {  // one clip a sequence, two with `mirror`
+    loader.motions = {s.clip};
+    for (Clip& clip : load_clips(loader, (std::filesystem::path(work_dir) / "scenes").string())) {
+      if (log && (s.clip.reconstruct || !s.clip.generate.empty())) log(clip.name + ": " + clip.origin);
+      out.push_back({s.category, std::move(clip)});
+    }
   }
   return out;
 }

@@ -101,8 +101,9 @@ struct ClipConfig {
   bool reconstruct = false;  ///< build scene and labels from the motion first (hindsight reconstruction)
   std::string generate;      ///< "sit": a generated sitting clip (no motion file), its seat reconstructed
   double seat_height_m = 0.45;
-  /// Also train on the clip mirrored left/right (motion::mirror; name NAME_mirror). Flat clips only:
-  /// a scene would have to be mirrored too.
+  /// Also the clip mirrored left/right (motion::mirror; name NAME_mirror): a flat clip on the same
+  /// floor, a reconstructed or generated one with its scene rebuilt from the mirrored motion (not a
+  /// clip with a given scene: that scene is not mirrored). In a suite: two sequences.
   bool mirror = false;
 };
 
