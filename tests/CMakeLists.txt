@@ -208,7 +208,7 @@ target_compile_definitions(train_cli_test PRIVATE SCENEBOT_SOURCE_DIR="${CMAKE_S
 add_dependencies(train_cli_test scenebot scenebot-worker)
 foreach(case RewardRisesOnATinyTask ResumesExactlyAfterSigkill AKilledWorkerCostsThroughputOnly StartsFromAnotherRunsNetworks
              BadConfigAndCheckpointAreNamed ValidationClipsJudgeTheRunAndClipsAddedLaterStartFresh
-             ResumesACommittedRunAcrossALayoutBump)
+             ResumesACommittedRunAcrossALayoutBump AStudentLearnsItsTeachersActions)
   scenebot_next_domain(domain)
   add_test(NAME train.${case} COMMAND train_cli_test --gtest_filter=TrainCli.${case})
   set_tests_properties(train.${case} PROPERTIES ENVIRONMENT "SCENEBOT_TEST_DOMAIN=${domain}" LABELS "integration" TIMEOUT 900)

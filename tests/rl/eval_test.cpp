@@ -487,7 +487,9 @@ TEST(Eval, WalkingRecipeMirrorsItsClipsAndLeavesTheSuiteOut) {
     rl::load_train_config((dir / "bad.yaml").string());
     ADD_FAILURE() << "a mirrored clip with a scene was accepted";
   } catch (const std::exception& e) {
-    EXPECT_NE(std::string(e.what()).find("motions[0].mirror': only flat-ground clips"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("motions[0].mirror': a clip with a given scene cannot be mirrored"),
+              std::string::npos)
+        << e.what();
   }
   fs::remove_all(dir);
 }

@@ -109,6 +109,60 @@ TEST(Ppo, UpdateLearnsTheSyntheticPreferenceAndStaysFinite) {
   EXPECT_GT(after, before + 0.05) << "joint 0's mean action should move toward the rewarded sign";
 }
 
+// Distillation (DAgger's update): with the batch's teacher actions a linear function of the
+// observation, the actor's squared error to them falls to a small share of where it began, on
+// observations it was not fitted on too; the noise is left as it was.
+TEST(Ppo, DistillingFitsTheTeachersActions) {
+  torch::set_num_threads(1);
+  rl::PpoConfig config;
+  config.hidden = {64, 64};
+  config.learning_rate = 3e-3;
+  const int obs = 12, priv = 3;
+  rl::Ppo ppo(config, obs, priv, 29, 7);
+  sc::RunningNormalizer obs_norm(obs), priv_norm(priv);
+  std::mt19937_64 rng(9);
+  std::normal_distribution<float> n(0.0f, 1.0f);
+  Eigen::MatrixXf w(29, obs);  // the teacher: a = 0.3 W (x - 1) / 3, about unit scale
+  for (int i = 0; i < w.size(); ++i) w.data()[i] = 0.3f * n(rng);
+  const auto label = [&](rl::Batch& b) {
+    b.teacher_actions.resize(b.samples() * 29);
+    for (std::size_t i = 0; i < b.samples(); ++i) {
+      Eigen::Map<const Eigen::VectorXf> x(b.obs.data() + i * obs, obs);
+      Eigen::Map<Eigen::VectorXf>(b.teacher_actions.data() + i * 29, 29) = w * ((x.array() - 1.0f) / 3.0f).matrix();
+    }
+  };
+  const auto error = [&](const rl::Batch& b) {  // mean over samples of |mean - teacher|^2
+    const sc::Policy p = ppo.export_policy(obs_norm, sc::Ablation{});
+    double e = 0;
+    for (std::size_t i = 0; i < b.samples(); ++i) {
+      std::vector<float> a(29);
+      p.act(std::span<const float>(b.obs.data() + i * obs, static_cast<std::size_t>(obs)), a);
+      for (int j = 0; j < 29; ++j) e += std::pow(a[static_cast<std::size_t>(j)] - b.teacher_actions[i * 29 + j], 2);
+    }
+    return e / static_cast<double>(b.samples());
+  };
+  rl::Batch held_out = synthetic_batch(16, 24, obs, priv, 100);
+  label(held_out);
+  obs_norm.update(held_out.obs, held_out.samples());
+  const double before = error(held_out);
+  const float noise_before = ppo.model()->log_std[0].item<float>();
+  rl::UpdateStats s;
+  for (int k = 0; k < 40; ++k) {
+    rl::Batch b = synthetic_batch(16, 24, obs, priv, static_cast<std::uint64_t>(k));
+    label(b);
+    s = ppo.update(b, obs_norm, priv_norm, true);
+  }
+  const double after = error(held_out);
+  std::printf("squared error to the teacher: %.3f -> %.4f (held-out samples); last batch's loss %.4f\n", before, after,
+              s.surrogate);
+  EXPECT_GT(before, 1.0);
+  EXPECT_LT(after, 0.05 * before);
+  EXPECT_NEAR(s.surrogate, after, 0.5 * after + 0.01);  // the loss it reports is that error
+  EXPECT_EQ(ppo.model()->log_std[0].item<float>(), noise_before);
+  rl::Batch unlabelled = synthetic_batch(4, 4, obs, priv, 1);
+  EXPECT_THROW(ppo.update(unlabelled, obs_norm, priv_norm, true), std::invalid_argument);
+}
+
 // A warm start copies the source's networks column by column: into the same layout the actor
 // and critic are the source's; into the Local layout (no root state) they are the source's on
 // inputs whose root state is zero, for actor and critic alike.

@@ -347,6 +347,49 @@ TEST(TrainCli, StartsFromAnotherRunsNetworks) {
   fs::remove_all(dir);
 }
 
+// Distillation (DAgger): a small student from scratch learns the committed standing policy's
+// actions on the states it visits itself: the loss it reports (squared error to the teacher's
+// actions) falls to a fraction; a teacher of another observation layout, or a clip without one,
+// is refused by name.
+TEST(TrainCli, AStudentLearnsItsTeachersActions) {
+  const fs::path dir = temp_dir();
+  const std::string teacher = std::string(SCENEBOT_SOURCE_DIR) + "/trainer/policies/stand/policy.safetensors";
+  const std::string stand = std::string(SCENEBOT_SOURCE_DIR) + "/deploy/motions/stand.csv";
+  const auto config = [&](const std::string& name, const std::string& env, const std::string& teacher_field) {
+    const fs::path path = dir / name;
+    std::ofstream(path) << "seed: 2\niterations: 16\ndistill_iterations: 16\noutput: " << name
+                        << ".out\ncheckpoint_every: 8\nenvs: 8\nthreads: 2\nsteps_per_env: 16\n"
+                        << "ppo: {hidden: [64, 64], epochs: 3, minibatches: 2, init_noise_std: 0.2, "
+                           "learning_rate: 3.0e-3, torch_threads: 1}\n"
+                        << "env: {" << env << "}\nmotions:\n  - {motion: " << stand << ", fps: 30" << teacher_field
+                        << "}\n";
+    return path.string();
+  };
+  const std::string good = config("good.yaml", "layout_version: 2", ", teacher: " + teacher);
+  Process p({scenebot_exe(), "train", good});
+  ASSERT_EQ(p.wait(600s), 0) << p.output();
+  EXPECT_NE(p.output().find("teacher " + teacher), std::string::npos) << p.output();
+  const Table t = read_csv(dir / "good.yaml.out" / "metrics.csv");
+  ASSERT_EQ(t.size(), 17u);
+  const int loss = column(t, "surrogate");
+  double first = 0, last = 0;
+  for (int i = 1; i <= 3; ++i) first += std::stod(t[static_cast<std::size_t>(i)][static_cast<std::size_t>(loss)]) / 3;
+  for (int i = 14; i <= 16; ++i) last += std::stod(t[static_cast<std::size_t>(i)][static_cast<std::size_t>(loss)]) / 3;
+  std::printf("squared error to the teacher's actions: iterations 0-2 %.3f, 13-15 %.3f\n", first, last);
+  EXPECT_GT(first, 0.5);
+  EXPECT_LT(last, 0.3 * first);
+
+  Process other({scenebot_exe(), "train", config("other.yaml", "layout_version: 3", ", teacher: " + teacher)});
+  EXPECT_NE(other.wait(120s), 0);
+  EXPECT_NE(other.output().find(teacher + " (teacher of clip 'stand'): trained with another action rule or layout"),
+            std::string::npos)
+      << other.output();
+  Process none({scenebot_exe(), "train", config("none.yaml", "layout_version: 2", "")});
+  EXPECT_NE(none.wait(60s), 0);
+  EXPECT_NE(none.output().find("field 'motions[0].teacher': missing"), std::string::npos) << none.output();
+  fs::remove_all(dir);
+}
+
 // The committed standing run (layout 2, iteration 400) resumed by this build (layout 3): its
 // networks carried over by segment, its iterations and metrics go on, and what it exports is a
 // layout-3 policy; the committed layout-2 policy file still loads and plays on its own table.

@@ -328,6 +328,7 @@ Clip load_clip(const mjModel* model, const TrainConfig& config, ClipConfig c, co
   clip.scene = c.scene.empty() || c.scene == "flat" ? robot::g1::asset_path("g1_flat.xml")
                                                     : sim::SimRobot::resolve_scene(c.scene);
   clip.weight = c.weight;
+  clip.teacher = c.teacher;
   clip.motion = cut(full, c.start_s, c.end_s, where);
   const int first = static_cast<int>(std::lround(c.start_s * control::kPolicyHz));
   if (!c.labels.empty()) {

@@ -61,6 +61,7 @@ ClipConfig read_clip(Fields& f, const YAML::Node& node, const fs::path& base, co
       .get<double>("weight", clip.weight, positive, "must be > 0")
       .get<bool>("reconstruct", clip.reconstruct)
       .get<bool>("mirror", clip.mirror)
+      .get<std::string>("teacher", clip.teacher)
       .get<std::string>(
           "generate", clip.generate, [](const std::string& g) { return g == "sit"; }, "expected 'sit'")
       .get<double>(
@@ -69,6 +70,9 @@ ClipConfig read_clip(Fields& f, const YAML::Node& node, const fs::path& base, co
           "reconstruction)");
   f.finish();
   const std::string where = f.where(node);
+  clip.teacher = resolve(clip.teacher, base, where, prefix + ".teacher");
+  if (!clip.teacher.empty() && !fs::is_regular_file(clip.teacher))
+    throw ConfigError(where + ": field '" + prefix + ".teacher': no such policy file " + clip.teacher);
   if (!clip.generate.empty()) {  // no motion file: load_clips generates it and builds its scene
     if (!clip.motion.empty() || !dir.empty()) {
       throw ConfigError(where + ": field '" + prefix + ".generate': a generated clip takes no motion or dir");
@@ -167,7 +171,9 @@ TrainConfig load_train_config(const std::string& path) {
           "steps_per_env", c.steps_per_env, [](const int& v) { return v >= 2; }, "must be >= 2")
       .get<int>(
           "workers", c.workers, [](const int& v) { return v >= 0; }, "must be >= 0")
-      .get<double>("worker_timeout_s", c.worker_timeout_s, positive, "must be > 0");
+      .get<double>("worker_timeout_s", c.worker_timeout_s, positive, "must be > 0")
+      .get<int>(
+          "distill_iterations", c.distill_iterations, [](const int& v) { return v >= 0; }, "must be >= 0");
   c.seed = static_cast<std::uint64_t>(seed);
   if (c.eval_every % c.checkpoint_every != 0) {
     throw ConfigError(top.where(root["eval_every"]) + ": field 'eval_every': must be a multiple of checkpoint_every (" +
@@ -226,6 +232,18 @@ TrainConfig load_train_config(const std::string& path) {
     }
   }
   top.finish();
+  if (c.distill_iterations > 0) {  // DAgger: every clip the student plays has an expert to label it
+    for (std::size_t i = 0; i < c.motions.size(); ++i) {
+      if (c.motions[i].teacher.empty()) {
+        throw ConfigError(path + ": field 'motions[" + std::to_string(i) +
+                          "].teacher': missing (distill_iterations > 0: every training clip needs its expert)");
+      }
+    }
+    if (c.workers > 0) {
+      throw ConfigError(top.where(root["workers"]) +
+                        ": field 'workers': distillation rolls out in the learner (workers: 0)");
+    }
+  }
   return c;
 }
 

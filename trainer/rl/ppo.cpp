@@ -117,8 +117,14 @@ torch::Tensor Ppo::critic_input(const torch::Tensor& obs_n, const torch::Tensor&
   return torch::cat({obs_n, priv_n}, 1);
 }
 
-UpdateStats Ppo::update(const Batch& b, const RunningNormalizer& obs_norm, const RunningNormalizer& priv_norm) {
+UpdateStats Ppo::update(const Batch& b, const RunningNormalizer& obs_norm, const RunningNormalizer& priv_norm,
+                        bool distill) {
   const std::int64_t n = b.num_envs, steps = b.num_steps, total = n * steps;
+  if (distill && b.teacher_actions.size() != static_cast<std::size_t>(total * act_dim_))
+    throw std::invalid_argument("distillation: the batch has no teacher action for every sample");
+  const torch::Tensor teacher =
+      distill ? torch::from_blob(const_cast<float*>(b.teacher_actions.data()), {total, act_dim_}, torch::kFloat32)
+              : torch::Tensor();
   const torch::Tensor obs = normalize(b.obs, obs_dim_, obs_norm);
   const torch::Tensor cin = critic_input(obs, normalize(b.priv, priv_dim_, priv_norm));
   const torch::Tensor actions =
@@ -175,8 +181,9 @@ UpdateStats Ppo::update(const Batch& b, const RunningNormalizer& obs_norm, const
       const torch::Tensor var = torch::exp(2 * log_std);
       const torch::Tensor log_prob = (-(a - mean).pow(2) / (2 * var) - log_std - 0.5 * std::log(2 * M_PI)).sum(1);
       const torch::Tensor entropy = (0.5 + 0.5 * std::log(2 * M_PI) + log_std).sum();
-      // adaptive learning rate from the KL between the batch's policy and the current one
-      if (config_.desired_kl > 0) {
+      // adaptive learning rate from the KL between the batch's policy and the current one (not
+      // while distilling: the student is meant to move as far as its teacher is)
+      if (config_.desired_kl > 0 && !distill) {
         torch::NoGradGuard guard;
         const torch::Tensor om = old_mean.index_select(0, idx);
         const double k = gaussian_kl(om, old_log_std, mean, log_std).mean().item<double>();
@@ -188,15 +195,20 @@ UpdateStats Ppo::update(const Batch& b, const RunningNormalizer& obs_norm, const
         for (auto& group : optimizer_->param_groups())
           static_cast<torch::optim::AdamOptions&>(group.options()).lr(learning_rate_);
       }
-      const torch::Tensor ratio = torch::exp(log_prob - old_log_prob.index_select(0, idx));
-      const torch::Tensor adv = advantages.index_select(0, idx);
-      const torch::Tensor surrogate =
-          -torch::min(ratio * adv, ratio.clamp(1 - config_.clip, 1 + config_.clip) * adv).mean();
+      torch::Tensor surrogate;
+      if (distill) {  // behaviour cloning on the student's own states
+        surrogate = (mean - teacher.index_select(0, idx)).pow(2).sum(1).mean();
+      } else {
+        const torch::Tensor ratio = torch::exp(log_prob - old_log_prob.index_select(0, idx));
+        const torch::Tensor adv = advantages.index_select(0, idx);
+        surrogate = -torch::min(ratio * adv, ratio.clamp(1 - config_.clip, 1 + config_.clip) * adv).mean();
+      }
       const torch::Tensor v = model_->critic->forward(cin.index_select(0, idx)).view({-1});
       const torch::Tensor v_old = values.index_select(0, idx), ret = returns.index_select(0, idx);
       const torch::Tensor v_clipped = v_old + (v - v_old).clamp(-config_.clip, config_.clip);
       const torch::Tensor value_loss = torch::max((v - ret).pow(2), (v_clipped - ret).pow(2)).mean();
-      const torch::Tensor loss = surrogate + config_.value_coef * value_loss - config_.entropy * entropy;
+      const torch::Tensor loss =
+          surrogate + config_.value_coef * value_loss - (distill ? 0.0 : config_.entropy) * entropy;
       optimizer_->zero_grad();
       loss.backward();
       torch::nn::utils::clip_grad_norm_(model_->parameters(), config_.max_grad_norm);

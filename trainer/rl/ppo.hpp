@@ -31,8 +31,11 @@ class Ppo final {
   Ppo(const PpoConfig& config, int obs_dim, int priv_dim, int act_dim, std::uint64_t seed);
 
   /// One PPO update on a batch collected with the current weights; `obs_norm` / `priv_norm` are the
-  /// normalizers the batch was collected with (frozen for it).
-  UpdateStats update(const Batch& batch, const RunningNormalizer& obs_norm, const RunningNormalizer& priv_norm);
+  /// normalizers the batch was collected with (frozen for it). `distill`: the actor's loss is the
+  /// mean squared error to the batch's teacher actions instead of the clipped surrogate (DAgger;
+  /// UpdateStats::surrogate reports it), the noise is left as it is; the critic learns as in PPO.
+  UpdateStats update(const Batch& batch, const RunningNormalizer& obs_norm, const RunningNormalizer& priv_norm,
+                     bool distill = false);
   /// The actor with the observation normalizer, as the policy file and the workers use it.
   control::Policy export_policy(const RunningNormalizer& obs_norm, const control::Ablation& ablation,
                                 control::ActionRule action_rule = control::ActionRule::kDefaultOffset,

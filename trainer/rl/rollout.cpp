@@ -166,6 +166,23 @@ void RolloutEngine::restart_all() {
   for (int i = 0; i < num_envs(); ++i) start(i);
 }
 
+void RolloutEngine::set_teachers(std::vector<const control::Policy*> teachers) {
+  if (!teachers.empty() && teachers.size() != library_.clips().size()) {
+    throw std::invalid_argument("rollout: " + std::to_string(teachers.size()) + " teachers for " +
+                                std::to_string(library_.clips().size()) + " clips");
+  }
+  for (std::size_t c = 0; c < teachers.size(); ++c) {
+    const control::Policy* t = teachers[c];
+    if (!t || t->obs_dim() != obs_dim() || t->act_dim() != static_cast<int>(robot::g1::kNumJoints)) {
+      throw std::invalid_argument("clip '" + library_.clip(static_cast<int>(c)).name + "': its teacher takes " +
+                                  (t ? std::to_string(t->obs_dim()) : std::string("no")) +
+                                  " inputs, the environments give " + std::to_string(obs_dim()) +
+                                  " (the same env.layout_version and ablation switches as the teacher's run)");
+    }
+  }
+  teachers_ = std::move(teachers);
+}
+
 Batch RolloutEngine::collect(const control::Policy& policy, std::uint32_t policy_version, int steps) {
   const int n = num_envs(), od = obs_dim(), pd = priv_dim(), ad = static_cast<int>(robot::g1::kNumJoints);
   if (policy.obs_dim() != od || policy.act_dim() != ad) {
@@ -193,6 +210,7 @@ Batch RolloutEngine::collect(const control::Policy& policy, std::uint32_t policy
   b.log_probs.resize(total);
   b.rewards.resize(total);
   b.dones.resize(total);
+  if (!teachers_.empty()) b.teacher_actions.resize(total * static_cast<std::size_t>(ad));
   const std::vector<float>& log_std = policy.log_std();
   for (auto& slot : slots_) {
     for (auto& env : slot->envs) {
@@ -211,6 +229,11 @@ Batch RolloutEngine::collect(const control::Policy& policy, std::uint32_t policy
                 b.priv.begin() + static_cast<std::ptrdiff_t>(k * static_cast<std::size_t>(pd)));
       float mean[robot::g1::kNumJoints];
       policy.act(obs, mean);
+      if (!teachers_.empty()) {  // what the clip's expert would do here (DAgger's label)
+        teachers_[static_cast<std::size_t>(slot.clip)]->act(
+            obs, std::span<float>(b.teacher_actions.data() + k * static_cast<std::size_t>(ad),
+                                  static_cast<std::size_t>(ad)));
+      }
       const std::span<float> action(b.actions.data() + k * static_cast<std::size_t>(ad), static_cast<std::size_t>(ad));
       std::normal_distribution<float> normal;  // fresh each step: its state is the generator's alone
       for (int j = 0; j < ad; ++j)

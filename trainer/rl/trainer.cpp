@@ -8,6 +8,7 @@
 #include <deque>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <numeric>
 #include <set>
 #include <sstream>
@@ -182,6 +183,8 @@ struct Learner {
   Ppo ppo;
   RunningNormalizer obs_norm, priv_norm;
   std::unique_ptr<RolloutEngine> engine;
+  std::map<std::string, control::Policy> teachers;      ///< by file (distillation): one load per expert
+  std::vector<const control::Policy*> teacher_of_clip;  ///< by library clip; empty without distillation
 
   explicit Learner(const TrainConfig& c)
       : config(c),
@@ -194,6 +197,28 @@ struct Learner {
         obs_norm(static_cast<std::size_t>(obs_dim)),
         priv_norm(static_cast<std::size_t>(priv_dim)) {
     if (c.workers == 0) engine = std::make_unique<RolloutEngine>(c, library, c.envs, c.threads, c.seed);
+    if (c.distill_iterations > 0) load_teachers();
+  }
+
+  /// Every clip's expert, checked against what the student is trained on.
+  void load_teachers() {
+    std::vector<const control::Policy*>& per_clip = teacher_of_clip;
+    for (int i = 0; i < library.size(); ++i) {
+      const Clip& clip = library.clip(i);
+      auto it = teachers.find(clip.teacher);
+      if (it == teachers.end()) {
+        control::Policy t = control::Policy::load(clip.teacher);
+        if (t.action_rule() != config.env.action_rule || t.layout().version() != config.env.layout_version) {
+          throw std::invalid_argument(clip.teacher + " (teacher of clip '" + clip.name +
+                                      "'): trained with another action rule or layout version than env's");
+        }
+        it = teachers.emplace(clip.teacher, std::move(t)).first;
+        spdlog::info("teacher {} (iteration {}) for clip '{}'", clip.teacher,
+                     it->second.metadata().count("iteration") ? it->second.metadata().at("iteration") : "?", clip.name);
+      }
+      per_clip.push_back(&it->second);
+    }
+    engine->set_teachers(per_clip);  // checks every clip's expert against the environments now
   }
 
   control::Policy policy(int iteration) const {
@@ -628,8 +653,11 @@ TrainSummary train(const TrainConfig& c, const TrainOptions& options) {
     int stale = 0;
     std::vector<Batch> parts;
     const double root_assist = c.env.root_assist.at(it);
+    const bool distilling = it < c.distill_iterations;  // DAgger: the experts label the student's states
     if (learner.engine) {
       learner.engine->set_root_assist(root_assist);
+      if (c.distill_iterations > 0)
+        learner.engine->set_teachers(distilling ? learner.teacher_of_clip : std::vector<const control::Policy*>{});
       parts.push_back(learner.engine->collect(policy, version, c.steps_per_env));
     } else {
       parts = remote->collect(policy, version, static_cast<std::uint64_t>(it), root_assist, stale);
@@ -638,7 +666,9 @@ TrainSummary train(const TrainConfig& c, const TrainOptions& options) {
     Batch batch = merge(parts);
     const double rollout_s = seconds_since(t0);
     const auto t1 = Clock::now();
-    const UpdateStats st = learner.ppo.update(batch, learner.obs_norm, learner.priv_norm);
+    if (it == c.distill_iterations && c.distill_iterations > 0)
+      spdlog::info("iteration {}: distilled; PPO from here", it);
+    const UpdateStats st = learner.ppo.update(batch, learner.obs_norm, learner.priv_norm, distilling);
     learner.obs_norm.update(batch.obs, batch.samples());
     learner.priv_norm.update(batch.priv, batch.samples());
     learner.library.update();

@@ -8,6 +8,7 @@
 //   output: runs/walk            # checkpoint.pt, policy.safetensors, metrics.csv, curves.png
 //   checkpoint_every: 25         # iterations; every env restarts at these boundaries
 //   init_from: ../policies/walk/checkpoint.pt   # optional: start from another run's networks
+//   distill_iterations: 0        # > 0: DAgger from each clip's `teacher` first, then PPO
 //   envs: 32                     # in-process environments (also each worker's count)
 //   threads: 2                   # rollout threads in the learner's process
 //   steps_per_env: 24
@@ -24,7 +25,8 @@
 //         foot_contact_window_s: 0, hand_contact_window_s: 1.0, pelvis_contact_window_s: 1.0}  # 0: off
 //   motions:
 //     - {motion: data:g1_lafan1_csv/walk1_subject1.csv, fps: 30, start_s: 0, end_s: 12,
-//        scene: flat, labels: "", weight: 1, mirror: false}   # mirror: its left/right mirror too
+//        scene: flat, labels: "", weight: 1, mirror: false,   # mirror: its left/right mirror too
+//        teacher: ../policies/walk_many/policy_best.safetensors}   # its expert, for distillation
 //     - {dir: scenes/climb}      # a `scenebot reconstruct` folder: scene.xml, motion.csv, labels.csv
 //     - {motion: data:holosoma/..., reconstruct: true}   # its scene rebuilt into OUTPUT/scenes/NAME
 //     - {name: sit_0.40, generate: sit, seat_height_m: 0.40}   # a generated sitting clip and seat
@@ -105,6 +107,9 @@ struct ClipConfig {
   /// floor, a reconstructed or generated one with its scene rebuilt from the mirrored motion (not a
   /// clip with a given scene: that scene is not mirrored). In a suite: two sequences.
   bool mirror = false;
+  /// The expert policy (.safetensors) that labels this clip's states while a student is distilled
+  /// from it (TrainConfig::distill_iterations); its observation layout must be the student's.
+  std::string teacher;
 };
 
 struct TrainConfig {
@@ -122,6 +127,10 @@ struct TrainConfig {
   /// iteration or optimizer) when OUTPUT has no checkpoint yet: fine-tuning, and ablations that
   /// share a starting point. Empty: random initial weights.
   std::string init_from;
+  /// DAgger (one policy from per-category experts): for this many iterations the student plays
+  /// and the actor learns its clips' teachers' actions on the states it visits (mean squared
+  /// error; the critic learns the returns as PPO's does); PPO after. 0: PPO throughout.
+  int distill_iterations = 0;
   int envs = 16;
   int threads = 2;
   int steps_per_env = 24;

@@ -33,6 +33,7 @@ struct Clip {
   double weight = 1;
   std::string origin;           ///< where it came from (the motion file, "reconstructed from ...", "generated ...")
   scene::ReferenceCheck check;  ///< can a body follow it (scenebot check): balance and labels, per frame
+  std::string teacher;          ///< its expert's policy file, for distillation (ClipConfig::teacher)
 };
 
 /// Loads every clip of the config (retargeting human motions, resampling to 50 Hz, cutting
@@ -84,6 +85,9 @@ struct Batch {
   std::vector<float> obs, priv, actions, log_probs, rewards;
   std::vector<std::uint8_t> dones;         ///< 0 running, 1 terminated (fall, contact mismatch), 2 clip end
   std::vector<float> last_obs, last_priv;  ///< the states after the last step (bootstrap)
+  /// With teachers (RolloutEngine::set_teachers): each sample's expert action (the teacher's mean
+  /// for the clip the environment plays), act_dim per sample; empty otherwise.
+  std::vector<float> teacher_actions;
   // statistics over the episodes that ended in this batch
   std::array<double, sim::kNumRewardTerms> term_sums{};  ///< per step, summed over all steps
   int episodes = 0, clip_ends = 0;
@@ -107,6 +111,10 @@ class RolloutEngine final {
   Batch collect(const control::Policy& policy, std::uint32_t policy_version, int steps);
   /// The root assist's scale for the next collect() (the trainer anneals it per iteration).
   void set_root_assist(double scale) { root_assist_ = scale; }
+  /// One expert per library clip (by index; kept by pointer) whose action collect() records for
+  /// every sample of that clip (Batch::teacher_actions); empty: none recorded. Throws
+  /// std::invalid_argument naming the clip when the count or an expert's inputs do not fit.
+  void set_teachers(std::vector<const control::Policy*> teachers);
   /// Starts a fresh episode in every environment (checkpoint boundaries).
   void restart_all();
   /// The random generators, for checkpoints (the library's state is separate). Checkpoints are
@@ -126,6 +134,7 @@ class RolloutEngine final {
   /// Per clip, built with its first environment: the reference its environments share.
   std::vector<std::shared_ptr<const sim::TrackingReference>> references_;
   double root_assist_ = 0;
+  std::vector<const control::Policy*> teachers_;
   core::ThreadPool pool_;
 };
 
