@@ -99,18 +99,14 @@ int run_check(const CheckArgs& a) {
     for (const auto* list : {&config.motions, &config.validation}) {
       for (auto& clip : scenebot::rl::load_clips(config, *list, list == &config.motions ? "motions" : "validation",
                                                  (work / "scenes").string())) {
-        const std::string name = clip.name;
-        sc::ReferenceCheck check = std::move(clip.check);
-        checked.push_back({name, std::move(check), std::move(clip), config.env, {}});
+        checked.push_back({clip.name, clip.check, std::move(clip), config.env, {}});  // in order: copies first
       }
     }
   }
   if (!a.suite.empty()) {
     const scenebot::rl::EvalSuite suite = scenebot::rl::load_eval_suite(a.suite);
     for (auto& s : scenebot::rl::prepare_suite(suite, work.string())) {
-      const std::string name = s.clip.name;
-      sc::ReferenceCheck check = std::move(s.clip.check);
-      checked.push_back({name, std::move(check), std::move(s.clip), suite.env, {}});
+      checked.push_back({s.clip.name, s.clip.check, std::move(s.clip), suite.env, {}});
     }
   }
   int mpc_runs = 0, mpc_tracked = 0;
@@ -174,7 +170,7 @@ void add_check_command(CLI::App& app, int& exit_code) {
       ->check(CLI::Range(1.0, 1000.0));
   cmd->add_flag("--mpc", a->mpc,
                 "also track every clip of --train/--suite with the sampling MPC, no assist force (scenebot mpc): the "
-                "feasibility column; tens of times slower than real time");
+                "feasibility column; 10-20x slower than real time on 2 cores");
   add_mpc_options(cmd, a->mpc_options, "--mpc-");
   cmd->callback([a, &exit_code] { exit_code = run_check(*a); });
 }

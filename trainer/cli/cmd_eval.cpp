@@ -154,7 +154,7 @@ void add_eval_command(CLI::App& app, int& exit_code) {
       ->capture_default_str();
   cmd->add_flag("--mpc", a->mpc,
                 "also a row for the sampling MPC (no policy, no training: can the sequences be tracked at all?); "
-                "tens of times slower than real time");
+                "10-20x slower than real time on 2 cores");
   add_mpc_options(cmd, a->mpc_options, "--mpc-");
   cmd->add_option("--domain", a->domain, "DDS domain for --via-dds")->check(CLI::Range(0, 232))->capture_default_str();
   cmd->callback([a, &exit_code] { exit_code = run_eval(*a); });

@@ -1,0 +1,64 @@
+# One policy for the four categories, distilled from the per-category experts by DAgger (issue #18
+# item 5), then fine-tuned by PPO: for the first distill_iterations the student plays every clip,
+# each clip's `teacher` (its expert) labels the states the student visits, and the actor learns
+# those actions (docs/TRAINING.md "Per-category experts and distillation"). The student has the
+# paper's observation interface (layout 3, the experts' own). Experts: the sitting expert (which
+# also walks every walk of the suite) for the walks and the sits, the climbing expert for the
+# climbs. Not run yet: it waits for a climbing and a carrying expert that succeed on their clips.
+#   scenebot train trainer/configs/student.yaml          # ../policies/student, resumes from its checkpoint
+seed: 5
+iterations: 20000
+distill_iterations: 2000
+output: ../policies/student
+checkpoint_every: 25
+eval_every: 50
+envs: 64
+threads: 2
+steps_per_env: 24
+ppo:
+  hidden: [512, 256, 128]
+  learning_rate: 1.0e-3
+  desired_kl: 0.01
+  clip: 0.2
+  entropy: 0.005
+  gamma: 0.99
+  lambda: 0.95
+  epochs: 2
+  minibatches: 2
+  init_noise_std: 0.3
+  torch_threads: 2
+env:
+  randomization: false
+  start_noise: true
+  pushes: true
+  action_rule: reference_offset
+  max_root_drift_m: 0.3
+motions:
+  - {name: walk1_subject1, motion: "data:g1_lafan1_csv/walk1_subject1.csv", fps: 30, start_s: 0, end_s: 12, mirror: true,
+     teacher: ../policies/sit/policy_best.safetensors}
+  - {name: walk2_subject1, motion: "data:g1_lafan1_csv/walk2_subject1.csv", fps: 30, start_s: 5, end_s: 35, mirror: true,
+     teacher: ../policies/sit/policy_best.safetensors}
+  - {name: walk3_subject2, motion: "data:g1_lafan1_csv/walk3_subject2.csv", fps: 30, start_s: 5, end_s: 35, mirror: true,
+     teacher: ../policies/sit/policy_best.safetensors}
+  - {name: sit_0.30, generate: sit, seat_height_m: 0.30, teacher: ../policies/sit/policy_best.safetensors}
+  - {name: sit_0.36, generate: sit, seat_height_m: 0.36, teacher: ../policies/sit/policy_best.safetensors}
+  - {name: sit_0.42, generate: sit, seat_height_m: 0.42, teacher: ../policies/sit/policy_best.safetensors}
+  - {name: sit_0.45, generate: sit, seat_height_m: 0.45, teacher: ../policies/sit/policy_best.safetensors}
+  - name: climb_seq_2
+    reconstruct: true
+    motion: "data:holosoma/climb/mocap_climb_seq_2/mocap_climb_seq_2_joint_positions_f100-3110.npy"
+    fps: 120
+    teacher: ../policies/climb/policy_best.safetensors
+  - name: climb_seq_0_start
+    reconstruct: true
+    motion: "data:holosoma/climb/mocap_climb_seq_0/mocap_climb_seq_0_joint_positions_f900-3700.npy"
+    fps: 120
+    end_s: 7
+    teacher: ../policies/climb/policy_best.safetensors
+validation:
+  - {name: walk1_subject2_c, motion: "data:g1_lafan1_csv/walk1_subject2.csv", fps: 30, start_s: 80, end_s: 95}
+  - {name: sit_0.33, generate: sit, seat_height_m: 0.33}
+  - name: climb_seq_1
+    reconstruct: true
+    motion: "data:holosoma/climb/mocap_climb_seq_1/mocap_climb_seq_1_joint_positions_f0-2422.npy"
+    fps: 120
