@@ -73,11 +73,10 @@ Checked check_input(const mjModel* g1, const std::string& input, double input_fp
     const auto labels = fs::exists(dir / "labels.csv")
                             ? scenebot::motion::read_labels_csv((dir / "labels.csv").string())
                             : scenebot::motion::LabelTrack{};
-    return {dir.filename().string(),
-            sc::check_reference(g1, motion, labels, sc::read_scene_geometry((dir / "scene.xml").string())),
-            {},
-            {},
-            {}};
+    sc::ReferenceCheck check =
+        sc::check_reference(g1, motion, labels, sc::read_scene_geometry((dir / "scene.xml").string()));
+    sc::check_collisions(scenebot::sim::load_model((dir / "scene.xml").string()).get(), motion, labels, check);
+    return {dir.filename().string(), std::move(check), {}, {}, {}};
   }
   const auto motion =
       scenebot::retarget::to_robot_motion(scenebot::retarget::load_motion(input, "", input_fps), g1, 50);
@@ -121,13 +120,14 @@ int run_check(const CheckArgs& a) {
     }
   }
   int infeasible = 0;
-  std::printf("%-28s %7s %8s %9s %7s %8s  %-10s  %s\n", "clip", "frames", "outside", "worst (m)", "flight", "labels",
-              "verdict", a.mpc ? "MPC" : "");
+  std::printf("%-28s %7s %8s %9s %7s %8s %9s  %-10s  %s\n", "clip", "frames", "outside", "worst (m)", "flight",
+              "labels", "collision", "verdict", a.mpc ? "MPC" : "");
   for (const Checked& c : checked) {
     const sc::ReferenceCheck& r = c.check;
     infeasible += !r.feasible();
-    std::printf("%-28s %7zu %8d %9.3f %7d %8d  %-10s  %s\n", c.name.c_str(), r.frames.size(), r.frames_outside,
-                r.worst_outside_m, r.frames_flight, r.frames_unreachable, r.feasible() ? "feasible" : "INFEASIBLE",
+    std::printf("%-28s %7zu %8d %9.3f %7d %8d %9d  %-10s  %s\n", c.name.c_str(), r.frames.size(), r.frames_outside,
+                r.worst_outside_m, r.frames_flight, r.frames_unreachable, r.frames_colliding,
+                r.feasible() ? "feasible" : "INFEASIBLE",
                 a.mpc ? (c.clip ? c.mpc.c_str() : "- (not a --train/--suite clip)") : "");
     for (const sc::Span& s : r.infeasible) std::printf("%-28s   %s\n", "", s.why.c_str());
     if (!a.output.empty()) {

@@ -59,7 +59,9 @@ int run_reconstruct(const ReconstructArgs& a) {
     mo::write_reference_file(reference, files.back());
   }
   const sc::Feasibility feas = sc::check_feasibility(model.get(), robot, r);
-  const sc::ReferenceCheck reference = sc::check_reference(model.get(), robot, r.labels, sc::scene_geometry(r));
+  sc::ReferenceCheck reference = sc::check_reference(model.get(), robot, r.labels, sc::scene_geometry(r));
+  sc::check_collisions(scenebot::sim::load_model((std::filesystem::path(a.output) / "scene.xml").string()).get(), robot,
+                       r.labels, reference);
   files.push_back((std::filesystem::path(a.output) / "check.png").string());
   sc::write_check_plot(reference, std::filesystem::path(a.input).stem().string(), files.back());
 

@@ -63,7 +63,12 @@ scene::ReferenceCheck check_clip(const mjModel* g1, const Clip& clip, int first)
       o.quat_w.erase(o.quat_w.begin(), o.quat_w.begin() + skip);
     }
   }
-  return scene::check_reference(g1, clip.motion, clip.labels, geometry);
+  scene::ReferenceCheck check = scene::check_reference(g1, clip.motion, clip.labels, geometry);
+  if (clip.scene != robot::g1::asset_path("g1_flat.xml")) {  // the reference's pose through its terrain
+    const auto scene = sim::load_model(clip.scene);
+    scene::check_collisions(scene.get(), clip.motion, clip.labels, check);
+  }
+  return check;
 }
 
 /// A G1 pose in the sagittal plane: the root at (x, 0, z) pitched forward by `lean`, both legs

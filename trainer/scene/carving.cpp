@@ -84,16 +84,21 @@ void carve(Context& x) {
       for (std::size_t f = 0; f < nn && !changed; ++f) {
         TerrainBox& box = r.terrain[b];  // (a split appends to r.terrain: re-fetched every frame)
         // probes: the sole centres (a toe over a box edge while stepping down is not a collision
-        // the 5 cm grid could resolve), hands, seat point, knees and elbows
-        std::vector<std::pair<int, Vector3d>> probes;  // (link or -1, point)
+        // the 5 cm grid could resolve), hands, seat point (points), knees, elbows and shins (limbs
+        // limb_radius_m thick: a standing shin beside a seat)
+        std::vector<std::pair<int, Vector3d>> probes;  // (link, or -1 a knee or elbow, -2 a shin; point)
         probes.emplace_back(kLeftFoot, p[kLeftFoot][f]);
         probes.emplace_back(kRightFoot, p[kRightFoot][f]);
         probes.emplace_back(kLeftWrist, p[kLeftWrist][f]);
         probes.emplace_back(kRightWrist, p[kRightWrist][f]);
         probes.emplace_back(kPelvisLink, p[kPelvisLink][f]);
-        for (const auto& q : t.extra[f]) probes.emplace_back(-1, q);
+        for (std::size_t e = 0; e < 4; ++e) probes.emplace_back(-1, t.extra[f][e]);  // knees, elbows
+        for (std::size_t e = 4; e < 6; ++e) probes.emplace_back(-2, t.extra[f][e]);  // shins (thick)
         for (const auto& [link, q] : probes) {
-          if (!inside_xy(box, q.head<2>()) || q.z() > box.top_m - c.carve_margin_m) continue;
+          // (a limb whose underside dips no deeper than approach_depth_m rests on the top: a knee on a box)
+          const double radius = link == -2 ? c.limb_radius_m : 0.0;
+          const double depth = link == -2 ? c.approach_depth_m : c.carve_margin_m;
+          if (!inside_xy(box, q.head<2>(), radius) || q.z() - radius > box.top_m - depth) continue;
           // a link landing on or leaving its own contact (within approach_s of it) is touching
           bool touching = false, pruned_one = false;
           const int approach = static_cast<int>(c.approach_s * fps);
@@ -136,10 +141,11 @@ void carve(Context& x) {
           for (double inset : {0.03}) {
             for (int side = 0; side < 4; ++side) {
               TerrainBox trial = box;
-              if (side == 0) trial.min.x() = q.x() + c.carve_margin_m;
-              if (side == 1) trial.max.x() = q.x() - c.carve_margin_m;
-              if (side == 2) trial.min.y() = q.y() + c.carve_margin_m;
-              if (side == 3) trial.max.y() = q.y() - c.carve_margin_m;
+              const double clear = c.carve_margin_m + radius;
+              if (side == 0) trial.min.x() = q.x() + clear;
+              if (side == 1) trial.max.x() = q.x() - clear;
+              if (side == 2) trial.min.y() = q.y() + clear;
+              if (side == 3) trial.max.y() = q.y() - clear;
               const double area = (trial.max - trial.min).cwiseMax(0.0).prod();
               if (holds_all(trial, inset) && area > best_area) {
                 best_area = area;
@@ -167,8 +173,8 @@ void carve(Context& x) {
               if (!e.pruned) (e.position_w[axis] < q[axis] ? lo : hi).edges.push_back(ei);
             }
             if (lo.edges.empty() || hi.edges.empty()) continue;
-            lo.max[axis] = std::min(lo.max[axis], q[axis] - c.carve_margin_m);
-            hi.min[axis] = std::max(hi.min[axis], q[axis] + c.carve_margin_m);
+            lo.max[axis] = std::min(lo.max[axis], q[axis] - c.carve_margin_m - radius);
+            hi.min[axis] = std::max(hi.min[axis], q[axis] + c.carve_margin_m + radius);
             if (!supports_all(lo) || !supports_all(hi)) continue;
             const double area = (lo.max - lo.min).prod() + (hi.max - hi.min).prod();
             if (area > split_area) {
@@ -193,8 +199,11 @@ void carve(Context& x) {
             if (e.pruned || (q.head<2>() - e.position_w.head<2>()).cwiseAbs().maxCoeff() > 0.5 * x.patch(e)) continue;
             e.pruned = true;
             e.prune_reason = std::string("its plateau would hold ") +
-                             (link >= 0 ? link_name(link) : "a knee or elbow") + " inside the terrain at frame " +
-                             std::to_string(f) + ", and no smaller or split plateau clears it";
+                             (link >= 0    ? link_name(link)
+                              : link == -2 ? "a shin"
+                                           : "a knee or elbow") +
+                             " inside the terrain at frame " + std::to_string(f) +
+                             ", and no smaller or split plateau clears it";
             pruned_one = true;
           }
           if (!pruned_one) {
@@ -213,8 +222,11 @@ void carve(Context& x) {
               Edge& e = r.edges[static_cast<std::size_t>(nearest)];
               e.pruned = true;
               e.prune_reason = std::string("its merged plateau would hold ") +
-                               (link >= 0 ? link_name(link) : "a knee or elbow") + " inside the terrain at frame " +
-                               std::to_string(f) + ", and no smaller or split plateau clears it";
+                               (link >= 0    ? link_name(link)
+                                : link == -2 ? "a shin"
+                                             : "a knee or elbow") +
+                               " inside the terrain at frame " + std::to_string(f) +
+                               ", and no smaller or split plateau clears it";
               pruned_one = true;
             }
           }

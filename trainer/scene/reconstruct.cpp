@@ -124,6 +124,7 @@ void validate(const SceneConfig& c) {
       {c.ground_height_m, "ground_height_m"},
       {c.merge_gap_m, "merge_gap_m"},
       {c.carve_margin_m, "carve_margin_m"},
+      {c.limb_radius_m, "limb_radius_m"},
       {c.approach_s, "approach_s"},
       {c.approach_depth_m, "approach_depth_m"},
       {c.hand_support_body_travel_m, "hand_support_body_travel_m"},

@@ -10,6 +10,8 @@
 
 #include "polygon.hpp"
 #include "scenebot/core/image.hpp"
+#include "scenebot/robot/g1.hpp"
+#include "scenebot/sim/motion_kinematics.hpp"
 #include "scenebot/sim/mujoco.hpp"
 #include "scenebot/sim/object_assist.hpp"
 #include "tracks.hpp"
@@ -250,24 +252,88 @@ ReferenceCheck check_reference(const mjModel* g1, const motion::RobotMotion& mot
   return out;
 }
 
+void check_collisions(const mjModel* m, const motion::RobotMotion& motion, const std::vector<contact::Labels>& labels,
+                      ReferenceCheck& check, const CheckConfig& c) {
+  const int n = motion.num_frames();
+  if (static_cast<int>(check.frames.size()) != n || (!labels.empty() && static_cast<int>(labels.size()) != n))
+    throw std::invalid_argument("check_collisions: the check, the labels and the motion differ in frames");
+  // the label links' bodies, in contact::Link order, and which robot body is one of them
+  constexpr std::string_view kLinkBodies[contact::kNumLinks] = {
+      robot::g1::kLeftWrist, robot::g1::kRightWrist, robot::g1::kLeftFoot, robot::g1::kRightFoot, robot::g1::kPelvis};
+  std::vector<int> link_of_body(static_cast<std::size_t>(m->nbody), -1);
+  for (int l = 0; l < contact::kNumLinks; ++l) {
+    const int b = mj_name2id(m, mjOBJ_BODY, std::string(kLinkBodies[l]).c_str());
+    if (b < 0) throw std::invalid_argument("check_collisions: the scene has no body " + std::string(kLinkBodies[l]));
+    link_of_body[static_cast<std::size_t>(b)] = l;
+  }
+  const int robot_root = m->body_rootid[mj_name2id(m, mjOBJ_BODY, std::string(robot::g1::kPelvis).c_str())];
+  const sim::DataPtr d = sim::make_data(m, nullptr);
+  for (int f = 0; f < n; ++f) {
+    sim::set_qpos(m, d.get(), motion, f);
+    mj_kinematics(m, d.get());
+    mj_comPos(m, d.get());
+    mj_collision(m, d.get());
+    FrameCheck& fc = check.frames[static_cast<std::size_t>(f)];
+    double most = 0;  // the farthest any contact is beyond what it may
+    for (int k = 0; k < d->ncon; ++k) {
+      const mjContact& con = d->contact[k];
+      const int b1 = m->geom_bodyid[con.geom1], b2 = m->geom_bodyid[con.geom2];
+      if ((b1 == 0) == (b2 == 0)) continue;  // robot (or object) against the world's geoms only
+      const int body = b1 == 0 ? b2 : b1;
+      if (m->body_rootid[body] != robot_root) continue;  // not the object
+      const int link = link_of_body[static_cast<std::size_t>(body)];
+      const bool labelled = link >= 0 && !labels.empty() &&
+                            labels[static_cast<std::size_t>(f)]
+                                  [contact::label_index(static_cast<contact::Link>(link), contact::kTerrain)];
+      const double beyond = -con.dist - (labelled ? c.contact_sink_m : c.collision_depth_m);
+      if (beyond > most) {
+        most = beyond;
+        fc.penetration_m = static_cast<float>(-con.dist);
+        fc.colliding_body = static_cast<std::int16_t>(body);
+      }
+    }
+    check.frames_colliding += fc.colliding_body >= 0;
+  }
+  const int min_frames = static_cast<int>(std::lround(c.max_collision_s * motion.fps));
+  const auto colliding = [&](int f) { return check.frames[static_cast<std::size_t>(f)].colliding_body >= 0; };
+  char why[200];
+  for (const auto& [b, e] : runs(n, min_frames, colliding)) {
+    int worst = b;
+    for (int f = b; f < e; ++f) {
+      if (check.frames[static_cast<std::size_t>(f)].penetration_m >
+          check.frames[static_cast<std::size_t>(worst)].penetration_m)
+        worst = f;
+    }
+    const FrameCheck& w = check.frames[static_cast<std::size_t>(worst)];
+    std::snprintf(why, sizeof why, "collision: %s with %s up to %.1f cm into the terrain (at %.2f s)",
+                  at_times(b, e, motion.fps).c_str(), mj_id2name(m, mjOBJ_BODY, w.colliding_body),
+                  100 * w.penetration_m, worst / motion.fps);
+    check.infeasible.push_back({b, e, why});
+  }
+  std::sort(check.infeasible.begin(), check.infeasible.end(),
+            [](const Span& a, const Span& b) { return a.begin < b.begin; });
+}
+
 std::string ReferenceCheck::summary() const {
   const int n = static_cast<int>(frames.size());
-  char head[200];
+  char head[256];
   std::snprintf(head, sizeof head,
                 "%d frames: %d with the zero-moment point outside the support (worst %.3f m at %.2f s), %d in flight, "
-                "%d with a label out of reach",
-                n, frames_outside, worst_outside_m, worst_frame / fps, frames_flight, frames_unreachable);
+                "%d with a label out of reach, %d through the terrain",
+                n, frames_outside, worst_outside_m, worst_frame / fps, frames_flight, frames_unreachable,
+                frames_colliding);
   std::string s = std::string(feasible() ? "feasible: " : "INFEASIBLE: ") + head;
   for (const Span& span : infeasible) s += "; " + span.why;
   return s;
 }
 
 void write_check_plot(const ReferenceCheck& check, const std::string& title, const std::string& png_path) {
-  std::vector<double> x, zmp, com, bad;
+  std::vector<double> x, zmp, com, into, bad;
   for (std::size_t f = 0; f < check.frames.size(); ++f) {
     x.push_back(static_cast<double>(f) / check.fps);
     zmp.push_back(check.frames[f].zmp_outside_m);
     com.push_back(check.frames[f].com_outside_m);
+    into.push_back(check.frames[f].colliding_body >= 0 ? check.frames[f].penetration_m : kNaN);
     bad.push_back(kNaN);
   }
   for (const Span& s : check.infeasible) {
@@ -277,6 +343,7 @@ void write_check_plot(const ReferenceCheck& check, const std::string& title, con
       core::plot_curves(x,
                         {{"zero-moment point outside the support (m)", zmp},
                          {"centre of mass outside the support (m)", com},
+                         {"reference pose in the terrain (m)", into},
                          {"infeasible", bad}},
                         title + (check.feasible() ? ": feasible" : ": INFEASIBLE"), "time (s)", "m (< 0: inside)"),
       png_path);

@@ -287,6 +287,7 @@ SceneConfig load_scene_config(const std::string& path) {
                                                     {"merge_height_m", &c.merge_height_m},
                                                     {"merge_gap_m", &c.merge_gap_m},
                                                     {"carve_margin_m", &c.carve_margin_m},
+                                                    {"limb_radius_m", &c.limb_radius_m},
                                                     {"approach_s", &c.approach_s},
                                                     {"approach_depth_m", &c.approach_depth_m},
                                                     {"grasp_min_lift_m", &c.grasp_min_lift_m},

@@ -15,9 +15,11 @@ Tracks track(const mjModel* m, const motion::RobotMotion& motion) {
       sim::require_id(m, mjOBJ_SITE, "left_hand_site"), sim::require_id(m, mjOBJ_SITE, "right_hand_site"),
       sim::require_id(m, mjOBJ_SITE, "left_foot_site"), sim::require_id(m, mjOBJ_SITE, "right_foot_site")};
   const int pelvis = sim::require_id(m, mjOBJ_BODY, "pelvis");
-  const int extra[kNumExtra] = {
+  const int extra[4] = {
       sim::require_id(m, mjOBJ_BODY, "left_knee_link"), sim::require_id(m, mjOBJ_BODY, "right_knee_link"),
       sim::require_id(m, mjOBJ_BODY, "left_elbow_link"), sim::require_id(m, mjOBJ_BODY, "right_elbow_link")};
+  const int ankle[2] = {sim::require_id(m, mjOBJ_BODY, "left_ankle_pitch_link"),
+                        sim::require_id(m, mjOBJ_BODY, "right_ankle_pitch_link")};
   const int sole[2] = {sim::require_id(m, mjOBJ_GEOM, "left_foot_collision"),
                        sim::require_id(m, mjOBJ_GEOM, "right_foot_collision")};
   sim::DataPtr d = sim::make_data(m);
@@ -43,7 +45,11 @@ Tracks track(const mjModel* m, const motion::RobotMotion& motion) {
     // seat point: 10 cm straight below the pelvis origin (the buttocks of a seated G1; a pelvis
     // lying on its back rests that low too, not along its own down axis)
     t.point[f][kPelvisLink] = Vector3d(d->xpos + 3 * pelvis) - Vector3d(0, 0, 0.10);
-    for (int e = 0; e < kNumExtra; ++e) t.extra[f][static_cast<std::size_t>(e)] = Vector3d(d->xpos + 3 * extra[e]);
+    for (int e = 0; e < 4; ++e) t.extra[f][static_cast<std::size_t>(e)] = Vector3d(d->xpos + 3 * extra[e]);
+    for (int s = 0; s < 2; ++s) {  // the shin between knee and ankle
+      t.extra[f][static_cast<std::size_t>(4 + s)] =
+          0.5 * (Vector3d(d->xpos + 3 * extra[s]) + Vector3d(d->xpos + 3 * ankle[s]));
+    }
     for (int s = 0; s < 2; ++s) {
       const Vector3d c(d->geom_xpos + 3 * sole[s]);
       const Eigen::Matrix3d r = rot_of(d->geom_xmat + 9 * sole[s]);

@@ -40,6 +40,13 @@ struct CheckConfig {
   double seat_back_m = 0.08;   ///< the seat a pelvis rests on, in its heading frame around the seat
   double seat_front_m = 0.12;  ///< point: this far back and forward (the thighs) ...
   double seat_half_width_m = 0.12;  ///< ... and to either side
+  /// check_collisions: a robot geom deeper than this in the terrain collides, more than a tracker
+  /// absorbs (the simulation pushes a shallower one out: every seated reference is 4-5 cm into its
+  /// seat, the seat point being 10 cm under the pelvis origin where the G1's pelvis reaches 15 cm;
+  /// a foot planted 1-3 cm under its plateau's top, the median of its contacts) ...
+  double collision_depth_m = 0.05;
+  double contact_sink_m = 0.06;   ///< ... and a link labelled on the terrain deeper than this
+  double max_collision_s = 0.04;  ///< ... and a longer stretch of it is infeasible (more than two frames)
 };
 
 /// What a scene offers to stand, sit and lean on, besides the floor at z = 0.
@@ -62,6 +69,8 @@ struct FrameCheck {
   double com_outside_m = 0;   ///< the same for the centre of mass straight down
   std::uint8_t supports = 0;  ///< bit per link (contact::Link) that holds the body up
   std::uint16_t unreachable = 0;  ///< bit per label that is on and out of reach
+  float penetration_m = 0;  ///< check_collisions: how deep the robot geom farthest beyond what it may is in the terrain
+  std::int16_t colliding_body = -1;  ///< its body in the scene's model (-1: none beyond)
 };
 
 /// Frames [begin, end) that no controller can follow, and why.
@@ -77,6 +86,7 @@ struct ReferenceCheck {
   int frames_outside = 0;      ///< zero-moment point outside by more than the margin
   int frames_flight = 0;       ///< nothing holds the body up
   int frames_unreachable = 0;  ///< some label out of reach
+  int frames_colliding = 0;    ///< check_collisions: a robot geom in the terrain
   double worst_outside_m = 0;  ///< the farthest the zero-moment point gets outside (< 0: it stays inside)
   int worst_frame = -1;
   bool feasible() const { return infeasible.empty(); }
@@ -89,6 +99,16 @@ struct ReferenceCheck {
 ReferenceCheck check_reference(const mjModel* g1, const motion::RobotMotion& motion,
                                const std::vector<control::contact::Labels>& labels, const SceneGeometry& scene,
                                const CheckConfig& config = {});
+
+/// Adds to `check` (of the same motion and labels) whether the reference's pose goes through the
+/// terrain: per frame, MuJoCo's own collision of every robot geom with the terrain (the world
+/// body's geoms of `scene`, a scene.xml holding our G1: the swing foot through a box edge, a knee
+/// through a box side), beyond CheckConfig::collision_depth_m (contact_sink_m for a link whose
+/// label puts it on the terrain); a stretch of it longer than max_collision_s is infeasible
+/// ("collision: 13.04-14.02 s with left_ankle_roll_link up to 5.9 cm into the terrain (at 13.32 s)").
+void check_collisions(const mjModel* scene, const motion::RobotMotion& motion,
+                      const std::vector<control::contact::Labels>& labels, ReferenceCheck& check,
+                      const CheckConfig& config = {});
 
 /// The two distances over time, the margin, and the infeasible stretches, as a PNG.
 void write_check_plot(const ReferenceCheck& check, const std::string& title, const std::string& png_path);

@@ -55,6 +55,7 @@ struct SceneConfig {
   double merge_height_m = 0.04;    ///< plateaus of similar height merge ...
   double merge_gap_m = 0.35;       ///< ... when their squares come this close
   double carve_margin_m = 0.01;    ///< clearance left for a non-contact link
+  double limb_radius_m = 0.05;     ///< a knee, elbow or shin probe is this thick (the G1's shin capsule: 4.5 cm)
   double approach_s = 0.5;         ///< a link this close in time to its own contact is landing or leaving ...
   double approach_depth_m = 0.03;  ///< ... when it dips no deeper than this below the top
   double resolution_m = 0.05;      ///< elevation map cell
