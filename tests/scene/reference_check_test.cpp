@@ -129,6 +129,43 @@ TEST_F(ReferenceCheck, FlightAndLabelsOutOfReachAreNamed) {
   EXPECT_THROW(sc::check_reference(model_.get(), sit_, labels, {}), std::invalid_argument);
 }
 
+// The reference's pose through the terrain (check_collisions, MuJoCo's own geoms): the generated
+// sit in its rebuilt seat has no stretch deeper than the allowance; the same seat moved 0.25 m
+// toward the standing robot holds its legs inside it from the first frame, and the check names
+// a leg body and the depth.
+TEST_F(ReferenceCheck, AReferenceThroughItsTerrainIsACollision) {
+  const fs::path dir = fs::temp_directory_path() / ("scenebot_collision_test_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  sc::export_scene(scene_, sit_, (dir / "seat").string(), {});
+  const auto scene = scenebot::sim::load_model((dir / "seat" / "scene.xml").string());
+  sc::ReferenceCheck c = sc::check_reference(model_.get(), sit_, scene_.labels, sc::scene_geometry(scene_));
+  sc::check_collisions(scene.get(), sit_, scene_.labels, c);
+  std::printf("in its seat: %s\n", c.summary().c_str());
+  EXPECT_TRUE(c.feasible()) << c.summary();
+
+  sc::Reconstruction moved = scene_;
+  for (auto& box : moved.terrain) {
+    box.min.x() += 0.25;
+    box.max.x() += 0.25;
+  }
+  sc::export_scene(moved, sit_, (dir / "moved").string(), {});
+  const auto in_legs = scenebot::sim::load_model((dir / "moved" / "scene.xml").string());
+  sc::ReferenceCheck m = sc::check_reference(model_.get(), sit_, scene_.labels, sc::scene_geometry(moved));
+  sc::check_collisions(in_legs.get(), sit_, scene_.labels, m);
+  std::printf("seat moved under the legs: %s\n", m.summary().c_str());
+  EXPECT_FALSE(m.feasible());
+  EXPECT_GT(m.frames_colliding, 25);
+  EXPECT_GT(m.frames[0].penetration_m, 0.05f);  // standing, before any label
+  bool named = false;
+  for (const sc::Span& span : m.infeasible) {
+    named = named || (span.begin == 0 && span.why.find("collision: 0.00-") == 0 &&
+                      (span.why.find("knee") != std::string::npos || span.why.find("hip") != std::string::npos ||
+                       span.why.find("ankle") != std::string::npos));
+  }
+  EXPECT_TRUE(named) << m.summary();
+  fs::remove_all(dir);
+}
+
 // `scenebot check` on a scene folder: exit 0 and "feasible"; with its labels.csv zeroed, exit 3
 // naming the stretch, and the PNG written; a folder that is no scene: exit 1 naming the file.
 TEST_F(ReferenceCheck, TheCommandReadsAFolderAndExitsByTheVerdict) {
