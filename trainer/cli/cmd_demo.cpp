@@ -219,6 +219,7 @@ bool demo_evaluate(const std::string& out, const st::TransportConfig& transport)
   // where committed
   const std::pair<const char*, const char*> kScenes[] = {
       {"sit", "SceneBot sitting expert"},          {"climb", "SceneBot climbing expert"},
+      {"carry", "SceneBot carrying expert"},       {"student", "SceneBot student (distilled)"},
       {"scenes", "SceneBot four-category policy"}, {"scenes_no_label", "No label"},
       {"scenes_no_foot_label", "No foot label"},   {"scenes_local", "Local"}};
   for (const auto& [dir, name] : kScenes) {

@@ -202,7 +202,6 @@ struct Learner {
 
   /// Every clip's expert, checked against what the student is trained on.
   void load_teachers() {
-    std::vector<const control::Policy*>& per_clip = teacher_of_clip;
     for (int i = 0; i < library.size(); ++i) {
       const Clip& clip = library.clip(i);
       auto it = teachers.find(clip.teacher);
@@ -216,9 +215,9 @@ struct Learner {
         spdlog::info("teacher {} (iteration {}) for clip '{}'", clip.teacher,
                      it->second.metadata().count("iteration") ? it->second.metadata().at("iteration") : "?", clip.name);
       }
-      per_clip.push_back(&it->second);
+      teacher_of_clip.push_back(&it->second);
     }
-    engine->set_teachers(per_clip);  // checks every clip's expert against the environments now
+    engine->set_teachers(teacher_of_clip);  // checks every clip's expert against the environments now
   }
 
   control::Policy policy(int iteration) const {
