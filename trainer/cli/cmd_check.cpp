@@ -157,8 +157,8 @@ void add_check_command(CLI::App& app, int& exit_code) {
   auto* cmd = app.add_subcommand(
       "check",
       "Can a body follow these references? Per frame, the zero-moment point against the support polygon (feet on the "
-      "floor or "
-      "terrain, the pelvis on a seat, hands on terrain) and whether each contact label's link reaches its surface. "
+      "floor or terrain, the pelvis on a seat, hands on terrain), whether each contact label's link reaches its "
+      "surface, and whether the reference's pose goes through the terrain (MuJoCo's collision of every geom). "
       "Exit 0: all feasible, 3: some infeasible, 1: bad input");
   cmd->add_option("inputs", a->inputs,
                   "motions (BVH, .npy, .pt, G1 .csv or .npz: on flat ground) or scenebot reconstruct folders");
