@@ -80,12 +80,14 @@ std::vector<EvalClip> prepare_suite(const EvalSuite& suite, const std::string& w
                                     const std::function<void(const std::string&)>& log) {
   TrainConfig loader;
   loader.source = suite.source;
+  for (const EvalSequence& s : suite.sequences) loader.motions.push_back(s.clip);
+  std::vector<Clip> clips = load_clips(loader, (std::filesystem::path(work_dir) / "scenes").string());
   std::vector<EvalClip> out;
-  for (const EvalSequence& s : suite.sequences) {  // one clip a sequence, two with `mirror`
-    loader.motions = {s.clip};
-    for (Clip& clip : load_clips(loader, (std::filesystem::path(work_dir) / "scenes").string())) {
-      if (log && (s.clip.reconstruct || !s.clip.generate.empty())) log(clip.name + ": " + clip.origin);
-      out.push_back({s.category, std::move(clip)});
+  std::size_t next = 0;
+  for (const EvalSequence& s : suite.sequences) {  // one clip a sequence, two with `mirror` (the clip, its mirror)
+    for (int k = 0; k < (s.clip.mirror ? 2 : 1); ++k, ++next) {
+      if (log && (s.clip.reconstruct || !s.clip.generate.empty())) log(clips[next].name + ": " + clips[next].origin);
+      out.push_back({s.category, std::move(clips[next])});
     }
   }
   return out;

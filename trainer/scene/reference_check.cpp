@@ -271,7 +271,6 @@ void check_collisions(const mjModel* m, const motion::RobotMotion& motion, const
   for (int f = 0; f < n; ++f) {
     sim::set_qpos(m, d.get(), motion, f);
     mj_kinematics(m, d.get());
-    mj_comPos(m, d.get());
     mj_collision(m, d.get());
     FrameCheck& fc = check.frames[static_cast<std::size_t>(f)];
     double most = 0;  // the farthest any contact is beyond what it may
