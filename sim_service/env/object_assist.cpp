@@ -68,20 +68,29 @@ void ObjectAssist::place(const mjModel* m, mjData* d, double t_s) {
   const int jnt = m->body_jntadr[body_];
   if (jnt < 0 || m->jnt_type[jnt] != mjJNT_FREE)
     throw std::invalid_argument("ObjectAssist: the object has no free joint");
-  const auto f = static_cast<std::size_t>(frame_at(t_s));
+  const Eigen::Vector3d p = target_position(t_s);
+  const Eigen::Quaterniond r = target_orientation(t_s);
   double* q = d->qpos + m->jnt_qposadr[jnt];
-  for (int k = 0; k < 3; ++k) q[k] = traj_.pos_w[f][k];
-  q[3] = traj_.quat_w[f].w();
-  q[4] = traj_.quat_w[f].x();
-  q[5] = traj_.quat_w[f].y();
-  q[6] = traj_.quat_w[f].z();
+  for (int k = 0; k < 3; ++k) q[k] = p[k];
+  q[3] = r.w();
+  q[4] = r.x();
+  q[5] = r.y();
+  q[6] = r.z();
   for (int k = 0; k < 6; ++k) d->qvel[m->jnt_dofadr[jnt] + k] = 0;
   released_ = false;
   held_s_ = 0;
 }
 
+Eigen::Vector3d ObjectAssist::target_position(double t_s) const {
+  return follow_ * traj_.pos_w[static_cast<std::size_t>(frame_at(t_s))];
+}
+
+Eigen::Quaterniond ObjectAssist::target_orientation(double t_s) const {
+  return Eigen::Quaterniond(follow_.rotation()) * traj_.quat_w[static_cast<std::size_t>(frame_at(t_s))];
+}
+
 double ObjectAssist::position_error(const mjData* d, double t_s) const {
-  return (Eigen::Vector3d(d->xpos + 3 * body_) - traj_.pos_w[static_cast<std::size_t>(frame_at(t_s))]).norm();
+  return (Eigen::Vector3d(d->xpos + 3 * body_) - target_position(t_s)).norm();
 }
 
 void ObjectAssist::apply(const mjModel* m, mjData* d, double t_s, bool left_hand_on, bool right_hand_on, double dt_s) {
@@ -94,8 +103,8 @@ void ObjectAssist::apply(const mjModel* m, mjData* d, double t_s, bool left_hand
   }
   const auto f = static_cast<std::size_t>(frame_at(t_s));
   const auto f2 = std::min(f + 1, traj_.pos_w.size() - 1);
-  const Eigen::Vector3d target = traj_.pos_w[f];
-  const Eigen::Vector3d target_vel = (traj_.pos_w[f2] - traj_.pos_w[f]) * traj_.fps;
+  const Eigen::Vector3d target = follow_ * traj_.pos_w[f];
+  const Eigen::Vector3d target_vel = follow_.linear() * (traj_.pos_w[f2] - traj_.pos_w[f]) * traj_.fps;
   mjtNum vel[6];
   mj_objectVelocity(m, d, mjOBJ_BODY, body_, vel, 0);  // [angular, linear] at the centre of mass, world
   const Eigen::Vector3d p(d->xipos + 3 * body_);
@@ -104,7 +113,7 @@ void ObjectAssist::apply(const mjModel* m, mjData* d, double t_s, bool left_hand
   const Eigen::Vector3d force = gains_.kp_n_per_m * (target - p) +
                                 gains_.kd_n_s_per_m * (target_vel - Eigen::Vector3d(vel[3], vel[4], vel[5])) -
                                 mass_kg_ * Eigen::Vector3d(m->opt.gravity[0], m->opt.gravity[1], m->opt.gravity[2]);
-  Eigen::Quaterniond dq = traj_.quat_w[f] * q.conjugate();
+  Eigen::Quaterniond dq = Eigen::Quaterniond(follow_.rotation()) * traj_.quat_w[f] * q.conjugate();
   if (dq.w() < 0) dq.coeffs() = -dq.coeffs();
   const Eigen::AngleAxisd aa(dq);
   const Eigen::Vector3d torque =

@@ -31,6 +31,7 @@ constexpr const char* kTrackedBodies[] = {"torso_link",
                                           "right_elbow_link",
                                           "left_wrist_yaw_link",
                                           "right_wrist_yaw_link"};
+constexpr std::size_t kLeftHand = 11, kRightHand = 12;  // the wrists' places in kTrackedBodies
 // Links allowed to touch things (ankles and wrists), by name.
 constexpr const char* kContactLinks[] = {"left_ankle_roll_link", "right_ankle_roll_link", "left_wrist_yaw_link",
                                          "right_wrist_yaw_link"};
@@ -211,8 +212,35 @@ void TrackingEnv::set_state_from_reference(int frame) {
   }
   for (std::size_t j = 0; j < g1::kNumJoints; ++j)
     d->qvel[m->jnt_dofadr[j + 1]] = ref_->bodies.joint_vel[f][static_cast<Eigen::Index>(j)];
-  if (assist_) assist_->place(m, d, frame / ref_->motion.fps);  // the object starts on its reference too
+  if (assist_) {  // the object starts on its reference too (the robot is on it: nothing to follow)
+    assist_->set_follow(Eigen::Isometry3d::Identity());
+    assist_->place(m, d, frame / ref_->motion.fps);
+  }
   robot_.refresh();
+}
+
+Eigen::Isometry3d TrackingEnv::object_follow() const {
+  // While both hands are labelled on the object: the reference moved onto the robot's root by the
+  // body terms' rule (evaluate: turned by the heading between the roots, moved to the robot's root
+  // in x and y), so a robot that tracks its bodies has its hands on the object even where it
+  // walks a little off its reference; eased in over the grasp's first kFollowRamp_s. Otherwise
+  // the file's trajectory (a box on the floor waits where it is).
+  constexpr double kFollowRamp_s = 0.2;
+  namespace contact = control::contact;
+  const auto f = static_cast<std::size_t>(frame_);
+  const std::size_t left = contact::label_index(contact::kLeftWrist, contact::kObject),
+                    right = contact::label_index(contact::kRightWrist, contact::kObject);
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  if (!ref_->labels[f][left] || !ref_->labels[f][right]) return t;
+  const double w = std::clamp(std::min(label_time_s_[left], label_time_s_[right]) / kFollowRamp_s, 0.0, 1.0);
+  const mjData* d = robot_.data();
+  const Vector3d ref_p = ref_->motion.root_pos_w[f];
+  const Quaterniond robot_q = Quaterniond(d->qpos[3], d->qpos[4], d->qpos[5], d->qpos[6]).normalized();
+  const Quaterniond to_robot = control::heading(robot_q * ref_->motion.root_quat_w[f].conjugate());
+  const Vector3d anchor(d->qpos[0], d->qpos[1], ref_p.z());
+  t.linear() = Quaterniond::Identity().slerp(w, to_robot).toRotationMatrix();
+  t.translation() = ref_p + w * (anchor - ref_p) - t.linear() * ref_p;  // ref_p onto the eased anchor
+  return t;
 }
 
 Vector3d TrackingEnv::uniform_kick(const std::array<double, 3>& range) {
@@ -337,6 +365,7 @@ StepResult TrackingEnv::step(std::span<const float> action) {
   robot::seal(cmd);
   robot_.apply(cmd);
   const int target = std::min(frame_ + 1, num_frames() - 1);
+  if (assist_) assist_->set_follow(object_follow());
   for (int k = 0; k < control::kDecimation; ++k) {
     if (options_.root_assist > 0) apply_root_assist(target);
     if (assist_) {
@@ -491,7 +520,7 @@ StepResult TrackingEnv::evaluate(std::span<const float> action) {
   const Vector3d g_ref = ref_q.conjugate() * Vector3d(0, 0, -1);
   bool fell = std::abs(s.root_pos_w.z() - ref_p.z()) > options_.fall_height_error_m ||
               (g_robot - g_ref).norm() > options_.fall_tilt;
-  for (std::size_t i : {std::size_t{5}, std::size_t{6}, std::size_t{11}, std::size_t{12}}) {  // ankles, wrists
+  for (std::size_t i : {std::size_t{5}, std::size_t{6}, kLeftHand, kRightHand}) {  // ankles, wrists
     const int b = tracked_bodies_[i];
     fell = fell ||
            std::abs(d->xpos[3 * b + 2] - ref_->bodies.pos_w[f][static_cast<std::size_t>(tracked_ref_index_[i])].z()) >
@@ -511,6 +540,23 @@ StepResult TrackingEnv::evaluate(std::span<const float> action) {
   privileged_[3] = static_cast<float>(s.root_pos_w.z() - ref_p.z());
   for (std::size_t i = 0; i < control::kNumLabels; ++i) privileged_[priv++] = static_cast<float>(gt.contacts[i] != 0);
   privileged_[priv++] = static_cast<float>(floor_friction());
+  // the object (zeros without one): where it is from the hands' midpoint and from where the magic
+  // force holds it, its velocity (heading frame) and whether the force has let go
+  if (assist_) {
+    const int o = assist_->body();
+    const Vector3d p(d->xpos + 3 * o);
+    const Vector3d hands = 0.5 * (Vector3d(d->xpos + 3 * tracked_bodies_[kLeftHand]) +
+                                  Vector3d(d->xpos + 3 * tracked_bodies_[kRightHand]));
+    mjtNum vel[6];
+    mj_objectVelocity(m, d, mjOBJ_BODY, o, vel, 0);
+    const double t = frame_ / ref_->motion.fps;
+    for (const Vector3d& v : {Vector3d(p - hands), Vector3d(p - assist_->target_position(t)),
+                              Vector3d(vel[3], vel[4], vel[5])}) {
+      const Vector3d v_h = robot_heading.conjugate() * v;
+      for (int k = 0; k < 3; ++k) privileged_[priv++] = static_cast<float>(v_h[k]);
+    }
+    privileged_[priv++] = assist_->released() ? 1.0f : 0.0f;
+  }
 
   // observation for the new state
   const msg::ReferenceFrame& ref = ref_->frames[f];

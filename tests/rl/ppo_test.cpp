@@ -305,6 +305,37 @@ TEST(Ppo, WarmStartAcrossALayoutBumpComputesTheSourcesNetworks) {
   EXPECT_GT(arms, 1e-2);  // the networks compute something: the comparison can fail
 }
 
+// A checkpoint of the 54 privileged inputs resumed with the object block appended (64): the critic
+// computes the source's value whatever the new inputs hold, and the actor is untouched; a map to
+// inputs the source lacks is refused.
+TEST(Ppo, WarmStartIntoALongerPrivilegedBlockComputesTheSourcesCritic) {
+  torch::set_num_threads(1);
+  const int obs = 40, priv54 = 54, priv64 = 64;
+  rl::PpoConfig config;
+  config.hidden = {64, 32};
+  rl::Ppo source(config, obs, priv54, 29, 11);
+  std::vector<std::int64_t> same(static_cast<std::size_t>(obs)), priv_map(static_cast<std::size_t>(priv64), -1);
+  std::iota(same.begin(), same.end(), 0);
+  std::iota(priv_map.begin(), priv_map.begin() + priv54, 0);
+  rl::Ppo longer(config, obs, priv64, 29, 5);
+  longer.warm_start(source, same, priv_map);
+  torch::NoGradGuard guard;
+  const torch::Tensor x = torch::randn({16, obs}), p = torch::randn({16, priv54}), extra = torch::randn({16, 10}) * 3;
+  const torch::Tensor v_source = source.model()->critic->forward(torch::cat({x, p}, 1));
+  const double critic =
+      (longer.model()->critic->forward(torch::cat({x, p, extra}, 1)) - v_source).abs().max().item<double>();
+  const double actor = (longer.model()->actor->forward(x) - source.model()->actor->forward(x)).abs().max().item<double>();
+  std::printf("critic off by %.2e (values up to %.2f), actor by %.2e\n", critic, v_source.abs().max().item<double>(),
+              actor);
+  EXPECT_LT(critic, 1e-5);
+  EXPECT_LT(actor, 1e-6);
+  EXPECT_GT(v_source.abs().max().item<double>(), 1e-3);  // the critic computes something: the comparison can fail
+  std::vector<std::int64_t> beyond = priv_map;
+  beyond.back() = priv54;  // a column the source does not have
+  EXPECT_THROW(longer.warm_start(source, same, beyond), std::invalid_argument);
+  EXPECT_THROW(longer.warm_start(source, same), std::invalid_argument);  // one to one needs the same count
+}
+
 // The adaptive learning rate's KL(old || new) against the closed form of two diagonal Gaussians:
 // sigma 1 -> 0.9 alone is log 0.9 + 1 / (2 * 0.81) - 1/2 = 0.011923 per dimension (the reversed
 // log term gave 0.2226 and cut the rate whenever the noise shrank); a mean shift of 0.3 at equal

@@ -630,6 +630,36 @@ TEST_F(Scene, MagicForceTracksTheObjectUntilItIsGrasped) {
     EXPECT_FALSE(assist.released());
   }
   {
+    // the trajectory carried along with a robot a quarter turn and 0.36 m off its reference: the
+    // object, started on the file's trajectory, is on the moved one in position and orientation
+    scenebot::sim::SimRobot sim(dir);
+    const int object = mj_name2id(sim.model(), mjOBJ_BODY, "object");
+    scenebot::sim::ObjectAssist assist(sim.model(), object,
+                                       scenebot::sim::ObjectTrajectory::read_csv(dir + "/object_trajectory.csv"));
+    sim.mutable_data()->qpos[0] -= 3.0;
+    sim.refresh();
+    Eigen::Isometry3d follow = Eigen::Isometry3d::Identity();
+    follow.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    follow.translation() = Eigen::Vector3d(0.3, -0.2, 0.0);
+    assist.set_follow(follow);
+    double worst = 0, worst_angle = 0;
+    for (int k = 0; k < 800; ++k) {
+      assist.apply(sim.model(), sim.mutable_data(), sim.time_s(), false, false, 0.005);
+      sim.step();
+      if (k < 200) continue;  // 1 s to get there
+      worst = std::max(worst, assist.position_error(sim.data(), sim.time_s()));
+      const double* xq = sim.data()->xquat + 4 * object;
+      worst_angle = std::max(worst_angle, Eigen::Quaterniond(xq[0], xq[1], xq[2], xq[3])
+                                              .angularDistance(assist.target_orientation(sim.time_s())));
+    }
+    std::printf("followed: object within %.2f mm and %.4f rad of its moved trajectory over 1-4 s\n", worst * 1000,
+                worst_angle);
+    EXPECT_LT(worst, 0.01);
+    EXPECT_LT(worst_angle, 0.03);
+    const Eigen::Vector3d moved = assist.target_position(2.0);
+    EXPECT_NEAR((moved - follow * assist.trajectory().pos_w[100]).norm(), 0.0, 1e-9);
+  }
+  {
     // hands on the box (frame 100 of the carry): released after 0.1 s, and the wrench is gone
     scenebot::sim::SimRobot sim(dir, options);
     mjData* d = sim.mutable_data();
@@ -672,6 +702,51 @@ TEST_F(Scene, TrainingEnvironmentRunsOnAReconstructedScene) {
   const std::vector<float> zero(29, 0.0f);
   for (int k = 0; k < 10; ++k) env.step(zero);
   EXPECT_LT(env.object_assist()->position_error(env.robot().data(), env.frame() / 50.0), 0.02);
+  std::filesystem::remove_all(dir);
+}
+
+// A robot started off its reference: the object waits on its own trajectory before the grasp, and
+// while both hands are labelled on it, it is carried to where the robot's root is (as far from and
+// in the same direction as the reference's root) and kept at the trajectory's height.
+TEST_F(Scene, TheMagicForceCarriesTheObjectWhereTheRobotIs) {
+  const RobotMotion motion = carry();
+  const sc::Reconstruction r = sc::reconstruct(model_.get(), motion);
+  ASSERT_TRUE(r.object.has_value());
+  char tmpl[] = "/tmp/scenebot_env_follow_XXXXXX";
+  const std::string dir = mkdtemp(tmpl);
+  sc::export_scene(r, motion, dir, {});
+  std::vector<std::array<std::uint8_t, 10>> labels(r.labels.begin(), r.labels.end());
+  scenebot::sim::EnvOptions o;
+  o.action_rule = scenebot::control::ActionRule::kReferenceOffset;
+  o.start_noise = {.enabled = true, .position_m = {0.08, 0.08, 0}, .rotation_rad = {0, 0, 0.3},
+                   .lin_vel_m_s = {0, 0, 0}, .ang_vel_rad_s = {0, 0, 0}, .joint_rad = 0};
+  scenebot::sim::TrackingEnv env(dir, motion, labels, o);
+  const std::vector<float> zero(29, 0.0f);
+  const auto horizontal = [](const Eigen::Vector3d& v) { return Eigen::Vector2d(v.x(), v.y()); };
+  for (const int start : {10, 100}) {  // before the grasp (frame 10), in it (100: both hands on the box)
+    env.reset(start);
+    for (int k = 0; k < 15; ++k) env.step(zero);  // 0.3 s: past the 0.2 s ease-in
+    const int f = env.frame();
+    const double t = f / 50.0;
+    const auto* assist = env.object_assist();
+    const Eigen::Vector3d file = assist->trajectory().pos_w[static_cast<std::size_t>(f)];
+    const Eigen::Vector3d target = assist->target_position(t);
+    const mjData* d = env.robot().data();
+    const Eigen::Vector3d root(d->qpos[0], d->qpos[1], d->qpos[2]);
+    const bool grasp = labels[static_cast<std::size_t>(f)][1] && labels[static_cast<std::size_t>(f)][3];
+    std::printf("frame %d (grasp %d): target %.1f cm from the file's, robot root %.1f cm from the reference's\n", f,
+                grasp, 100 * (target - file).norm(), 100 * horizontal(root - motion.root_pos_w[f]).norm());
+    EXPECT_LT(env.object_assist()->position_error(d, t), 0.05);  // the force holds it there
+    if (!grasp) {
+      EXPECT_LT((target - file).norm(), 1e-9);
+      continue;
+    }
+    ASSERT_GT(horizontal(root - motion.root_pos_w[f]).norm(), 0.01);  // the start noise moved the robot
+    EXPECT_GT((target - file).norm(), 0.5 * horizontal(root - motion.root_pos_w[f]).norm());
+    EXPECT_NEAR(target.z(), file.z(), 1e-9);
+    // to within what the two roots move in one policy step (the follow is set at the step's start)
+    EXPECT_NEAR(horizontal(target - root).norm(), horizontal(file - motion.root_pos_w[f]).norm(), 0.01);
+  }
   std::filesystem::remove_all(dir);
 }
 

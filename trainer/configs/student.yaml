@@ -23,9 +23,9 @@ ppo:
   entropy: 0.005
   gamma: 0.99
   lambda: 0.95
-  epochs: 2
-  minibatches: 2
-  init_noise_std: 0.3
+  epochs: 4
+  minibatches: 4
+  init_noise_std: 0.15
   torch_threads: 2
 env:
   randomization: false

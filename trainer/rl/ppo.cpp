@@ -59,9 +59,15 @@ Ppo::Ppo(const PpoConfig& config, int obs_dim, int priv_dim, int act_dim, std::u
   optimizer_ = std::make_unique<torch::optim::Adam>(model_->parameters(), torch::optim::AdamOptions(learning_rate_));
 }
 
-void Ppo::warm_start(const Ppo& source, const std::vector<std::int64_t>& obs_columns) {
-  if (static_cast<int>(obs_columns.size()) != obs_dim_ || source.priv_dim_ != priv_dim_ ||
-      source.act_dim_ != act_dim_ || source.config_.hidden != config_.hidden) {
+void Ppo::warm_start(const Ppo& source, const std::vector<std::int64_t>& obs_columns,
+                     const std::vector<std::int64_t>& priv_columns) {
+  const bool priv_fits = priv_columns.empty() ? source.priv_dim_ == priv_dim_
+                                              : static_cast<int>(priv_columns.size()) == priv_dim_ &&
+                                                    std::ranges::all_of(priv_columns, [&](std::int64_t i) {
+                                                      return i < source.priv_dim_;
+                                                    });
+  if (static_cast<int>(obs_columns.size()) != obs_dim_ || !priv_fits || source.act_dim_ != act_dim_ ||
+      source.config_.hidden != config_.hidden) {
     throw std::invalid_argument("warm start: the source network's shape does not fit");
   }
   torch::NoGradGuard guard;
@@ -76,7 +82,10 @@ void Ppo::warm_start(const Ppo& source, const std::vector<std::int64_t>& obs_col
       const std::int64_t i = obs_columns[static_cast<std::size_t>(j)];
       out.select(1, j).copy_(i >= 0 ? src.select(1, i) : fill);
     }
-    if (priv > 0) out.narrow(1, obs_dim_, priv).copy_(src.narrow(1, source.obs_dim_, priv));
+    for (std::int64_t k = 0; k < priv; ++k) {
+      const std::int64_t i = priv_columns.empty() ? k : priv_columns[static_cast<std::size_t>(k)];
+      out.select(1, obs_dim_ + k).copy_(i >= 0 ? src.select(1, source.obs_dim_ + i) : fill);
+    }
     return out;
   };
   const auto from = source.model_->named_parameters();

@@ -45,9 +45,11 @@ class Ppo final {
   void load(torch::serialize::InputArchive& archive);
   /// Takes `source`'s weights (a network of the same hidden layers): input column j of this
   /// actor (and critic) takes source column `obs_columns[j]`, or zero weights where that is -1
-  /// (so the networks compute what the source's did); the privileged inputs map one to one. The
-  /// optimizer goes on from the source's learning rate and Adam state, mapped the same way.
-  void warm_start(const Ppo& source, const std::vector<std::int64_t>& obs_columns);
+  /// (so the networks compute what the source's did); the critic's privileged input k takes the
+  /// source's `priv_columns[k]` likewise (empty: one to one, the same count). The optimizer goes on
+  /// from the source's learning rate and Adam state, mapped the same way.
+  void warm_start(const Ppo& source, const std::vector<std::int64_t>& obs_columns,
+                  const std::vector<std::int64_t>& priv_columns = {});
   ActorCritic& model() { return model_; }
   double learning_rate() const { return learning_rate_; }
   /// False when any parameter is not finite (a diverged update: never checkpoint it).

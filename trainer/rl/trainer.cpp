@@ -279,6 +279,11 @@ struct Learner {
   /// of the held-out ones at iteration 49 that way, 4.41 s with the counts kept). A new input, and one the source saw
   /// constant (a pelvis or wrist label on a walking policy: its spread would be 1e-4, so a label turning on would read
   /// 10), starts at spread 1 (new: mean 0; constant: its value): O(1) inputs (radians, rad/s, 0/1 labels).
+  /// The privileged inputs a checkpoint's critic takes: its normalizer holds 1 + 2 n numbers.
+  static int privileged_dim_of(const torch::Tensor& priv_norm_state) {
+    return static_cast<int>((priv_norm_state.numel() - 1) / 2);
+  }
+
   void carry_over(torch::serialize::InputArchive& a, std::int64_t dim) {
     c10::IValue hidden;
     a.read("hidden", hidden);
@@ -287,7 +292,11 @@ struct Learner {
                                hidden_text(config.ppo.hidden) + "]");
     }
     const control::Layout from = checkpoint_layout(dim), to(config.env.ablation, config.env.layout_version);
-    Ppo source(config.ppo, static_cast<int>(from.dim()), priv_dim, act_dim, config.seed);
+    torch::Tensor on, pn;
+    a.read("obs_norm", on);
+    a.read("priv_norm", pn);
+    const int source_priv = privileged_dim_of(pn);
+    Ppo source(config.ppo, static_cast<int>(from.dim()), source_priv, act_dim, config.seed);
     source.load(a);
     std::vector<std::int64_t> columns(to.dim(), -1);
     for (const control::SegmentSpec& seg : control::kSegments) {
@@ -295,10 +304,10 @@ struct Learner {
       for (std::size_t k = 0; k < seg.size; ++k)
         columns[to.offset(seg.segment) + k] = static_cast<std::int64_t>(from.offset(seg.segment) + k);
     }
-    ppo.warm_start(source, columns);
-    torch::Tensor on, pn;
-    a.read("obs_norm", on);
-    a.read("priv_norm", pn);
+    // the critic's privileged inputs one to one; those appended since (the object block) start at 0
+    std::vector<std::int64_t> priv_map(static_cast<std::size_t>(priv_dim));
+    for (int k = 0; k < priv_dim; ++k) priv_map[static_cast<std::size_t>(k)] = k < source_priv ? k : -1;
+    ppo.warm_start(source, columns, priv_map);
     const auto rescaled = [&](const std::vector<double>& state, const std::vector<std::int64_t>& map) {
       const std::size_t n = map.size(), m = (state.size() - 1) / 2;
       const double count = state[0];
@@ -313,8 +322,6 @@ struct Learner {
       }
       return out;
     };
-    std::vector<std::int64_t> priv_map(static_cast<std::size_t>(priv_dim));
-    std::iota(priv_map.begin(), priv_map.end(), 0);
     obs_norm.set_state(rescaled(doubles(on), columns));
     priv_norm.set_state(rescaled(doubles(pn), priv_map));
   }
@@ -330,13 +337,22 @@ struct Learner {
       a.read("obs_dim", dim);
       a.read("hidden", hidden);
       const control::Layout from = checkpoint_layout(dim.toInt());
-      if (from.version() != config.env.layout_version &&
-          from.has(control::Segment::kRootState) != config.env.ablation.local) {  // resumed across a layout bump
+      torch::Tensor priv_state;
+      a.read("priv_norm", priv_state);
+      const int source_priv = privileged_dim_of(priv_state);
+      if ((from.version() != config.env.layout_version &&
+           from.has(control::Segment::kRootState) != config.env.ablation.local) ||
+          source_priv != priv_dim) {  // resumed across a layout bump or a longer privileged block
         carry_over(a, dim.toInt());
-        spdlog::warn(
-            "{}: observation layout {} -> {}: networks carried over by segment (the new inputs' weights 0), "
-            "with their Adam state and normalizers",
-            path, from.version(), config.env.layout_version);
+        std::string change;
+        if (from.version() != config.env.layout_version)
+          change = fmt::format("observation layout {} -> {}", from.version(), config.env.layout_version);
+        if (source_priv != priv_dim)
+          change += fmt::format("{}the critic's privileged inputs {} -> {}", change.empty() ? "" : ", ", source_priv,
+                                priv_dim);
+        spdlog::warn("{}: {}: networks carried over by segment (the new inputs' weights 0), with their Adam state and "
+                     "normalizers",
+                     path, change);
       } else {
         if (dim.toInt() != obs_dim || hidden.toStringRef() != hidden_text(config.ppo.hidden)) {
           throw std::runtime_error("it holds a network of " + std::to_string(dim.toInt()) +

@@ -2,6 +2,8 @@
 // The "magic force" (DESIGN.md): until the hands hold a reconstructed object in a force-closure
 // grasp, a stabilising wrench keeps it on its reconstructed trajectory; once both hands have held
 // it for `grasp_hold_s`, the force lets go for good and the object is the robot's to carry.
+// The trajectory can be carried along with the robot (`set_follow`): a robot a few centimetres off
+// its reference then finds the object where its own hands, not the reference's, reach for it.
 
 #include <mujoco/mujoco.h>
 
@@ -41,13 +43,20 @@ class ObjectAssist final {
   /// Writes the wrench for time `t_s` into data->xfrc_applied of the object (zero once released).
   /// `left_hand_on`, `right_hand_on`: the key-link object contacts of the last step.
   void apply(const mjModel* model, mjData* data, double t_s, bool left_hand_on, bool right_hand_on, double dt_s);
+  /// Where the reference's world lies in the robot's: from the next apply() on, the trajectory is
+  /// this isometry applied to the file's (TrackingEnv passes the robot's root against the
+  /// reference's in x, y and heading, as its body terms compare them). Identity = the file's.
+  void set_follow(const Eigen::Isometry3d& reference_to_world) { follow_ = reference_to_world; }
+  /// The trajectory's pose at `t_s`, moved by the follow.
+  Eigen::Vector3d target_position(double t_s) const;
+  Eigen::Quaterniond target_orientation(double t_s) const;
   bool released() const { return released_; }
   const ObjectTrajectory& trajectory() const { return traj_; }
   int body() const { return body_; }
   /// Puts the object on its trajectory at `t_s`, at rest (reference-state initialisation), and
   /// re-arms the force. The caller runs mj_forward (or SimRobot::refresh) after.
   void place(const mjModel* model, mjData* data, double t_s);
-  /// Distance of the object from its trajectory at `t_s` (m).
+  /// Distance of the object from its (followed) trajectory at `t_s` (m).
   double position_error(const mjData* data, double t_s) const;
 
  private:
@@ -56,6 +65,7 @@ class ObjectAssist final {
   ObjectTrajectory traj_;
   ObjectAssistGains gains_;
   double mass_kg_;
+  Eigen::Isometry3d follow_ = Eigen::Isometry3d::Identity();
   double held_s_ = 0;
   bool released_ = false;
 };

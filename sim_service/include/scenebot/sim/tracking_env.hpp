@@ -197,9 +197,11 @@ class TrackingEnv final {
   /// The critic's extra inputs (asymmetric actor-critic), kPrivilegedDim floats: root linear
   /// velocity in the root frame (3), root height error (1), tracked-body position errors against
   /// the anchor-aligned reference, in the robot's heading frame (13 x 3), ground-truth contacts in label order (10),
-  /// floor friction (1).
+  /// floor friction (1); the object, zeros without one (issue #18 item 4): its position from the
+  /// wrists' midpoint and from the magic force's target, its velocity, all in the heading frame
+  /// (3 x 3), and whether the force has let go (1).
   std::span<const float> privileged() const { return privileged_; }
-  static constexpr std::size_t kPrivilegedDim = 54;
+  static constexpr std::size_t kPrivilegedDim = 64;
   /// The randomization generator's state, for checkpoints that resume exactly.
   std::string rng_state() const;
   void set_rng_state(const std::string& state);
@@ -228,6 +230,9 @@ class TrackingEnv final {
   void add_start_noise();
   Eigen::Vector3d uniform_kick(const std::array<double, 3>& range);  ///< each axis uniform in +-range
   void apply_root_assist(int target_frame);
+  /// Where the object's trajectory is carried (ObjectAssist::set_follow): the reference onto the
+  /// robot's root (x, y, heading) while both hands hold it, else nowhere (identity).
+  Eigen::Isometry3d object_follow() const;
   StepResult evaluate(std::span<const float> action);
 
   SimRobot robot_;
