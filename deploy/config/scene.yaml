@@ -34,3 +34,5 @@ scene:
   object_max_height_m: 1.0       # the tallest carried object
   object_min_aspect: 1.0         # its height >= this x its width (the hands' separation): how far it
                                  # extends above the hands is not seen (0: grasped at mid-height)
+  object_grip_m: 0.02            # its sides this far inside each palm at the median grasp: a tracking
+                                 # controller squeezes it (a box exactly between the palms is touched, not held)

@@ -81,9 +81,9 @@ TEST_F(Scene, CarriedBoxIsRebuiltBetweenTheHands) {
   const sc::Reconstruction r = sc::reconstruct(model_.get(), motion);
   ASSERT_TRUE(r.object.has_value());
   // the palms' separation (the hand points less the hands' 35 mm radius each side) and the
-  // hands' midpoint are the truth for size and trajectory
+  // hands' midpoint are the truth for size and trajectory; its sides object_grip_m inside each palm
   const double separation = (r.link_points[100][sc::kLeftWrist] - r.link_points[100][sc::kRightWrist]).norm() - 0.07;
-  EXPECT_NEAR(r.object->size_m.y(), separation, 0.02);
+  EXPECT_NEAR(r.object->size_m.y(), separation + 2 * sc::SceneConfig{}.object_grip_m, 0.02);
   double worst = 0;
   for (int f = r.object->grasp_begin; f < r.object->grasp_end; ++f) {
     const auto ff = static_cast<std::size_t>(f);
@@ -533,6 +533,7 @@ TEST(SceneConfig, ShippedFileHoldsTheDefaultsAndBadKeysNameFileAndLine) {
   EXPECT_EQ(c.merge_gap_m, d.merge_gap_m);
   EXPECT_EQ(c.object_depth_m, d.object_depth_m);
   EXPECT_EQ(c.object_min_aspect, d.object_min_aspect);
+  EXPECT_EQ(c.object_grip_m, d.object_grip_m);
   EXPECT_EQ(c.object_max_height_m, d.object_max_height_m);
   EXPECT_EQ(c.seat_min_height_m, d.seat_min_height_m);
   EXPECT_EQ(c.ground_height_m, d.ground_height_m);

@@ -131,6 +131,7 @@ void validate(const SceneConfig& c) {
       {c.grasp_min_travel_m, "grasp_min_travel_m"},
       {c.grasp_min_lift_m, "grasp_min_lift_m"},
       {c.object_min_aspect, "object_min_aspect"},
+      {c.object_grip_m, "object_grip_m"},
       {c.seat_min_height_m, "seat_min_height_m"},
       {c.seat_max_pelvis_over_feet_m, "seat_max_pelvis_over_feet_m"},
       {c.seat_min_pelvis_behind_feet_m, "seat_min_pelvis_behind_feet_m"},

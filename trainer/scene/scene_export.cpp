@@ -302,6 +302,7 @@ SceneConfig load_scene_config(const std::string& path) {
                                                     {"seat_min_com_off_feet_m", &c.seat_min_com_off_feet_m},
                                                     {"object_mass_kg", &c.object_mass_kg},
                                                     {"object_depth_m", &c.object_depth_m},
+                                                    {"object_grip_m", &c.object_grip_m},
                                                     {"object_min_aspect", &c.object_min_aspect},
                                                     {"object_max_height_m", &c.object_max_height_m}};
   config::Fields f(node, path, "scene");

@@ -71,6 +71,9 @@ struct SceneConfig {
   double object_depth_m = 0.35;      ///< the extent the hands cannot see
   double object_max_height_m = 1.0;  ///< the tallest carried object
   double object_min_aspect = 1.0;    ///< height >= this x width (hand separation); 0: grasped at mid-height
+  /// The object's sides this far inside each palm's surface at the median grasp: a controller that
+  /// tracks the hands squeezes the object (a box exactly between the palms is touched, never held)
+  double object_grip_m = 0.02;
 };
 
 /// Checks the rules between fields (release above contact speed, grasp separations ordered, every
