@@ -407,7 +407,10 @@ TEST(TrainCli, ResumesACommittedRunAcrossALayoutBump) {
   EXPECT_NE(run.output().find("resumed from " + (out / "checkpoint.pt").string() + " at iteration 400"),
             std::string::npos)
       << run.output();
-  EXPECT_NE(run.output().find("observation layout 2 -> 3: networks carried over by segment"), std::string::npos)
+  // the committed standing run predates the critic's object block too (54 -> 64 privileged inputs)
+  EXPECT_NE(run.output().find("observation layout 2 -> 3, the critic's privileged inputs 54 -> 64: networks carried "
+                              "over by segment"),
+            std::string::npos)
       << run.output();
   const auto policy = scenebot::control::Policy::load((out / "policy.safetensors").string());
   EXPECT_EQ(policy.layout().version(), 3);

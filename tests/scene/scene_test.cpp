@@ -81,9 +81,10 @@ TEST_F(Scene, CarriedBoxIsRebuiltBetweenTheHands) {
   const sc::Reconstruction r = sc::reconstruct(model_.get(), motion);
   ASSERT_TRUE(r.object.has_value());
   // the palms' separation (the hand points less the hands' 35 mm radius each side) and the
-  // hands' midpoint are the truth for size and trajectory; its sides object_grip_m inside each palm
+  // hands' midpoint are the truth for size and trajectory; the simulated box is grip_m wider each side
   const double separation = (r.link_points[100][sc::kLeftWrist] - r.link_points[100][sc::kRightWrist]).norm() - 0.07;
-  EXPECT_NEAR(r.object->size_m.y(), separation + 2 * sc::SceneConfig{}.object_grip_m, 0.02);
+  EXPECT_NEAR(r.object->size_m.y(), separation, 0.02);
+  EXPECT_EQ(r.object->grip_m, sc::SceneConfig{}.object_grip_m);
   double worst = 0;
   for (int f = r.object->grasp_begin; f < r.object->grasp_end; ++f) {
     const auto ff = static_cast<std::size_t>(f);
@@ -350,7 +351,8 @@ TEST_F(Scene, OmomoBoxCentreFollowsTheTrueObject) {
   int n = 0;
   // Held clear of the body: in the exported scene, at every 4th frame, the box may touch the
   // hands and wrists (they hold it) but no other link by more than 1 cm, on 90 % of the frames
-  // (80 of 82 here; the elbows dip 11 mm into it on two).
+  // (80 of 82 here; the elbows dip 11 mm into it on two), the arms by 1 cm more than the grip (the
+  // simulated box is that much wider each side, and the arms run beside it).
   int clear = 0, checked = 0;
   double deepest = 0;
   {
@@ -373,7 +375,9 @@ TEST_F(Scene, OmomoBoxCentreFollowsTheTrueObject) {
         const std::string name = other ? other : "";
         if (name == "world" || name.find("wrist") != std::string::npos || name.find("hand") != std::string::npos)
           continue;
-        worst = std::min(worst, d->contact[c].dist);
+        // the arms beside its sides press into it as far as the hands squeeze it (the grip)
+        const bool arm = name.find("elbow") != std::string::npos || name.find("shoulder") != std::string::npos;
+        worst = std::min(worst, d->contact[c].dist + (arm ? r.object->grip_m : 0.0));
       }
       clear += worst > -0.01;
       deepest = std::min(deepest, worst);

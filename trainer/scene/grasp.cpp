@@ -186,10 +186,11 @@ void find_object(Context& x) {
       obj.grasp_begin = gb;
       obj.grasp_end = ge;
       obj.mass_kg = c.object_mass_kg;
+      obj.grip_m = c.object_grip_m;
       std::vector<double> seps(separation.begin() + held, separation.begin() + ge);
       std::nth_element(seps.begin(), seps.begin() + static_cast<long>(seps.size() / 2), seps.end());
-      // its side faces object_grip_m inside the palms: the hand points are on the hands' capsule axes
-      const double width = std::max(0.05, seps[seps.size() / 2] - 2 * palm + 2 * c.object_grip_m);
+      // its side faces at the palms: the hand points are on the hands' capsule axes
+      const double width = std::max(0.05, seps[seps.size() / 2] - 2 * palm);
       // How far it extends above the hands is not seen: no less than twice the height it was
       // taken at (held no higher than its middle), nor than object_min_aspect x its width (a
       // carton held low on its sides is taller than twice the grasp height), nor more than

@@ -86,10 +86,12 @@ std::string scene_xml(const Reconstruction& r, const motion::RobotMotion& m) {
     x << "    <body name=\"object\" pos=\"" << vec(o.pos_w.front()) << "\" quat=\"" << quat(o.quat_w.front()) << "\">\n"
       << "      <freejoint name=\"object_joint\"/>\n"
       << "      <inertial pos=\"0 0 0\" mass=\"" << num(o.mass_kg) << "\" diaginertia=\"" << vec(inertia) << "\"/>\n"
-      << "      <geom name=\"object_geom\" type=\"box\" size=\"" << vec(0.5 * o.size_m)
+      // the sides grip_m inside each palm: the estimate's extent across the hands plus 2 grip_m
+      << "      <geom name=\"object_geom\" type=\"box\" size=\"" << vec(0.5 * o.size_m + Eigen::Vector3d(0, o.grip_m, 0))
       << "\" rgba=\"0.85 0.65 0.3 1\"/>\n"
-      << "      <site name=\"object_plate_left\" pos=\"0 " << num(0.5 * o.size_m.y()) << " 0\" size=\"0.02\"/>\n"
-      << "      <site name=\"object_plate_right\" pos=\"0 " << num(-0.5 * o.size_m.y()) << " 0\" size=\"0.02\"/>\n"
+      << "      <site name=\"object_plate_left\" pos=\"0 " << num(0.5 * o.size_m.y() + o.grip_m) << " 0\" size=\"0.02\"/>\n"
+      << "      <site name=\"object_plate_right\" pos=\"0 " << num(-0.5 * o.size_m.y() - o.grip_m)
+      << " 0\" size=\"0.02\"/>\n"
       << "    </body>\n";
   }
   x << "  </worldbody>\n";
@@ -136,6 +138,7 @@ std::string graph_json(const Reconstruction& r) {
   if (r.object) {
     const ObjectModel& o = *r.object;
     j["object"] = {{"size_m", {o.size_m.x(), o.size_m.y(), o.size_m.z()}},
+                   {"grip_m", o.grip_m},
                    {"mass_kg", o.mass_kg},
                    {"grasp_begin_frame", o.grasp_begin},
                    {"grasp_end_frame", o.grasp_end}};

@@ -71,8 +71,7 @@ struct SceneConfig {
   double object_depth_m = 0.35;      ///< the extent the hands cannot see
   double object_max_height_m = 1.0;  ///< the tallest carried object
   double object_min_aspect = 1.0;    ///< height >= this x width (hand separation); 0: grasped at mid-height
-  /// The object's sides this far inside each palm's surface at the median grasp: a controller that
-  /// tracks the hands squeezes the object (a box exactly between the palms is touched, never held)
+  /// The simulated object's sides this far inside each palm at the median grasp (ObjectModel::grip_m)
   double object_grip_m = 0.02;
 };
 
@@ -111,6 +110,10 @@ struct ObjectModel {
   std::vector<Eigen::Vector3d> pos_w;  ///< reference trajectory, every frame
   std::vector<Eigen::Quaterniond> quat_w;
   std::array<Eigen::Vector3d, 2> plate_normal_obj;  ///< the hand plates' normals in the object frame
+  /// The simulated box's sides this far inside each palm (SceneConfig::object_grip_m): the exported
+  /// geom is 2 grip_m wider across the hands than the estimate `size_m`, so a controller that tracks
+  /// the hands squeezes it (a box exactly between the palms is touched, never held).
+  double grip_m = 0;
 };
 
 /// A 2.5D height grid rasterized from the terrain boxes.
