@@ -550,8 +550,8 @@ StepResult TrackingEnv::evaluate(std::span<const float> action) {
     mjtNum vel[6];
     mj_objectVelocity(m, d, mjOBJ_BODY, o, vel, 0);
     const double t = frame_ / ref_->motion.fps;
-    for (const Vector3d& v : {Vector3d(p - hands), Vector3d(p - assist_->target_position(t)),
-                              Vector3d(vel[3], vel[4], vel[5])}) {
+    for (const Vector3d& v :
+         {Vector3d(p - hands), Vector3d(p - assist_->target_position(t)), Vector3d(vel[3], vel[4], vel[5])}) {
       const Vector3d v_h = robot_heading.conjugate() * v;
       for (int k = 0; k < 3; ++k) privileged_[priv++] = static_cast<float>(v_h[k]);
     }

@@ -324,7 +324,8 @@ TEST(Ppo, WarmStartIntoALongerPrivilegedBlockComputesTheSourcesCritic) {
   const torch::Tensor v_source = source.model()->critic->forward(torch::cat({x, p}, 1));
   const double critic =
       (longer.model()->critic->forward(torch::cat({x, p, extra}, 1)) - v_source).abs().max().item<double>();
-  const double actor = (longer.model()->actor->forward(x) - source.model()->actor->forward(x)).abs().max().item<double>();
+  const double actor =
+      (longer.model()->actor->forward(x) - source.model()->actor->forward(x)).abs().max().item<double>();
   std::printf("critic off by %.2e (values up to %.2f), actor by %.2e\n", critic, v_source.abs().max().item<double>(),
               actor);
   EXPECT_LT(critic, 1e-5);

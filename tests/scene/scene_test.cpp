@@ -654,8 +654,9 @@ TEST_F(Scene, MagicForceTracksTheObjectUntilItIsGrasped) {
       if (k < 200) continue;  // 1 s to get there
       worst = std::max(worst, assist.position_error(sim.data(), sim.time_s()));
       const double* xq = sim.data()->xquat + 4 * object;
-      worst_angle = std::max(worst_angle, Eigen::Quaterniond(xq[0], xq[1], xq[2], xq[3])
-                                              .angularDistance(assist.target_orientation(sim.time_s())));
+      worst_angle = std::max(
+          worst_angle,
+          Eigen::Quaterniond(xq[0], xq[1], xq[2], xq[3]).angularDistance(assist.target_orientation(sim.time_s())));
     }
     std::printf("followed: object within %.2f mm and %.4f rad of its moved trajectory over 1-4 s\n", worst * 1000,
                 worst_angle);
@@ -723,8 +724,12 @@ TEST_F(Scene, TheMagicForceCarriesTheObjectWhereTheRobotIs) {
   std::vector<std::array<std::uint8_t, 10>> labels(r.labels.begin(), r.labels.end());
   scenebot::sim::EnvOptions o;
   o.action_rule = scenebot::control::ActionRule::kReferenceOffset;
-  o.start_noise = {.enabled = true, .position_m = {0.08, 0.08, 0}, .rotation_rad = {0, 0, 0.3},
-                   .lin_vel_m_s = {0, 0, 0}, .ang_vel_rad_s = {0, 0, 0}, .joint_rad = 0};
+  o.start_noise = {.enabled = true,
+                   .position_m = {0.08, 0.08, 0},
+                   .rotation_rad = {0, 0, 0.3},
+                   .lin_vel_m_s = {0, 0, 0},
+                   .ang_vel_rad_s = {0, 0, 0},
+                   .joint_rad = 0};
   scenebot::sim::TrackingEnv env(dir, motion, labels, o);
   const std::vector<float> zero(29, 0.0f);
   const auto horizontal = [](const Eigen::Vector3d& v) { return Eigen::Vector2d(v.x(), v.y()); };

@@ -61,11 +61,11 @@ Ppo::Ppo(const PpoConfig& config, int obs_dim, int priv_dim, int act_dim, std::u
 
 void Ppo::warm_start(const Ppo& source, const std::vector<std::int64_t>& obs_columns,
                      const std::vector<std::int64_t>& priv_columns) {
-  const bool priv_fits = priv_columns.empty() ? source.priv_dim_ == priv_dim_
-                                              : static_cast<int>(priv_columns.size()) == priv_dim_ &&
-                                                    std::ranges::all_of(priv_columns, [&](std::int64_t i) {
-                                                      return i < source.priv_dim_;
-                                                    });
+  const bool priv_fits =
+      priv_columns.empty()
+          ? source.priv_dim_ == priv_dim_
+          : static_cast<int>(priv_columns.size()) == priv_dim_ &&
+                std::ranges::all_of(priv_columns, [&](std::int64_t i) { return i < source.priv_dim_; });
   if (static_cast<int>(obs_columns.size()) != obs_dim_ || !priv_fits || source.act_dim_ != act_dim_ ||
       source.config_.hidden != config_.hidden) {
     throw std::invalid_argument("warm start: the source network's shape does not fit");

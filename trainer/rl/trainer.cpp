@@ -269,8 +269,14 @@ struct Learner {
     }
   }
 
+  /// The privileged inputs a checkpoint's critic takes: its normalizer holds 1 + 2 n numbers.
+  static int privileged_dim_of(const torch::Tensor& priv_norm_state) {
+    return static_cast<int>((priv_norm_state.numel() - 1) / 2);
+  }
+
   /// The networks, optimizer state and normalizers of a checkpoint whose network takes `dim` inputs,
-  /// on another observation layout than this run's (another version, or a Local run's): the
+  /// on another observation layout than this run's (another version, or a Local run's), or whose
+  /// critic takes fewer privileged inputs (from before the object block): the observation
   /// columns are matched by segment (control::kSegments); a segment the source lacks gets zero
   /// weights, so the networks compute what the source's did until learning moves them
   /// (Ppo::warm_start). The normalizers keep their means, spreads and sample count: re-weighting a
@@ -279,11 +285,6 @@ struct Learner {
   /// of the held-out ones at iteration 49 that way, 4.41 s with the counts kept). A new input, and one the source saw
   /// constant (a pelvis or wrist label on a walking policy: its spread would be 1e-4, so a label turning on would read
   /// 10), starts at spread 1 (new: mean 0; constant: its value): O(1) inputs (radians, rad/s, 0/1 labels).
-  /// The privileged inputs a checkpoint's critic takes: its normalizer holds 1 + 2 n numbers.
-  static int privileged_dim_of(const torch::Tensor& priv_norm_state) {
-    return static_cast<int>((priv_norm_state.numel() - 1) / 2);
-  }
-
   void carry_over(torch::serialize::InputArchive& a, std::int64_t dim) {
     c10::IValue hidden;
     a.read("hidden", hidden);
@@ -350,9 +351,10 @@ struct Learner {
         if (source_priv != priv_dim)
           change += fmt::format("{}the critic's privileged inputs {} -> {}", change.empty() ? "" : ", ", source_priv,
                                 priv_dim);
-        spdlog::warn("{}: {}: networks carried over by segment (the new inputs' weights 0), with their Adam state and "
-                     "normalizers",
-                     path, change);
+        spdlog::warn(
+            "{}: {}: networks carried over by segment (the new inputs' weights 0), with their Adam state and "
+            "normalizers",
+            path, change);
       } else {
         if (dim.toInt() != obs_dim || hidden.toStringRef() != hidden_text(config.ppo.hidden)) {
           throw std::runtime_error("it holds a network of " + std::to_string(dim.toInt()) +

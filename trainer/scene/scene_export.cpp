@@ -85,11 +85,13 @@ std::string scene_xml(const Reconstruction& r, const motion::RobotMotion& m) {
         o.mass_kg / 12.0 * Eigen::Vector3d(d2.y() + d2.z(), d2.x() + d2.z(), d2.x() + d2.y());
     x << "    <body name=\"object\" pos=\"" << vec(o.pos_w.front()) << "\" quat=\"" << quat(o.quat_w.front()) << "\">\n"
       << "      <freejoint name=\"object_joint\"/>\n"
-      << "      <inertial pos=\"0 0 0\" mass=\"" << num(o.mass_kg) << "\" diaginertia=\"" << vec(inertia) << "\"/>\n"
+      << "      <inertial pos=\"0 0 0\" mass=\"" << num(o.mass_kg) << "\" diaginertia=\"" << vec(inertia)
+      << "\"/>\n"
       // the sides grip_m inside each palm: the estimate's extent across the hands plus 2 grip_m
-      << "      <geom name=\"object_geom\" type=\"box\" size=\"" << vec(0.5 * o.size_m + Eigen::Vector3d(0, o.grip_m, 0))
-      << "\" rgba=\"0.85 0.65 0.3 1\"/>\n"
-      << "      <site name=\"object_plate_left\" pos=\"0 " << num(0.5 * o.size_m.y() + o.grip_m) << " 0\" size=\"0.02\"/>\n"
+      << "      <geom name=\"object_geom\" type=\"box\" size=\""
+      << vec(0.5 * o.size_m + Eigen::Vector3d(0, o.grip_m, 0)) << "\" rgba=\"0.85 0.65 0.3 1\"/>\n"
+      << "      <site name=\"object_plate_left\" pos=\"0 " << num(0.5 * o.size_m.y() + o.grip_m)
+      << " 0\" size=\"0.02\"/>\n"
       << "      <site name=\"object_plate_right\" pos=\"0 " << num(-0.5 * o.size_m.y() - o.grip_m)
       << " 0\" size=\"0.02\"/>\n"
       << "    </body>\n";
