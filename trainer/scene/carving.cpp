@@ -94,6 +94,9 @@ void carve(Context& x) {
         probes.emplace_back(kPelvisLink, p[kPelvisLink][f]);
         for (std::size_t e = 0; e < 4; ++e) probes.emplace_back(-1, t.extra[f][e]);  // knees, elbows
         for (std::size_t e = 4; e < 6; ++e) probes.emplace_back(-2, t.extra[f][e]);  // shins (thick)
+        const auto probe_name = [](int link) -> std::string {
+          return link >= 0 ? link_name(link) : link == -2 ? "a shin" : "a knee or elbow";
+        };
         for (const auto& [link, q] : probes) {
           // (a limb whose underside dips no deeper than approach_depth_m rests on the top: a knee on a box)
           const double radius = link == -2 ? c.limb_radius_m : 0.0;
@@ -198,10 +201,7 @@ void carve(Context& x) {
             Edge& e = r.edges[static_cast<std::size_t>(ei)];
             if (e.pruned || (q.head<2>() - e.position_w.head<2>()).cwiseAbs().maxCoeff() > 0.5 * x.patch(e)) continue;
             e.pruned = true;
-            e.prune_reason = std::string("its plateau would hold ") +
-                             (link >= 0    ? link_name(link)
-                              : link == -2 ? "a shin"
-                                           : "a knee or elbow") +
+            e.prune_reason = std::string("its plateau would hold ") + probe_name(link) +
                              " inside the terrain at frame " + std::to_string(f) +
                              ", and no smaller or split plateau clears it";
             pruned_one = true;
@@ -221,10 +221,7 @@ void carve(Context& x) {
             if (nearest >= 0) {
               Edge& e = r.edges[static_cast<std::size_t>(nearest)];
               e.pruned = true;
-              e.prune_reason = std::string("its merged plateau would hold ") +
-                               (link >= 0    ? link_name(link)
-                                : link == -2 ? "a shin"
-                                             : "a knee or elbow") +
+              e.prune_reason = std::string("its merged plateau would hold ") + probe_name(link) +
                                " inside the terrain at frame " + std::to_string(f) +
                                ", and no smaller or split plateau clears it";
               pruned_one = true;
