@@ -1,6 +1,7 @@
 // The evaluation (issue #8): the generated sitting clip and its reconstructed seat, the suite file
 // and its errors, the success rules, the tables and the radar plot; and `scenebot eval` /
-// `scenebot render` as a user runs them, with the committed standing policy.
+// `scenebot render` as a user runs them, with the committed standing policy; what a run with an
+// object counts as kept.
 #include <gtest/gtest.h>
 #include <mujoco/mujoco.h>
 
@@ -387,6 +388,37 @@ TEST(Eval, MirroredSceneClipsRebuildTheirMirroredScene) {
     }
     EXPECT_TRUE(found) << "box " << k << " top " << ga.terrain[k].top_m << " has no mirror";
   }
+  fs::remove_all(dir);
+}
+
+// A robot that lives through the box carry without taking the box (the standing policy, the fall
+// rules off: it ends on the floor, as a policy that stood still while the box went on): the magic
+// force never lets go, the object is not held, and the time it counts as kept (what the trainer
+// judges a clip with an object by) ends at the labels' first frame with both wrists on the box.
+TEST(Eval, StandingThroughACarryKeepsTheBoxOnlyUntilTheGrasp) {
+  if (!scenebot::data::shared_data_dir()) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
+  const fs::path dir = temp_dir();
+  const std::string suite = write(dir / "suite.yaml",
+                                  "sequences:\n  - {category: object, name: carry, reconstruct: true,\n"
+                                  "     motion: \"data:holosoma/g1_wbt_npz/sub3_largebox_003_mj_w_obj.npz\"}\n");
+  const auto clips = rl::prepare_suite(rl::load_eval_suite(suite), dir.string());
+  ASSERT_EQ(clips.size(), 1u);
+  const rl::Clip& clip = clips[0].clip;
+  int grasp = -1;
+  for (std::size_t f = 0; f < clip.labels.size() && grasp < 0; ++f) {
+    if (clip.labels[f][1] && clip.labels[f][3]) grasp = static_cast<int>(f);
+  }
+  ASSERT_GT(grasp, 0);
+  const auto policy = scenebot::control::Policy::load(stand_policy());
+  const rl::PlayResult r = rl::play(clip, policy, rl::EnvConfig{.fall_height_error_m = 10, .fall_tilt = 10});
+  std::printf("survived %.2f of %.2f s (%s), grasp at %.2f s, kept %.2f s, released %d\n", r.survived_s, r.duration_s,
+              r.ended_by.c_str(), grasp / scenebot::control::kPolicyHz, r.object_kept_s, r.object_released);
+  EXPECT_TRUE(r.has_object);
+  EXPECT_FALSE(r.object_released);
+  EXPECT_FALSE(r.object_held);
+  EXPECT_NEAR(r.object_kept_s, std::min(r.survived_s, grasp / scenebot::control::kPolicyHz), 1e-9);
+  EXPECT_NEAR(r.survived_s, r.duration_s, 1e-9);
+  EXPECT_GT(r.survived_s, r.object_kept_s + 5);  // it lives well past the grasp it never makes
   fs::remove_all(dir);
 }
 

@@ -4,11 +4,13 @@
 # those actions (docs/TRAINING.md "Per-category experts and distillation"). The student has the
 # paper's observation interface (layout 3, the experts' own). Experts: the sitting expert (which
 # also walks every walk of the suite) for the walks and the sits, the climbing expert for the
-# climbs. Not run yet: it waits for a climbing and a carrying expert that succeed on their clips.
+# climbs, the carrying expert for the carry and its mirror (added at iteration 2,025, when the
+# DAgger phase was extended from 2,000 to 3,500 iterations; the carry is judged with the held-out
+# clips since, though there is no held-out carry: the shared data holds one take).
 #   scenebot train trainer/configs/student.yaml          # ../policies/student, resumes from its checkpoint
 seed: 5
 iterations: 20000
-distill_iterations: 2000
+distill_iterations: 3500
 output: ../policies/student
 checkpoint_every: 25
 eval_every: 50
@@ -55,9 +57,19 @@ motions:
     fps: 120
     end_s: 7
     teacher: ../policies/climb/policy_best.safetensors
+  - name: largebox_003
+    reconstruct: true
+    mirror: true
+    motion: "data:holosoma/g1_wbt_npz/sub3_largebox_003_mj_w_obj.npz"
+    weight: 3
+    teacher: ../policies/carry/policy_best.safetensors
 validation:
   - {name: walk1_subject2_c, motion: "data:g1_lafan1_csv/walk1_subject2.csv", fps: 30, start_s: 80, end_s: 95}
   - {name: sit_0.33, generate: sit, seat_height_m: 0.33}
+  - name: largebox_003
+    reconstruct: true
+    mirror: true
+    motion: "data:holosoma/g1_wbt_npz/sub3_largebox_003_mj_w_obj.npz"
   - name: climb_seq_1
     reconstruct: true
     motion: "data:holosoma/climb/mocap_climb_seq_1/mocap_climb_seq_1_joint_positions_f0-2422.npy"

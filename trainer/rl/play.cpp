@@ -92,12 +92,16 @@ PlayResult play(const Clip& clip, const Controller& controller, control::ActionR
   const sim::ObjectAssist* assist = e.object_assist();
   r.has_object = assist != nullptr;
   // the grasp: the frames whose labels put both wrists on the object (indices 1 and 3)
-  int grasp_end = -1;
+  int grasp_start = -1, grasp_end = -1;
   for (int f = 0; f < static_cast<int>(clip.labels.size()); ++f) {
-    if (clip.labels[static_cast<std::size_t>(f)][1] && clip.labels[static_cast<std::size_t>(f)][3]) grasp_end = f;
+    if (clip.labels[static_cast<std::size_t>(f)][1] && clip.labels[static_cast<std::size_t>(f)][3]) {
+      grasp_end = f;
+      if (grasp_start < 0) grasp_start = f;
+    }
     r.wants_seat = r.wants_seat || clip.labels[static_cast<std::size_t>(f)][8];
   }
   bool object_ok = true;
+  double object_lost_s = -1;  // the step the object fell off its trajectory
   while (true) {
     controller(e, action);
     const sim::StepResult s = e.step(action);
@@ -139,6 +143,7 @@ PlayResult play(const Clip& clip, const Controller& controller, control::ActionR
       if (assist->released() && static_cast<int>(f) <= grasp_end) {
         const double err = assist->position_error(d, static_cast<double>(f) / clip.motion.fps);
         r.object_max_error_m = std::max(r.object_max_error_m, err);
+        if (object_ok && err >= 0.2) object_lost_s = (steps - 1) / control::kPolicyHz;
         object_ok = object_ok && err < 0.2;
       }
     }
@@ -169,6 +174,11 @@ PlayResult play(const Clip& clip, const Controller& controller, control::ActionR
   r.root_orientation_error_rad /= steps;
   r.contact_accuracy = labelled > 0 ? static_cast<double>(matched) / static_cast<double>(labelled) : std::nan("");
   r.object_held = r.object_released && object_ok && !r.fell;
+  r.object_kept_s = r.survived_s;  // no object, no grasp in the labels, or the object held (until a fall)
+  if (r.has_object && grasp_start >= 0 && !(r.object_released && object_ok)) {
+    const double lost = r.object_released ? object_lost_s : std::max(0, grasp_start - start_frame) / control::kPolicyHz;
+    r.object_kept_s = std::min(r.survived_s, lost);
+  }
   return r;
 }
 

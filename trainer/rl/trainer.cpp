@@ -511,7 +511,7 @@ void plot(const std::string& dir, const std::vector<std::string>& rows) {
 
 /// The policy on every clip of the library, deterministically from the first frame.
 struct Evaluation {
-  double survived_share = -1;  ///< mean over clips of survived / duration; -1: none yet
+  double survived_share = -1;  ///< mean over clips of survived (with an object: kept) / duration; -1: none yet
   double survived_s = 0;       ///< mean over clips
   double root_error_m = 0;     ///< mean over clips
   bool better_than(const Evaluation& o) const {
@@ -546,8 +546,13 @@ Evaluation evaluate(const std::vector<Clip>& clips, const control::Policy& polic
   Evaluation e{.survived_share = 0};
   for (const Clip& clip : clips) {
     const PlayResult r = play(clip, policy, env);
-    spdlog::info("  {}: {:.2f} of {:.2f} s, root error {:.3f} m", r.clip, r.survived_s, r.duration_s, r.root_error_m);
-    e.survived_share += r.survived_s / std::max(r.duration_s, 1e-9);
+    if (r.has_object) {
+      spdlog::info("  {}: {:.2f} of {:.2f} s, the object {} ({:.2f} s), root error {:.3f} m", r.clip, r.survived_s,
+                   r.duration_s, r.object_held ? "held" : "not held", r.object_kept_s, r.root_error_m);
+    } else {
+      spdlog::info("  {}: {:.2f} of {:.2f} s, root error {:.3f} m", r.clip, r.survived_s, r.duration_s, r.root_error_m);
+    }
+    e.survived_share += r.object_kept_s / std::max(r.duration_s, 1e-9);  // an object must be kept, not only survived
     e.survived_s += r.survived_s;
     e.root_error_m += r.root_error_m;
   }

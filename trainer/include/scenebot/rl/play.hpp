@@ -41,6 +41,11 @@ struct PlayResult {
   /// within 0.2 m of its reference trajectory. False when the force never let go.
   bool object_held = false;
   double object_max_error_m = 0;  ///< over the frames after the release, up to the grasp's end
+  /// How long the run went with its object in hand or still to be taken: survived_s when the
+  /// object was held; otherwise until the grasp that never came (the labels' first frame with
+  /// both wrists on it) or the step the object fell 0.2 m off its trajectory. The trainer judges a
+  /// clip with an object by this, not by survival (a robot standing still survives a carry).
+  double object_kept_s = 0;
   // sitting (a pelvis-on-terrain label)
   bool wants_seat = false;
   bool seat_touched = false;  ///< the pelvis touched the terrain while its label asked for it
