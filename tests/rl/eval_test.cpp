@@ -248,6 +248,18 @@ TEST(Eval, CommandsWriteTheTableAndTheVideo) {
   ASSERT_EQ(probe.wait(60s), 0) << probe.output();
   std::printf("ffprobe: %s", probe.output().c_str());
   EXPECT_NE(probe.output().find("320,240,74"), std::string::npos) << probe.output();
+  // a mirrored sequence is two, by the names of the table: NAME and NAME_mirror
+  const std::string mirrored =
+      write(dir / "mirrored.yaml",
+            "sequences:\n  - {category: free, name: stand, motion: " + stand_clip() + ", fps: 30, mirror: true}\n");
+  Process render_mirror({scenebot_exe(), "render", stand_policy(), mirrored, "--sequence", "stand_mirror", "-o", mp4,
+                         "--work", (dir / "work").string(), "--width", "160", "--height", "120"});
+  ASSERT_EQ(render_mirror.wait(300s), 0) << render_mirror.output();
+  EXPECT_NE(render_mirror.output().find("stand_mirror: free, 74 frames"), std::string::npos) << render_mirror.output();
+  Process render_wrong({scenebot_exe(), "render", stand_policy(), mirrored, "--sequence", "sit", "-o", mp4});
+  EXPECT_NE(render_wrong.wait(60s), 0);
+  EXPECT_NE(render_wrong.output().find("no sequence named 'sit' (there are: stand, stand_mirror)"), std::string::npos)
+      << render_wrong.output();
 
   // --videos: a ghost video per sequence, inlined in the report
   Process videos({scenebot_exe(), "eval", "--policy", stand_policy(), "--suite", suite, "-o", (dir / "out2").string(),

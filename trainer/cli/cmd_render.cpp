@@ -3,6 +3,7 @@
 // translucent blue ghost and the active contact labels drawn on their links: orange = terrain,
 // blue = object; solid while the simulation shows the contact, faint while the label asks for one
 // that is not (yet) made.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -150,17 +151,26 @@ int run_render(const RenderArgs& a) {
   const rl::EvalSuite full = rl::load_eval_suite(a.suite);
   rl::EvalSuite suite = full;
   suite.sequences.clear();
+  // a sequence with `mirror: true` is two: NAME and NAME_mirror (as scenebot eval's table names them)
+  const auto names_of = [](const rl::EvalSequence& s) {
+    return s.clip.mirror ? std::vector<std::string>{s.clip.name, s.clip.name + "_mirror"}
+                         : std::vector<std::string>{s.clip.name};
+  };
   for (const auto& s : full.sequences) {
-    if (a.sequence.empty() || s.clip.name == a.sequence) suite.sequences.push_back(s);
-    if (a.sequence.empty()) break;
+    if (a.sequence.empty() || std::ranges::count(names_of(s), a.sequence) > 0) suite.sequences.push_back(s);
+    if (!suite.sequences.empty()) break;
   }
   if (suite.sequences.empty()) {
     std::string names;
-    for (const auto& s : full.sequences) names += (names.empty() ? "" : ", ") + s.clip.name;
+    for (const auto& s : full.sequences) {
+      for (const std::string& n : names_of(s)) names += (names.empty() ? "" : ", ") + n;
+    }
     throw std::invalid_argument(a.suite + ": no sequence named '" + a.sequence + "' (there are: " + names + ")");
   }
   const auto clips = rl::prepare_suite(suite, a.work);
-  const rl::EvalClip& clip = clips.front();
+  const auto chosen = std::ranges::find_if(
+      clips, [&](const rl::EvalClip& c) { return a.sequence.empty() || c.clip.name == a.sequence; });
+  const rl::EvalClip& clip = *chosen;
   const scenebot::control::Policy policy = scenebot::control::Policy::load(a.policy);
   rl::EnvConfig env = suite.env;
   env.ablation.no_labels = a.zero_labels;
