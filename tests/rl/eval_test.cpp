@@ -434,6 +434,65 @@ TEST(Eval, StandingThroughACarryKeepsTheBoxOnlyUntilTheGrasp) {
   fs::remove_all(dir);
 }
 
+// A clip that builds its scene, moved 3 m and turned a quarter turn (`move:`, `turn_deg:`; `scenebot
+// play --move/--turn`): its seat is rebuilt around the moved motion (the box's centre turned and
+// shifted, its extents swapped, the same top) and the committed sitting expert sits on it as it
+// sits where the clip was (a policy that does not know where the world's origin is). A given scene
+// cannot move.
+TEST(Eval, AMovedAndTurnedSitBuildsItsSeatThereAndPlaysTheSame) {
+  const fs::path dir = temp_dir();
+  const std::string cfg = write(dir / "sit.yaml",
+                                "iterations: 1\noutput: out\nmotions:\n"
+                                "  - {name: here, generate: sit, seat_height_m: 0.40}\n"
+                                "  - {name: there, generate: sit, seat_height_m: 0.40, move: [3, -2], turn_deg: 90}\n");
+  const rl::TrainConfig config = rl::load_train_config(cfg);
+  const auto clips = rl::load_clips(config, (dir / "scenes").string());
+  ASSERT_EQ(clips.size(), 2u);
+  const auto here = scenebot::scene::read_scene_geometry(clips[0].scene);
+  const auto there = scenebot::scene::read_scene_geometry(clips[1].scene);
+  ASSERT_EQ(here.terrain.size(), 1u);
+  ASSERT_EQ(there.terrain.size(), 1u);
+  const auto& a = here.terrain[0];
+  const auto& b = there.terrain[0];
+  const Eigen::Vector2d centre = (a.min + a.max) / 2, size = a.max - a.min;
+  const Eigen::Vector2d want = Eigen::Vector2d(-centre.y(), centre.x()) + Eigen::Vector2d(3, -2);
+  std::printf("seat at (%.3f, %.3f), moved: (%.3f, %.3f), want (%.3f, %.3f); top %.3f / %.3f m\n", centre.x(),
+              centre.y(), (b.min + b.max).x() / 2, (b.min + b.max).y() / 2, want.x(), want.y(), a.top_m, b.top_m);
+  EXPECT_LT(((b.min + b.max) / 2 - want).norm(), 0.01);
+  EXPECT_NEAR((b.max - b.min).x(), size.y(), 0.01);
+  EXPECT_NEAR((b.max - b.min).y(), size.x(), 0.01);
+  EXPECT_NEAR(b.top_m, a.top_m, 0.005);
+  EXPECT_EQ(clips[0].labels, clips[1].labels);
+  const auto policy = scenebot::control::Policy::load(std::string(SCENEBOT_SOURCE_DIR) +
+                                                      "/trainer/policies/sit/policy_best.safetensors");
+  const rl::PlayResult p = rl::play(clips[0], policy, config.env), q = rl::play(clips[1], policy, config.env);
+  std::printf("here %.2f s (%s, seated %d), E_root %.4f m; there %.2f s (%s, seated %d), E_root %.4f m\n", p.survived_s,
+              p.ended_by.c_str(), p.seat_touched, p.root_error_m, q.survived_s, q.ended_by.c_str(), q.seat_touched,
+              q.root_error_m);
+  EXPECT_NEAR(q.survived_s, p.survived_s, 0.1);
+  EXPECT_EQ(q.seat_touched, p.seat_touched);
+  EXPECT_NEAR(q.root_error_m, p.root_error_m, 0.01);
+  EXPECT_NEAR(q.joint_error_rad, p.joint_error_rad, 0.01);
+
+  std::ofstream(dir / "box.xml") << "<mujoco/>";
+  std::ofstream(dir / "m.csv") << "0";
+  try {
+    rl::load_train_config(write(dir / "bad.yaml", "motions:\n  - {motion: m.csv, scene: box.xml, turn_deg: 30}\n"));
+    ADD_FAILURE() << "a given scene was moved";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("motions[0].turn_deg': a clip with a given scene cannot be moved"),
+              std::string::npos)
+        << e.what();
+  }
+  try {
+    rl::load_train_config(write(dir / "bad2.yaml", "motions:\n  - {motion: m.csv, move: [1]}\n"));
+    ADD_FAILURE() << "a move of one number was read";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("motions[0].move"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
+}
+
 TEST(Eval, TrainingClipsBuildTheirScenes) {
   if (!scenebot::data::shared_data_dir()) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
   rl::TrainConfig config = rl::load_train_config(std::string(SCENEBOT_SOURCE_DIR) + "/trainer/configs/scenes.yaml");

@@ -30,16 +30,6 @@ struct PlayArgs {
   bool joints = false;
 };
 
-// The clip moved rigidly in the world: turned by `turn_deg` about z through the origin, then
-// shifted by `move` (x, y). A policy that does not know where the world origin is plays it the same.
-void move_clip(scenebot::rl::Clip& clip, const std::vector<double>& move, double turn_deg) {
-  const Eigen::Quaterniond turn(Eigen::AngleAxisd(turn_deg * M_PI / 180.0, Eigen::Vector3d::UnitZ()));
-  for (std::size_t f = 0; f < clip.motion.root_pos_w.size(); ++f) {
-    clip.motion.root_pos_w[f] = turn * clip.motion.root_pos_w[f] + Eigen::Vector3d(move[0], move[1], 0.0);
-    clip.motion.root_quat_w[f] = turn * clip.motion.root_quat_w[f];
-  }
-}
-
 // Where the clips that build their scene (reconstruct:, generate:) put it while they play: a
 // scratch folder removed at the end.
 std::filesystem::path scene_scratch() {
@@ -113,19 +103,21 @@ void write_plot(const scenebot::rl::PlayResult& r, const std::string& title, con
 }
 
 int run_play(const PlayArgs& a) {
-  const scenebot::rl::TrainConfig c = scenebot::rl::load_train_config(a.config);
+  scenebot::rl::TrainConfig c = scenebot::rl::load_train_config(a.config);
   const scenebot::control::Policy policy = scenebot::control::Policy::load(a.policy);
+  const bool moved = a.move[0] != 0 || a.move[1] != 0 || a.turn_deg != 0;
+  for (scenebot::rl::ClipConfig& clip : c.motions) {  // a clip that builds its scene builds it moved
+    if (!moved) break;
+    if (clip.scene != "flat" && !clip.reconstruct) {
+      throw std::invalid_argument(a.config + ": clip '" + clip.name +
+                                  "': --move/--turn need a flat-ground, reconstructed or generated clip (a given "
+                                  "scene would have to move too)");
+    }
+    clip.move_m = {a.move[0], a.move[1]};
+    clip.turn_deg = a.turn_deg;
+  }
   const scenebot::cli::ScratchFolder scratch(scene_scratch());
   auto clips = selected_clips(c, a.config, a.only, scratch);
-  const bool moved = a.move[0] != 0 || a.move[1] != 0 || a.turn_deg != 0;
-  for (auto& clip : clips) {
-    if (!moved) break;
-    if (clip.scene != scenebot::robot::g1::asset_path("g1_flat.xml")) {
-      throw std::invalid_argument(clip.name +
-                                  ": --move/--turn need a flat-ground clip (its scene would have to move too)");
-    }
-    move_clip(clip, a.move, a.turn_deg);
-  }
   if (moved)
     std::printf("every clip moved by (%.2f, %.2f) m and turned %.1f deg about z\n", a.move[0], a.move[1], a.turn_deg);
   std::printf("%s (iteration %s) on %zu clip(s) of %s\n", a.policy.c_str(),
@@ -234,7 +226,9 @@ void add_play_command(CLI::App& app, int& exit_code) {
   cmd->add_option("config", args->config, "training config naming the clips")->required()->check(CLI::ExistingFile);
   cmd->add_option("--plot", args->plot, "PNG of pelvis height and body error over time (first clip)");
   cmd->add_option("--clip", args->only, "play only the clip of this name");
-  cmd->add_option("--move", args->move, "move every clip by X Y metres (flat clips; an invariance check)")->expected(2);
+  cmd->add_option("--move", args->move,
+                  "move every clip by X Y metres (an invariance check; a clip that builds its scene builds it moved)")
+      ->expected(2);
   cmd->add_option("--turn", args->turn_deg, "turn every clip by this many degrees about z through the origin");
   cmd->add_flag("--joints", args->joints, "also print every joint's mean error, largest first");
   cmd->add_option("--from", args->from_s, "start this many seconds into each clip, on its reference state")

@@ -295,8 +295,28 @@ std::vector<Clip> load_clips(const TrainConfig& config, const std::string& scene
 
 namespace {
 
+// `m` turned by the clip's turn_deg about z through the origin, then shifted by its move_m.
+motion::RobotMotion moved(motion::RobotMotion m, const ClipConfig& c) {
+  const Eigen::Quaterniond turn(Eigen::AngleAxisd(c.turn_deg * M_PI / 180.0, Eigen::Vector3d::UnitZ()));
+  for (int f = 0; f < m.num_frames(); ++f) {
+    const auto i = static_cast<std::size_t>(f);
+    m.root_pos_w[i] = turn * m.root_pos_w[i] + Eigen::Vector3d(c.move_m[0], c.move_m[1], 0.0);
+    m.root_quat_w[i] = turn * m.root_quat_w[i];
+  }
+  return m;
+}
+
+std::string moved_name(const ClipConfig& c) {
+  char text[96];
+  std::snprintf(text, sizeof text, "moved by (%.2f, %.2f) m and turned %.1f deg, ", c.move_m[0], c.move_m[1],
+                c.turn_deg);
+  return text;
+}
+
 // One clip of the config; `mirrored`: its left/right mirror, a clip with a scene rebuilt from the
-// mirrored motion (the reconstruction's rules are the same for either side).
+// mirrored motion (the reconstruction's rules are the same for either side). A moved clip
+// (ClipConfig::move_m) that builds its scene builds it around the moved motion; load_clips moves
+// a flat one.
 Clip load_clip(const mjModel* model, const TrainConfig& config, ClipConfig c, const std::string& scene_dir,
                bool mirrored) {
   const std::string where = config.source + ": clip '" + c.name + "'";
@@ -310,10 +330,11 @@ Clip load_clip(const mjModel* model, const TrainConfig& config, ClipConfig c, co
             ? retarget::to_robot_motion(retarget::load_motion(c.motion, "", c.fps), model, control::kPolicyHz)
             : generate_sit_motion(c.seat_height_m);
     if (mirrored) robot = motion::mirror(robot);
+    if (c.moved()) robot = moved(robot, c);
     char seat[64];
     std::snprintf(seat, sizeof seat, "generated (sit, %.2f m seat)", c.seat_height_m);
-    origin =
-        (mirrored ? "mirrored, " : "") + (c.generate.empty() ? "reconstructed from " + c.motion : std::string(seat));
+    origin = (c.moved() ? moved_name(c) : "") + (mirrored ? "mirrored, " : "") +
+             (c.generate.empty() ? "reconstructed from " + c.motion : std::string(seat));
     const scene::SceneConfig sc{};
     const scene::Reconstruction r = scene::reconstruct(model, robot, sc);
     const fs::path dir = fs::path(scene_dir) / c.name;
@@ -363,20 +384,26 @@ std::vector<Clip> load_clips(const TrainConfig& config, const std::vector<ClipCo
   const auto model = sim::load_model(robot::g1::asset_path("g1.xml"));
   std::vector<Clip> clips;
   for (const ClipConfig& c : configs) {
+    const std::size_t first = clips.size();
     clips.push_back(load_clip(model.get(), config, c, scene_dir, false));
-    if (!c.mirror) continue;
-    if (c.reconstruct || !c.generate.empty()) {  // its mirror rebuilds its own scene
-      clips.push_back(load_clip(model.get(), config, c, scene_dir, true));
+    if (c.reconstruct || !c.generate.empty()) {  // moved inside; its mirror rebuilds its own scene
+      if (c.mirror) clips.push_back(load_clip(model.get(), config, c, scene_dir, true));
       continue;
     }
-    // a flat-ground clip: the motion and the labels of the swapped links, on the same floor
-    Clip m = clips.back();
-    m.name += "_mirror";
-    m.origin = "mirrored " + m.origin;
-    m.motion = motion::mirror(m.motion);
-    for (auto& row : m.labels) row = control::contact::mirrored(row);
-    m.check = check_clip(model.get(), m, static_cast<int>(std::lround(c.start_s * control::kPolicyHz)));
-    clips.push_back(std::move(m));
+    if (c.mirror) {  // a flat-ground clip: the motion and the labels of the swapped links, on the same floor
+      Clip m = clips.back();
+      m.name += "_mirror";
+      m.origin = "mirrored " + m.origin;
+      m.motion = motion::mirror(m.motion);
+      for (auto& row : m.labels) row = control::contact::mirrored(row);
+      m.check = check_clip(model.get(), m, static_cast<int>(std::lround(c.start_s * control::kPolicyHz)));
+      clips.push_back(std::move(m));
+    }
+    if (!c.moved()) continue;
+    for (std::size_t i = first; i < clips.size(); ++i) {  // the mirror taken first: the moved clip's mirror is not
+      clips[i].motion = moved(clips[i].motion, c);        // the moved mirror; on flat ground the check stays the same
+      clips[i].origin = moved_name(c) + clips[i].origin;
+    }
   }
   if (clips.empty() && field == "motions") throw std::invalid_argument(config.source + ": field 'motions': no clips");
   return clips;

@@ -50,6 +50,7 @@ EnvConfig read_env(const YAML::Node& node, const std::string& path) {
 ClipConfig read_clip(Fields& f, const YAML::Node& node, const fs::path& base, const std::string& prefix) {
   ClipConfig clip;
   std::string dir;
+  std::vector<double> move;
   f.get<std::string>("dir", dir)
       .get<std::string>("name", clip.name)
       .get<std::string>("motion", clip.motion)
@@ -62,6 +63,9 @@ ClipConfig read_clip(Fields& f, const YAML::Node& node, const fs::path& base, co
       .get<bool>("reconstruct", clip.reconstruct)
       .get<bool>("mirror", clip.mirror)
       .get<std::string>("teacher", clip.teacher)
+      .get<std::vector<double>>(
+          "move", move, [](const std::vector<double>& v) { return v.size() == 2; }, "expected [x, y] in metres")
+      .get<double>("turn_deg", clip.turn_deg)
       .get<std::string>(
           "generate", clip.generate, [](const std::string& g) { return g == "sit"; }, "expected 'sit'")
       .get<double>(
@@ -70,6 +74,7 @@ ClipConfig read_clip(Fields& f, const YAML::Node& node, const fs::path& base, co
           "reconstruction)");
   f.finish();
   const std::string where = f.where(node);
+  if (move.size() == 2) clip.move_m = {move[0], move[1]};
   clip.teacher = resolve(clip.teacher, base, where, prefix + ".teacher");
   if (!clip.teacher.empty() && !fs::is_regular_file(clip.teacher))
     throw ConfigError(where + ": field '" + prefix + ".teacher': no such policy file " + clip.teacher);
@@ -105,6 +110,11 @@ ClipConfig read_clip(Fields& f, const YAML::Node& node, const fs::path& base, co
   if (clip.mirror && clip.scene != "flat" && !clip.reconstruct) {
     throw ConfigError(where + ": field '" + prefix +
                       ".mirror': a clip with a given scene cannot be mirrored (the scene is not); flat-ground, "
+                      "reconstructed and generated clips can");
+  }
+  if (clip.moved() && clip.scene != "flat" && !clip.reconstruct) {
+    throw ConfigError(where + ": field '" + prefix + (clip.turn_deg != 0 ? ".turn_deg" : ".move") +
+                      "': a clip with a given scene cannot be moved (the scene would have to move too); flat-ground, "
                       "reconstructed and generated clips can");
   }
   if (clip.name.empty()) clip.name = fs::path(clip.motion).stem().string();

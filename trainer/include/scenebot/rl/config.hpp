@@ -33,6 +33,7 @@
 //   validation:                  # optional, the same fields: held-out clips that judge the run
 //     - {motion: data:g1_lafan1_csv/walk3_subject1.csv, fps: 30, start_s: 60, end_s: 75}
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -107,6 +108,12 @@ struct ClipConfig {
   /// floor, a reconstructed or generated one with its scene rebuilt from the mirrored motion (not a
   /// clip with a given scene: that scene is not mirrored). In a suite: two sequences.
   bool mirror = false;
+  /// The clip moved rigidly in the world (an invariance check: `scenebot play --move/--turn`, or
+  /// `move: [x, y]` and `turn_deg:`): turned about z through the origin, then shifted in x and y;
+  /// a clip that builds its scene builds it around the moved motion. Not for a given scene.
+  std::array<double, 2> move_m{0, 0};
+  double turn_deg = 0;
+  bool moved() const { return move_m[0] != 0 || move_m[1] != 0 || turn_deg != 0; }
   /// The expert policy (.safetensors) that labels this clip's states while a student is distilled
   /// from it (TrainConfig::distill_iterations); its observation layout must be the student's.
   std::string teacher;
