@@ -518,14 +518,23 @@ StepResult TrackingEnv::evaluate(std::span<const float> action) {
   // terminations: fall (root height, tilt, end-effector height), then time-out
   const Vector3d g_robot = s.root_quat_w.conjugate() * Vector3d(0, 0, -1);
   const Vector3d g_ref = ref_q.conjugate() * Vector3d(0, 0, -1);
-  bool fell = std::abs(s.root_pos_w.z() - ref_p.z()) > options_.fall_height_error_m ||
-              (g_robot - g_ref).norm() > options_.fall_tilt;
-  for (std::size_t i : {std::size_t{5}, std::size_t{6}, kLeftHand, kRightHand}) {  // ankles, wrists
-    const int b = tracked_bodies_[i];
-    fell = fell ||
-           std::abs(d->xpos[3 * b + 2] - ref_->bodies.pos_w[f][static_cast<std::size_t>(tracked_ref_index_[i])].z()) >
-               options_.fall_height_error_m;
+  if (std::abs(s.root_pos_w.z() - ref_p.z()) > options_.fall_height_error_m) {
+    out.fall_rule = "root height";
+  } else if ((g_robot - g_ref).norm() > options_.fall_tilt) {
+    out.fall_rule = "tilt";
   }
+  constexpr std::array<std::pair<std::size_t, std::string_view>, 4> kEndEffectors{{{5, "left ankle height"},
+                                                                                   {6, "right ankle height"},
+                                                                                   {kLeftHand, "left wrist height"},
+                                                                                   {kRightHand, "right wrist height"}}};
+  for (const auto& [i, rule] : kEndEffectors) {
+    const int b = tracked_bodies_[i];
+    if (out.fall_rule.empty() &&
+        std::abs(d->xpos[3 * b + 2] - ref_->bodies.pos_w[f][static_cast<std::size_t>(tracked_ref_index_[i])].z()) >
+            options_.fall_height_error_m)
+      out.fall_rule = rule;
+  }
+  const bool fell = !out.fall_rule.empty();
   const double drift = (s.root_pos_w - ref_p).head<2>().norm();
   if (fell) {
     out.termination = Termination::kFall;

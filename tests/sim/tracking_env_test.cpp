@@ -300,6 +300,30 @@ TEST(TrackingEnv, BodyRewardsSeeLeaningAndSinkingButNotADisplacedRobot) {
   EXPECT_NEAR(body(low), std::exp(-0.15 * 0.15 / (0.3 * 0.3)), 1e-6);  // every body 15 cm low
 }
 
+// A fall names the rule that ended it (the first that held, in this order): root height, tilt,
+// then the ankles and wrists, each 0.25 m of height off the reference's.
+TEST(TrackingEnv, AFallNamesItsRule) {
+  const RobotMotion ref = standing(60);
+  ss::TrackingEnv env(g1::asset_path("g1_flat.xml"), ref, {});
+  EXPECT_TRUE(env.score_pose(30, ref, 30).fall_rule.empty());
+  RobotMotion sunk = ref;
+  for (auto& p : sunk.root_pos_w) p.z() -= 0.3;
+  EXPECT_EQ(env.score_pose(30, sunk, 30).fall_rule, "root height");
+  RobotMotion leaning = ref;  // 1 rad forward about the pelvis: projected gravity 0.96 off
+  for (auto& q : leaning.root_quat_w) q = Eigen::Quaterniond(Eigen::AngleAxisd(1.0, Eigen::Vector3d::UnitY())) * q;
+  const ss::StepResult leaned = env.score_pose(30, leaning, 30);
+  EXPECT_EQ(leaned.termination, ss::Termination::kFall);
+  EXPECT_EQ(leaned.fall_rule, "tilt");
+  RobotMotion knee_up = ref;  // the right foot lifted about 0.3 m, the pelvis where it was
+  for (auto& q : knee_up.joint_pos) {
+    q[6] = -1.5;  // right hip pitch
+    q[9] = 2.0;   // right knee
+  }
+  const ss::StepResult lifted = env.score_pose(30, knee_up, 30);
+  EXPECT_EQ(lifted.termination, ss::Termination::kFall);
+  EXPECT_EQ(lifted.fall_rule, "right ankle height");
+}
+
 // Both arms twisted far off (shoulder yaw and wrist roll, as a walking policy held them 1-2 rad
 // off): the body-orientation kernel (sigma 0.4 rad) has saturated there, flat, so a first step
 // back gains nothing from it; the wide joint-position kernel (sigma 1 rad) pays for that step.

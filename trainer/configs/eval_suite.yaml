@@ -45,6 +45,21 @@ sequences:
     reconstruct: true
     motion: "data:holosoma/climb/mocap_climb_seq_2/mocap_climb_seq_2_joint_positions_f100-3110.npy"
     fps: 120
+  # each climb's first step-up on its own (the issue's per-box excerpts): seq 0 onto its 0.36 m
+  # box at 2-3.4 s, seq 2 onto its 0.33 m box at 1.8-2.4 s (0.8 m forward), then standing on it; both are
+  # stretches of the climbing expert's training clips (seq 1 is the unseen climb)
+  - category: terrain
+    name: climb_seq_0_step
+    reconstruct: true
+    motion: "data:holosoma/climb/mocap_climb_seq_0/mocap_climb_seq_0_joint_positions_f900-3700.npy"
+    fps: 120
+    end_s: 5
+  - category: terrain
+    name: climb_seq_2_step
+    reconstruct: true
+    motion: "data:holosoma/climb/mocap_climb_seq_2/mocap_climb_seq_2_joint_positions_f100-3110.npy"
+    fps: 120
+    end_s: 5
   - category: object
     name: largebox_003
     reconstruct: true

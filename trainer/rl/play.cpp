@@ -161,6 +161,7 @@ PlayResult play(const Clip& clip, const Controller& controller, control::ActionR
     r.joint_error_per_step_rad.push_back(joint);
     if (s.termination != sim::Termination::kNone) {
       r.ended_by = sim::termination_name(s.termination);
+      if (!s.fall_rule.empty()) r.ended_by += " (" + std::string(s.fall_rule) + ")";
       r.fell = s.termination != sim::Termination::kTimeOut;
       break;
     }

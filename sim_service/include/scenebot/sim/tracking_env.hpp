@@ -152,6 +152,9 @@ struct StepResult {
   double reward = 0;
   std::array<double, kNumRewardTerms> terms{};
   Termination termination = Termination::kNone;
+  /// With kFall, the rule that ended it: "root height", "tilt", "left ankle height", "right
+  /// ankle height", "left wrist height" or "right wrist height" (the first that held).
+  std::string_view fall_rule;
 };
 
 /// What every environment on one clip reads and none changes: the reference at 50 Hz, its label

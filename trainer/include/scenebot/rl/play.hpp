@@ -20,7 +20,7 @@ struct PlayResult {
   std::string clip;
   double duration_s = 0;       ///< the clip's length
   double survived_s = 0;       ///< until the end or the termination
-  std::string ended_by;        ///< sim::termination_name(): "clip end", "fall", "contact mismatch"
+  std::string ended_by;        ///< sim::termination_name(): "clip end", "fall (right ankle height)" (the rule), ...
   bool fell = false;           ///< ended by anything but the clip's end
   double mean_reward = 0;      ///< per step (Table 2 terms, unscaled)
   double body_error_m = 0;     ///< mean over steps of the mean tracked-body position error, root frame
