@@ -26,6 +26,20 @@ function(scenebot_next_domain var)
   set(${var} ${d} PARENT_SCOPE)
 endfunction()
 
+# scenebot_test_cases(<var> <source> <fixture>): the names of every TEST(<fixture>, name) in
+# <source>, for binaries registered one ctest test per case (each with its own domain): read from the
+# file, so a case added there is run (a hand-kept list had left three out); cmake reconfigures when
+# the file changes.
+function(scenebot_test_cases var source fixture)
+  file(STRINGS ${source} lines REGEX "^TEST\\(${fixture}, ")
+  list(TRANSFORM lines REPLACE "^TEST\\(${fixture}, ([A-Za-z0-9_]+)\\).*$" "\\1")
+  if(NOT lines)
+    message(FATAL_ERROR "${source}: no TEST(${fixture}, ...) found")
+  endif()
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${source})
+  set(${var} ${lines} PARENT_SCOPE)
+endfunction()
+
 # scenebot_unit_target(<target>...): binaries the `unit`-labelled tests need, built by the target
 # `scenebot-unit-tests` (what scripts/test_sanitizers.sh builds under ASan + UBSan).
 set_property(GLOBAL PROPERTY SCENEBOT_UNIT_TARGETS "")
@@ -206,9 +220,8 @@ target_link_libraries(train_cli_test PRIVATE scenebot::common GTest::gtest_main 
 set_target_properties(train_cli_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin/tests)
 target_compile_definitions(train_cli_test PRIVATE SCENEBOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")  # the committed stand run
 add_dependencies(train_cli_test scenebot scenebot-worker)
-foreach(case RewardRisesOnATinyTask ResumesExactlyAfterSigkill AKilledWorkerCostsThroughputOnly StartsFromAnotherRunsNetworks
-             BadConfigAndCheckpointAreNamed ValidationClipsJudgeTheRunAndClipsAddedLaterStartFresh
-             ResumesACommittedRunAcrossALayoutBump AStudentLearnsItsTeachersActions)
+scenebot_test_cases(train_cases ${CMAKE_CURRENT_SOURCE_DIR}/rl/train_cli_test.cpp TrainCli)
+foreach(case ${train_cases})
   scenebot_next_domain(domain)
   add_test(NAME train.${case} COMMAND train_cli_test --gtest_filter=TrainCli.${case})
   set_tests_properties(train.${case} PROPERTIES ENVIRONMENT "SCENEBOT_TEST_DOMAIN=${domain}" LABELS "integration" TIMEOUT 900)
@@ -224,10 +237,8 @@ target_compile_definitions(eval_test PRIVATE SCENEBOT_SOURCE_DIR="${CMAKE_SOURCE
 add_dependencies(eval_test scenebot)
 add_dependencies(eval_test scenebot-launch scenebot-sim scenebot-robot scenebot-odometry scenebot-fusion scenebot-reference
                  scenebot-policy)
-foreach(case GeneratedSitIsFeasibleAndReachesTheSeat SuiteErrorsNameTheFileLineAndField SuccessRulesPerCategory
-        StandingPolicyStandsButDoesNotSit CommandsWriteTheTableAndTheVideo ViaDdsTheStandingPolicyStands
-        TrainingClipsBuildTheirScenes PlayAndMpcBuildTheScenesTheyNeed
-        TheMpcHasARowInTheTableAndAColumnInTheCheck MirroredSceneClipsRebuildTheirMirroredScene)
+scenebot_test_cases(eval_cases ${CMAKE_CURRENT_SOURCE_DIR}/rl/eval_test.cpp Eval)
+foreach(case ${eval_cases})
   scenebot_next_domain(domain)
   add_test(NAME eval.${case} COMMAND eval_test --gtest_filter=Eval.${case})
   set_tests_properties(eval.${case} PROPERTIES ENVIRONMENT "SCENEBOT_TEST_DOMAIN=${domain}" LABELS "integration" TIMEOUT 600)
@@ -249,7 +260,8 @@ set_target_properties(service_lifecycle_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY
 target_compile_definitions(service_lifecycle_test PRIVATE SCENEBOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(service_lifecycle_test scenebot-fusion scenebot-odometry scenebot-reference scenebot-policy scenebot-robot
                  scenebot-sim scenebot-worker)
-foreach(case EveryServiceBeatsItsLifecycleAndStopsCleanly AConfigItCannotUseIsAnErrorWithExitCodeTwo)
+scenebot_test_cases(lifecycle_cases ${CMAKE_CURRENT_SOURCE_DIR}/services/service_lifecycle_test.cpp ServiceLifecycle)
+foreach(case ${lifecycle_cases})
   scenebot_next_domain(domain)
   add_test(NAME services.lifecycle.${case} COMMAND service_lifecycle_test --gtest_filter=ServiceLifecycle.${case})
   set_tests_properties(services.lifecycle.${case} PROPERTIES ENVIRONMENT "SCENEBOT_TEST_DOMAIN=${domain}"

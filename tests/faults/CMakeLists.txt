@@ -16,9 +16,8 @@ foreach(vendor fastdds cyclonedds)
   if((vendor STREQUAL "fastdds" AND NOT SCENEBOT_WITH_FASTDDS) OR (vendor STREQUAL "cyclonedds" AND NOT SCENEBOT_WITH_CYCLONEDDS))
     continue()
   endif()
-  foreach(case OffOrOtherTopicLeavesSamplesAlone DropsAtTheConfiguredRate DuplicatesAtTheConfiguredRate
-               ReordersAdjacentSamplesAtTheConfiguredRate DelaysEverySampleByAtLeastDelayMs DelaysAFractionAndSoReorders
-               SameSeedFaultsTheSameSamples)
+  scenebot_test_cases(layer_cases ${CMAKE_CURRENT_SOURCE_DIR}/fault_layer_test.cpp FaultLayer)
+  foreach(case ${layer_cases})
     scenebot_next_domain(domain)
     set(name faults.layer.${case}.${vendor})
     add_test(NAME ${name} COMMAND fault_layer_test --gtest_filter=FaultLayer.${case})
@@ -50,9 +49,8 @@ target_link_libraries(wire_faults_test PRIVATE scenebot::robot GTest::gtest_main
 target_include_directories(wire_faults_test PRIVATE ${CMAKE_SOURCE_DIR}/tests)
 set_target_properties(wire_faults_test PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin/tests)
 add_dependencies(wire_faults_test scenebot-robot scenebot-sim)
-foreach(case LowStateDroppedDuplicatedDelayedReorderedKeepsCommandsSafe LowCmdDroppedDuplicatedDelayedReorderedStaysSafe
-             TargetsDroppedDuplicatedDelayedReorderedDampAndStayDamped BadCrcLowStatesAreDroppedAndBadValuesDamp
-             NonFiniteTargetsDampAndOutOfRangeTargetsAreClamped)
+scenebot_test_cases(wire_cases ${CMAKE_CURRENT_SOURCE_DIR}/wire_faults_test.cpp WireFaults)
+foreach(case ${wire_cases})
   scenebot_next_domain(domain)
   add_test(NAME faults.wire.${case} COMMAND wire_faults_test --gtest_filter=WireFaults.${case})
   set_tests_properties(faults.wire.${case} PROPERTIES ENVIRONMENT "SCENEBOT_TEST_DOMAIN=${domain}"

@@ -207,6 +207,79 @@ TEST(Eval, StandingPolicyStandsButDoesNotSit) {
   fs::remove_all(dir);
 }
 
+// The trace of a run (rl::LinkTrace, `scenebot play --trace`): the standing policy through the
+// generated sit with the fall rules off (it topples onto the seat): a row per step, the reference's
+// pelvis the clip's root, the robot's the run's pelvis height, the labels and contacts giving the
+// run's own contact accuracy; on the standing clip both feet down; the CSV a line per step with
+// every column.
+TEST(Eval, ATraceHoldsEveryStepOfTheRun) {
+  namespace contact = scenebot::control::contact;
+  const fs::path dir = temp_dir();
+  const rl::EvalSuite suite = rl::load_eval_suite(tiny_suite(dir));
+  const auto clips = rl::prepare_suite(suite, (dir / "work").string());
+  ASSERT_EQ(clips.size(), 2u);
+  const auto policy = scenebot::control::Policy::load(stand_policy());
+  const rl::Clip& sit = clips[1].clip;
+  rl::LinkTrace trace;
+  const auto r = rl::play(sit, policy, rl::EnvConfig{.fall_height_error_m = 10, .fall_tilt = 10}, 0, trace.observer());
+  const auto& rows = trace.rows();
+  ASSERT_EQ(rows.size(), r.time_s.size());
+  const auto pelvis = static_cast<std::size_t>(contact::kPelvis);
+  const std::size_t seat = contact::label_index(contact::kPelvis, contact::kTerrain);
+  long labelled = 0, matched = 0;
+  int seat_labelled = 0, seat_touched = 0;
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const auto& row = rows[i];
+    ASSERT_NEAR(row.time_s, r.time_s[i], 1e-9) << "step " << i;
+    ASSERT_EQ(row.frame, static_cast<int>(i) + 1);
+    ASSERT_NEAR(row.reference_w[pelvis][2], sit.motion.root_pos_w[static_cast<std::size_t>(row.frame)].z(), 1e-6);
+    ASSERT_NEAR(row.robot_w[pelvis][2], r.pelvis_height_m[i], 1e-9);
+    for (std::size_t l = 0; l < scenebot::control::kNumLabels; ++l) {
+      labelled += row.labels[l];
+      matched += row.labels[l] && row.contacts[l];
+    }
+    seat_labelled += row.labels[seat];
+    seat_touched += row.labels[seat] && row.contacts[seat];
+  }
+  std::printf(
+      "sit: %zu steps (%s), contacts %ld of %ld labelled (the run's accuracy %.4f), the seat labelled %d, "
+      "touched then %d\n",
+      rows.size(), r.ended_by.c_str(), matched, labelled, r.contact_accuracy, seat_labelled, seat_touched);
+  EXPECT_GT(seat_labelled, 50);
+  EXPECT_NEAR(static_cast<double>(matched) / static_cast<double>(labelled), r.contact_accuracy, 1e-12);
+  EXPECT_EQ(seat_touched > 0, r.seat_touched);
+
+  rl::LinkTrace standing;
+  const auto s = rl::play(clips[0].clip, policy, suite.env, 0, standing.observer());
+  int both_feet = 0, labels = 0;
+  for (const auto& row : standing.rows()) {
+    both_feet += row.contacts[contact::label_index(contact::kLeftFoot, contact::kTerrain)] &&
+                 row.contacts[contact::label_index(contact::kRightFoot, contact::kTerrain)];
+    for (auto v : row.labels) labels += v;
+  }
+  std::printf("stand: %zu steps (%s), both feet down at %d, labels %d\n", standing.rows().size(), s.ended_by.c_str(),
+              both_feet, labels);
+  EXPECT_EQ(s.ended_by, "clip end");
+  EXPECT_GT(both_feet, static_cast<int>(standing.rows().size()) * 9 / 10);
+  EXPECT_EQ(labels, 0);
+
+  const std::string csv = (dir / "trace.csv").string();
+  trace.write_csv(csv);
+  std::ifstream in(csv);
+  std::string line;
+  std::size_t lines = 0;
+  while (std::getline(in, line)) {
+    EXPECT_EQ(std::count(line.begin(), line.end(), ','), 61) << "line " << lines;  // 2 + 5 x 6 + 10 x 3 columns
+    if (lines == 0) {
+      EXPECT_EQ(line.rfind("time_s,frame,left_wrist_x_m,", 0), 0u) << line;
+    }
+    ++lines;
+  }
+  EXPECT_EQ(lines, rows.size() + 1);
+  EXPECT_THROW(trace.write_csv((dir / "missing" / "trace.csv").string()), std::runtime_error);
+  fs::remove_all(dir);
+}
+
 // `scenebot eval` and `scenebot render` as a user runs them.
 TEST(Eval, CommandsWriteTheTableAndTheVideo) {
   const fs::path dir = temp_dir();
@@ -312,12 +385,21 @@ TEST(Eval, PlayAndMpcBuildTheScenesTheyNeed) {
   const std::string cfg = write(dir / "sit.yaml",
                                 "iterations: 1\noutput: out\nmotions:\n"
                                 "  - {name: sit_0.40, generate: sit, seat_height_m: 0.40}\n");
-  Process play({scenebot_exe(), "play", stand_policy(), cfg});
+  const std::string trace = (dir / "trace.csv").string();
+  Process play({scenebot_exe(), "play", stand_policy(), cfg, "--trace", trace});
   ASSERT_EQ(play.wait(300s), 0) << play.output();
   EXPECT_NE(play.output().find("| sit_0.40 | "), std::string::npos) << play.output();
-  Process mpc({scenebot_exe(), "mpc", cfg, "--rollouts", "2", "--horizon", "0.04", "--noise", "0"});
+  EXPECT_NE(play.output().find("wrote " + trace + " ("), std::string::npos) << play.output();
+  EXPECT_TRUE(fs::is_regular_file(trace));
+  Process mpc({scenebot_exe(), "mpc", cfg, "--rollouts", "2", "--horizon", "0.04", "--noise", "0", "--trace", trace});
   ASSERT_EQ(mpc.wait(300s), 0) << mpc.output();
   EXPECT_NE(mpc.output().find("| sit_0.40 | "), std::string::npos) << mpc.output();
+  EXPECT_NE(mpc.output().find("wrote " + trace + " ("), std::string::npos) << mpc.output();
+  // a trace that could not be written is refused before the run
+  Process nowhere({scenebot_exe(), "play", stand_policy(), cfg, "--trace", (dir / "missing" / "t.csv").string()});
+  EXPECT_NE(nowhere.wait(60s), 0);
+  EXPECT_NE(nowhere.output().find("no folder " + (dir / "missing").string()), std::string::npos) << nowhere.output();
+  EXPECT_EQ(nowhere.output().find("| sit_0.40 | "), std::string::npos) << nowhere.output();
   for (const int pid : {play.pid(), mpc.pid()}) {
     EXPECT_FALSE(fs::exists(fs::temp_directory_path() / ("scenebot_play_" + std::to_string(pid) + "_scenes")));
   }

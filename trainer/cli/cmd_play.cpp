@@ -24,7 +24,7 @@
 namespace {
 
 struct PlayArgs {
-  std::string policy, config, plot, only;
+  std::string policy, config, plot, trace, only;
   std::vector<double> move{0, 0};
   double turn_deg = 0, from_s = 0;
   bool joints = false;
@@ -90,6 +90,21 @@ void print_joints(const scenebot::rl::PlayResult& r) {
   std::printf("\n");
 }
 
+// A file written after the run (--plot, --trace): its folder must be there before the run starts.
+std::string folder_exists(std::string& path) {
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  return dir.empty() || std::filesystem::is_directory(dir) ? std::string() : "no folder " + dir.string();
+}
+
+constexpr const char* kTraceHelp =
+    "CSV of every step of the first clip: each key link's position and its reference's (world frame), "
+    "labels, contacts and contact forces";
+
+void write_trace(const scenebot::rl::LinkTrace& trace, const std::string& path) {
+  trace.write_csv(path);
+  std::printf("wrote %s (%zu steps)\n", path.c_str(), trace.rows().size());
+}
+
 void write_plot(const scenebot::rl::PlayResult& r, const std::string& title, const std::string& path) {
   std::vector<double> err(r.body_error_per_step_m);
   for (double& v : err) v *= 10;  // dm, to share the axis with the heights
@@ -132,18 +147,21 @@ int run_play(const PlayArgs& a) {
       throw std::invalid_argument(clips[i].name + ": --from " + std::to_string(a.from_s) + " s is past its end (" +
                                   std::to_string(clips[i].motion.duration_s()) + " s)");
     }
-    const auto r = scenebot::rl::play(clips[i], policy, c.env, start);
+    scenebot::rl::LinkTrace trace;
+    const bool traced = !a.trace.empty() && i == 0;
+    const auto r = scenebot::rl::play(clips[i], policy, c.env, start, traced ? trace.observer() : nullptr);
     completed += r.ended_by == "clip end";
     print_row(r);
     if (a.joints) print_joints(r);
     if (!a.plot.empty() && i == 0) write_plot(r, "Policy on " + r.clip, a.plot);
+    if (traced) write_trace(trace, a.trace);
   }
   std::printf("%d of %zu clip(s) tracked to the end\n", completed, clips.size());
   return 0;
 }
 
 struct MpcArgs {
-  std::string config, plot, only;
+  std::string config, plot, trace, only;
   scenebot::sim::MpcOptions mpc;
 };
 
@@ -162,7 +180,10 @@ int run_mpc(const MpcArgs& a) {
   for (std::size_t i = 0; i < clips.size(); ++i) {
     scenebot::sim::MpcStats stats;
     const auto start = std::chrono::steady_clock::now();
-    const auto r = scenebot::cli::play_mpc_with_progress(clips[i], o, c.env, &stats);
+    scenebot::rl::LinkTrace trace;
+    const bool traced = !a.trace.empty() && i == 0;
+    const auto r =
+        scenebot::cli::play_mpc_with_progress(clips[i], o, c.env, &stats, traced ? trace.observer() : nullptr);
     const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     completed += r.ended_by == "clip end";
     print_row(r);
@@ -171,6 +192,7 @@ int run_mpc(const MpcArgs& a) {
         stats.replans, 1000 * wall_s / static_cast<double>(std::max(1L, stats.replans)),
         wall_s / std::max(r.survived_s, 1e-9), stats.best_counts[0], stats.best_counts[1], stats.best_counts[2]);
     if (!a.plot.empty() && i == 0) write_plot(r, "MPC on " + r.clip, a.plot);
+    if (traced) write_trace(trace, a.trace);
   }
   std::printf("%d of %zu clip(s) tracked to the end\n", completed, clips.size());
   return 0;
@@ -181,10 +203,10 @@ int run_mpc(const MpcArgs& a) {
 namespace scenebot::cli {
 
 rl::PlayResult play_mpc_with_progress(const rl::Clip& clip, const sim::MpcOptions& options, const rl::EnvConfig& env,
-                                      sim::MpcStats* stats) {
+                                      sim::MpcStats* stats, const rl::StepObserver& observer) {
   core::ProgressBar bar("mpc " + clip.name, clip.motion.num_frames() - 1);
   auto r = rl::play_mpc(
-      clip, options, env, 0, {}, [&](int done, int) { bar.update(done); }, stats);
+      clip, options, env, 0, observer, [&](int done, int) { bar.update(done); }, stats);
   bar.finish();
   return r;
 }
@@ -224,7 +246,9 @@ void add_play_command(CLI::App& app, int& exit_code) {
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("config", args->config, "training config naming the clips")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--plot", args->plot, "PNG of pelvis height and body error over time (first clip)");
+  cmd->add_option("--plot", args->plot, "PNG of pelvis height and body error over time (first clip)")
+      ->check(CLI::Validator(folder_exists, "FILE"));
+  cmd->add_option("--trace", args->trace, kTraceHelp)->check(CLI::Validator(folder_exists, "FILE"));
   cmd->add_option("--clip", args->only, "play only the clip of this name");
   cmd->add_option("--move", args->move,
                   "move every clip by X Y metres (an invariance check; a clip that builds its scene builds it moved)")
@@ -242,7 +266,9 @@ void add_mpc_command(CLI::App& app, int& exit_code) {
       "mpc", "Track a training config's clips with the sampling MPC (no policy): can they be tracked?");
   cmd->add_option("config", args->config, "training config naming the clips")->required()->check(CLI::ExistingFile);
   cmd->add_option("--clip", args->only, "only the clip of this name");
-  cmd->add_option("--plot", args->plot, "PNG of pelvis height and body error over time (first clip)");
+  cmd->add_option("--plot", args->plot, "PNG of pelvis height and body error over time (first clip)")
+      ->check(CLI::Validator(folder_exists, "FILE"));
+  cmd->add_option("--trace", args->trace, kTraceHelp)->check(CLI::Validator(folder_exists, "FILE"));
   add_mpc_options(cmd, args->mpc, "--");
   cmd->callback([args, &exit_code] { exit_code = run_mpc(*args); });
 }

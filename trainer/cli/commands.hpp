@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <system_error>
 #include <utility>
@@ -11,6 +12,7 @@
 namespace scenebot::sim {
 struct MpcOptions;
 struct MpcStats;
+class TrackingEnv;
 }  // namespace scenebot::sim
 namespace scenebot::rl {
 struct Clip;
@@ -45,9 +47,10 @@ void add_mpc_options(CLI::App* cmd, sim::MpcOptions& options, const std::string&
 /// labelled, seat touched" ("-" for a clip without labels).
 std::string contacts_summary(const rl::PlayResult& r);
 
-/// rl::play_mpc with a progress bar on the terminal ("mpc CLIP").
+/// rl::play_mpc with a progress bar on the terminal ("mpc CLIP"); `observer` is rl::StepObserver.
 rl::PlayResult play_mpc_with_progress(const rl::Clip& clip, const sim::MpcOptions& options, const rl::EnvConfig& env,
-                                      sim::MpcStats* stats = nullptr);
+                                      sim::MpcStats* stats = nullptr,
+                                      const std::function<void(const sim::TrackingEnv&)>& observer = {});
 
 void add_demo_command(CLI::App& app, int& exit_code);
 void add_retarget_command(CLI::App& app, int& exit_code);

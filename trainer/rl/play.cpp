@@ -1,6 +1,9 @@
 #include "scenebot/rl/play.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <fstream>
 #include <memory>
 #include <stdexcept>
 
@@ -181,6 +184,86 @@ PlayResult play(const Clip& clip, const Controller& controller, control::ActionR
     r.object_kept_s = std::min(r.survived_s, lost);
   }
   return r;
+}
+
+StepObserver LinkTrace::observer() {
+  return [this](const sim::TrackingEnv& env) { record(env); };
+}
+
+void LinkTrace::record(const sim::TrackingEnv& env) {
+  namespace contact = control::contact;
+  const mjModel* m = env.robot().model();
+  const mjData* d = env.robot().data();
+  const auto& ref = *env.reference();
+  const auto f = static_cast<std::size_t>(env.frame());
+  if (start_frame_ < 0) {  // the first row is one step past the start; the links found once
+    start_frame_ = env.frame() - 1;
+    for (int l = 0; l < contact::kNumLinks; ++l) {
+      const std::string name(contact::body_name(static_cast<contact::Link>(l)));
+      const auto i = static_cast<std::size_t>(l);
+      robot_body_[i] = mj_name2id(m, mjOBJ_BODY, name.c_str());
+      const auto it = std::ranges::find(ref.bodies.body_names, name);
+      if (robot_body_[i] < 0 || it == ref.bodies.body_names.end())
+        throw std::invalid_argument(env.robot().scene_path() + ": no body '" + name +
+                                    "' in the robot or its reference");
+      reference_body_[i] = static_cast<std::size_t>(it - ref.bodies.body_names.begin());
+    }
+  }
+  Row row;
+  row.frame = env.frame();
+  row.time_s = (env.frame() - start_frame_) / control::kPolicyHz;
+  for (std::size_t l = 0; l < robot_body_.size(); ++l) {
+    const Eigen::Vector3d& want = ref.bodies.pos_w[f][reference_body_[l]];
+    for (std::size_t k = 0; k < 3; ++k) {
+      row.robot_w[l][k] = d->xpos[3 * robot_body_[l] + static_cast<int>(k)];
+      row.reference_w[l][k] = want[static_cast<Eigen::Index>(k)];
+    }
+  }
+  if (!ref.labels.empty()) row.labels = ref.labels[std::min(f, ref.labels.size() - 1)];
+  const auto truth = env.robot().ground_truth();
+  for (std::size_t i = 0; i < control::kNumLabels; ++i) {
+    row.contacts[i] = truth.contacts[i] != 0;
+    row.contact_force_n[i] = truth.contact_force_n[i];
+  }
+  rows_.push_back(row);
+}
+
+void LinkTrace::write_csv(const std::string& path) const {
+  namespace contact = control::contact;
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error(path + ": cannot write the trace");
+  out << "time_s,frame";
+  for (int l = 0; l < contact::kNumLinks; ++l) {
+    const std::string link(contact::link_name(static_cast<contact::Link>(l)));
+    for (const char* who : {"", "ref_"})
+      for (const char* axis : {"x", "y", "z"}) out << ',' << link << '_' << who << axis << "_m";
+  }
+  for (std::size_t i = 0; i < control::kNumLabels; ++i) {
+    const std::string label = std::string(contact::link_name(contact::link_of(i))) + '_' +
+                              std::string(contact::scene_name(contact::scene_of(i)));
+    out << ",label_" << label << ",contact_" << label << ",force_" << label << "_n";
+  }
+  out << '\n';
+  char cell[32];
+  for (const Row& r : rows_) {
+    std::snprintf(cell, sizeof cell, "%.2f,%d", r.time_s, r.frame);
+    out << cell;
+    for (int l = 0; l < contact::kNumLinks; ++l) {
+      for (const auto* p : {&r.robot_w[static_cast<std::size_t>(l)], &r.reference_w[static_cast<std::size_t>(l)]}) {
+        for (double v : *p) {
+          std::snprintf(cell, sizeof cell, ",%.4f", v);
+          out << cell;
+        }
+      }
+    }
+    for (std::size_t i = 0; i < control::kNumLabels; ++i) {
+      std::snprintf(cell, sizeof cell, ",%d,%d,%.1f", r.labels[i], r.contacts[i],
+                    static_cast<double>(r.contact_force_n[i]));
+      out << cell;
+    }
+    out << '\n';
+  }
+  if (!out.flush()) throw std::runtime_error(path + ": cannot write the trace");
 }
 
 }  // namespace scenebot::rl

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "scenebot/control/contact_labels.hpp"
 #include "scenebot/control/policy.hpp"
 #include "scenebot/rl/rollout.hpp"
 #include "scenebot/robot/g1.hpp"
@@ -59,6 +60,34 @@ std::array<double, 4> joint_group_errors(const PlayResult& r);
 
 /// Called after every policy step with the environment's new state (for videos).
 using StepObserver = std::function<void(const sim::TrackingEnv& env)>;
+
+/// Where each of the five key links (control::contact's label order: wrists, feet, pelvis) was at
+/// every policy step and where its reference was (world frame), with each label and the contact
+/// the simulation measured: `scenebot play --trace` and `scenebot mpc --trace` write it as CSV, to
+/// find out why a clip falls (a swing foot caught on a box's edge is a terrain contact well under
+/// its reference; a foot that only lags is in the air behind it).
+class LinkTrace {
+ public:
+  struct Row {
+    double time_s = 0;  ///< since the run's start
+    int frame = 0;      ///< the reference frame the step was scored against
+    std::array<std::array<double, 3>, control::contact::kNumLinks> robot_w{}, reference_w{};
+    control::contact::Labels labels{}, contacts{};
+    std::array<float, control::kNumLabels> contact_force_n{};
+  };
+  /// An observer for play() / play_mpc() that appends a row per step to this trace.
+  StepObserver observer();
+  const std::vector<Row>& rows() const { return rows_; }
+  /// Header and one line per row; throws std::runtime_error naming the path when it cannot be written.
+  void write_csv(const std::string& path) const;
+
+ private:
+  void record(const sim::TrackingEnv& env);
+  std::vector<Row> rows_;
+  int start_frame_ = -1;  ///< set by the first row
+  std::array<int, control::contact::kNumLinks> robot_body_{};
+  std::array<std::size_t, control::contact::kNumLinks> reference_body_{};
+};
 
 /// Throws std::invalid_argument when the policy's layout does not fit the environment config.
 PlayResult play(const Clip& clip, const control::Policy& policy, const EnvConfig& env, int start_frame = 0,
