@@ -280,6 +280,64 @@ TEST(Eval, ATraceHoldsEveryStepOfTheRun) {
   fs::remove_all(dir);
 }
 
+// An expert's demonstration (rl::record_mpc_demonstration, `scenebot mpc --demos`): the standing
+// clip under a small MPC with noise of std 0.1 on the executed actions: a step per policy step, the
+// noise measured back from executed - expert, the last step the clip's end; the npz reads back as
+// written, and a file that is not one is refused by name.
+TEST(Eval, AnMpcDemonstrationRoundTripsItsNpz) {
+  const fs::path dir = temp_dir();
+  const auto clips = rl::prepare_suite(rl::load_eval_suite(tiny_suite(dir)), (dir / "work").string());
+  const rl::Clip& stand = clips[0].clip;
+  scenebot::sim::MpcOptions mpc;
+  mpc.rollouts = 4;
+  mpc.horizon_s = 0.2;
+  rl::Demonstration d;
+  const auto r = rl::record_mpc_demonstration(stand, mpc, rl::EnvConfig{}, 0.1, 5, d);
+  ASSERT_EQ(d.steps(), r.time_s.size());
+  ASSERT_EQ(d.obs.size(), d.steps() * static_cast<std::size_t>(d.obs_dim));
+  ASSERT_EQ(d.priv.size(), d.steps() * static_cast<std::size_t>(d.priv_dim));
+  ASSERT_EQ(d.expert.size(), d.steps() * scenebot::robot::g1::kNumJoints);
+  ASSERT_EQ(d.executed.size(), d.expert.size());
+  double sum = 0, sum2 = 0;
+  for (std::size_t i = 0; i < d.expert.size(); ++i) {
+    const double n = d.executed[i] - d.expert[i];
+    sum += n;
+    sum2 += n * n;
+  }
+  const double count = static_cast<double>(d.expert.size());
+  const double std = std::sqrt(sum2 / count - (sum / count) * (sum / count));
+  std::printf("%zu steps (%s), obs %d, priv %d, noise mean %.4f std %.4f\n", d.steps(), r.ended_by.c_str(), d.obs_dim,
+              d.priv_dim, sum / count, std);
+  EXPECT_EQ(r.ended_by, "clip end");
+  EXPECT_NEAR(std, 0.1, 0.005);
+  EXPECT_NEAR(sum / count, 0.0, 0.01);
+  EXPECT_EQ(d.dones.back(), 2);
+  EXPECT_EQ(std::count(d.dones.begin(), d.dones.end(), 0), static_cast<long>(d.steps()) - 1);
+  EXPECT_NEAR(d.rewards.front(), r.reward_per_step.front(), 1e-6);
+
+  const std::string npz = (dir / "demos.npz").string();
+  rl::Demonstration second = d;
+  second.clip = "stand_again";
+  rl::write_demonstrations({d, second}, npz);
+  const auto back = rl::read_demonstrations(npz);
+  ASSERT_EQ(back.size(), 2u);
+  EXPECT_EQ(back[1].clip, "stand_again");
+  EXPECT_EQ(back[0].obs, d.obs);
+  EXPECT_EQ(back[1].priv, d.priv);
+  EXPECT_EQ(back[0].expert, d.expert);
+  EXPECT_EQ(back[1].executed, d.executed);
+  EXPECT_EQ(back[0].rewards, d.rewards);
+  EXPECT_EQ(back[1].dones, d.dones);
+  EXPECT_EQ(back[0].layout_version, d.layout_version);
+  try {
+    rl::read_demonstrations(stand_clip());
+    ADD_FAILURE() << "a motion CSV read as demonstrations";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(stand_clip() + ": not a demonstrations file"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
+}
+
 // `scenebot eval` and `scenebot render` as a user runs them.
 TEST(Eval, CommandsWriteTheTableAndTheVideo) {
   const fs::path dir = temp_dir();

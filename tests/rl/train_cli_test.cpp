@@ -6,6 +6,7 @@
 
 #include <signal.h>
 #include <algorithm>
+#include <cstdio>
 
 #include <filesystem>
 #include <fstream>
@@ -486,5 +487,58 @@ TEST(TrainCli, BadConfigAndCheckpointAreNamed) {
   std::ifstream in(dir / "out" / "checkpoint.pt");
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   EXPECT_EQ(text, "not a checkpoint");
+  fs::remove_all(dir);
+}
+
+// The behaviour-cloning warm start (issue #19 item 4): `scenebot mpc --demos` records the standing
+// clip under the MPC twice with noise on the executed actions; a run with `demonstrations:` clones
+// them before its first iteration (the squared error to the expert's actions falls tenfold) and its
+// first evaluation stands to the clip's end, where the same run without them falls (a fresh
+// network's offsets tip the G1 over in under a second). Demonstrations of another observation
+// layout are refused, naming the file.
+TEST(TrainCli, DemonstrationsWarmStartAPolicyThatStands) {
+  const fs::path dir = temp_dir();
+  const std::string stand = std::string(SCENEBOT_SOURCE_DIR) + "/deploy/motions/stand.csv";
+  const std::string demos = (dir / "demos.npz").string();
+  const auto config = [&](const std::string& name, const std::string& top, const std::string& env) {
+    const fs::path path = dir / name;
+    std::ofstream(path) << "seed: 2\niterations: 1\noutput: " << name << ".out\ncheckpoint_every: 1\neval_every: 1\n"
+                        << "envs: 4\nthreads: 2\nsteps_per_env: 8\ndemonstration_epochs: 30\n"
+                        << top << "ppo: {hidden: [64, 64], init_noise_std: 0.2, torch_threads: 1}\n"
+                        << "env: {action_rule: reference_offset" << env << "}\n"
+                        << "motions:\n  - {name: stand, motion: " << stand << ", fps: 30}\n";
+    return path.string();
+  };
+  Process record({scenebot_exe(), "mpc", config("record.yaml", "", ""), "--rollouts", "4", "--horizon", "0.2",
+                  "--demos", demos, "--demo-runs", "2"});
+  ASSERT_EQ(record.wait(300s), 0) << record.output();
+  EXPECT_NE(record.output().find("wrote " + demos + ": 2 demonstration(s), 296 steps, noise 0.10"), std::string::npos)
+      << record.output();
+
+  Process warm({scenebot_exe(), "train", config("warm.yaml", "demonstrations: " + demos + "\n", "")});
+  ASSERT_EQ(warm.wait(300s), 0) << warm.output();
+  const std::string out = warm.output();
+  EXPECT_NE(out.find("behaviour cloning: 2 demonstration(s), 296 steps"), std::string::npos) << out;
+  double before = 0, after = 0;
+  const auto at = out.find("squared action error to the expert ");
+  ASSERT_NE(at, std::string::npos) << out;
+  ASSERT_EQ(std::sscanf(out.c_str() + at, "squared action error to the expert %lf -> %lf", &before, &after), 2);
+  std::printf("cloning: squared action error %.4f -> %.4f\n", before, after);
+  EXPECT_LT(after, 0.1 * before);
+  EXPECT_NE(out.find("  stand: 2.96 of 2.96 s"), std::string::npos) << out;
+
+  Process cold({scenebot_exe(), "train", config("cold.yaml", "", "")});
+  ASSERT_EQ(cold.wait(300s), 0) << cold.output();
+  const auto line = cold.output().find("  stand: ");
+  ASSERT_NE(line, std::string::npos) << cold.output();
+  double survived = 0;
+  ASSERT_EQ(std::sscanf(cold.output().c_str() + line, "  stand: %lf", &survived), 1);
+  std::printf("without the demonstrations the first evaluation stands %.2f of 2.96 s\n", survived);
+  EXPECT_LT(survived, 2.0);
+
+  Process other(
+      {scenebot_exe(), "train", config("other.yaml", "demonstrations: " + demos + "\n", ", layout_version: 2")});
+  EXPECT_NE(other.wait(120s), 0);
+  EXPECT_NE(other.output().find(demos + ": clip 'stand' was recorded with"), std::string::npos) << other.output();
   fs::remove_all(dir);
 }

@@ -161,9 +161,34 @@ int run_play(const PlayArgs& a) {
 }
 
 struct MpcArgs {
-  std::string config, plot, trace, only;
+  std::string config, plot, trace, only, demos;
+  double demo_noise = 0.1;
+  int demo_runs = 1;
   scenebot::sim::MpcOptions mpc;
 };
+
+// `scenebot mpc --demos`: each clip `demo_runs` times with noise injected, one npz of them all.
+int record_demos(const MpcArgs& a, const scenebot::rl::TrainConfig& c, const std::vector<scenebot::rl::Clip>& clips) {
+  std::vector<scenebot::rl::Demonstration> demos;
+  std::size_t steps = 0;
+  for (const auto& clip : clips) {
+    for (int k = 0; k < a.demo_runs; ++k) {
+      scenebot::rl::Demonstration d;
+      scenebot::core::ProgressBar bar("demo " + clip.name, clip.motion.num_frames() - 1);
+      const auto r = scenebot::rl::record_mpc_demonstration(clip, a.mpc, c.env, a.demo_noise,
+                                                            a.mpc.seed + static_cast<std::uint64_t>(k), d,
+                                                            [&](int done, int) { bar.update(done); });
+      bar.finish();
+      print_row(r);
+      steps += d.steps();
+      demos.push_back(std::move(d));
+    }
+  }
+  scenebot::rl::write_demonstrations(demos, a.demos);
+  std::printf("wrote %s: %zu demonstration(s), %zu steps, noise %.2f\n", a.demos.c_str(), demos.size(), steps,
+              a.demo_noise);
+  return 0;
+}
 
 int run_mpc(const MpcArgs& a) {
   const scenebot::rl::TrainConfig c = scenebot::rl::load_train_config(a.config);
@@ -176,6 +201,7 @@ int run_mpc(const MpcArgs& a) {
       o.rollouts, o.horizon_s, o.knots, o.noise, o.temperature, o.feedback, o.balance, o.threads,
       static_cast<unsigned long long>(o.seed), clips.size(), a.config.c_str());
   std::printf("%s", kTableHeader);
+  if (!a.demos.empty()) return record_demos(a, c, clips);
   int completed = 0;
   for (std::size_t i = 0; i < clips.size(); ++i) {
     scenebot::sim::MpcStats stats;
@@ -269,6 +295,16 @@ void add_mpc_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--plot", args->plot, "PNG of pelvis height and body error over time (first clip)")
       ->check(CLI::Validator(folder_exists, "FILE"));
   cmd->add_option("--trace", args->trace, kTraceHelp)->check(CLI::Validator(folder_exists, "FILE"));
+  cmd->add_option("--demos", args->demos,
+                  "record demonstrations instead (an npz for a training config's `demonstrations:`): every clip "
+                  "under the MPC with noise on the executed actions, the clean plans as the expert's")
+      ->check(CLI::Validator(folder_exists, "FILE"));
+  cmd->add_option("--demo-noise", args->demo_noise, "std of the noise added to the executed actions (action units)")
+      ->check(CLI::Range(0.0, 2.0))
+      ->capture_default_str();
+  cmd->add_option("--demo-runs", args->demo_runs, "runs per clip, each with its own noise seed (seed + k)")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
   add_mpc_options(cmd, args->mpc, "--");
   cmd->callback([args, &exit_code] { exit_code = run_mpc(*args); });
 }

@@ -183,7 +183,9 @@ TrainConfig load_train_config(const std::string& path) {
           "workers", c.workers, [](const int& v) { return v >= 0; }, "must be >= 0")
       .get<double>("worker_timeout_s", c.worker_timeout_s, positive, "must be > 0")
       .get<int>(
-          "distill_iterations", c.distill_iterations, [](const int& v) { return v >= 0; }, "must be >= 0");
+          "distill_iterations", c.distill_iterations, [](const int& v) { return v >= 0; }, "must be >= 0")
+      .get<std::string>("demonstrations", c.demonstrations)
+      .get<int>("demonstration_epochs", c.demonstration_epochs, positive_int, "must be >= 1");
   c.seed = static_cast<std::uint64_t>(seed);
   if (c.eval_every % c.checkpoint_every != 0) {
     throw ConfigError(top.where(root["eval_every"]) + ": field 'eval_every': must be a multiple of checkpoint_every (" +
@@ -193,6 +195,10 @@ TrainConfig load_train_config(const std::string& path) {
   c.init_from = resolve(c.init_from, base, path, "init_from");
   if (!c.init_from.empty() && !fs::is_regular_file(c.init_from)) {
     throw ConfigError(top.where(root["init_from"]) + ": field 'init_from': no such file " + c.init_from);
+  }
+  c.demonstrations = resolve(c.demonstrations, base, path, "demonstrations");
+  if (!c.demonstrations.empty() && !fs::is_regular_file(c.demonstrations)) {
+    throw ConfigError(top.where(root["demonstrations"]) + ": field 'demonstrations': no such file " + c.demonstrations);
   }
   top.nested({"transport", "ppo", "env", "motions", "validation"});  // read below
   {

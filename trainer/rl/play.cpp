@@ -4,8 +4,12 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <memory>
+#include <random>
 #include <stdexcept>
+
+#include "scenebot/motion/formats.hpp"
 
 namespace scenebot::rl {
 namespace {
@@ -58,8 +62,12 @@ PlayResult play(const Clip& clip, const control::Policy& policy, const EnvConfig
   return play(clip, act, policy.action_rule(), env, start_frame, observer);
 }
 
-PlayResult play_mpc(const Clip& clip, const sim::MpcOptions& mpc, const EnvConfig& env, int start_frame,
-                    const StepObserver& observer, const std::function<void(int, int)>& progress, sim::MpcStats* stats) {
+namespace {
+
+// play_mpc, with `adjust` (if set) called on each planned action before it is executed.
+PlayResult play_mpc_adjusted(const Clip& clip, const sim::MpcOptions& mpc, const EnvConfig& env, int start_frame,
+                             const StepObserver& observer, const std::function<void(int, int)>& progress,
+                             sim::MpcStats* stats, const Controller& adjust) {
   const sim::EnvOptions o = play_options(env, control::ActionRule::kReferenceOffset);
   std::shared_ptr<const sim::TrackingReference> reference;  // the rollout copies share the first one's
   sim::TrackingMpc planner(
@@ -74,10 +82,43 @@ PlayResult play_mpc(const Clip& clip, const sim::MpcOptions& mpc, const EnvConfi
   int done = 0;
   const Controller act = [&](const sim::TrackingEnv& e, std::span<float> action) {
     planner.plan(e, action);
+    if (adjust) adjust(e, action);
     if (progress) progress(++done, total);
   };
   PlayResult r = play(clip, act, control::ActionRule::kReferenceOffset, env, start_frame, observer);
   if (stats) *stats = planner.stats();
+  return r;
+}
+
+}  // namespace
+
+PlayResult play_mpc(const Clip& clip, const sim::MpcOptions& mpc, const EnvConfig& env, int start_frame,
+                    const StepObserver& observer, const std::function<void(int, int)>& progress, sim::MpcStats* stats) {
+  return play_mpc_adjusted(clip, mpc, env, start_frame, observer, progress, stats, {});
+}
+
+PlayResult record_mpc_demonstration(const Clip& clip, const sim::MpcOptions& mpc, const EnvConfig& env, double noise,
+                                    std::uint64_t seed, Demonstration& out,
+                                    const std::function<void(int, int)>& progress) {
+  out = Demonstration{};
+  out.clip = clip.name;
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<float> gauss(0.0f, static_cast<float>(noise));
+  const Controller record = [&](const sim::TrackingEnv& e, std::span<float> action) {
+    out.obs_dim = static_cast<int>(e.observation().size());
+    out.priv_dim = static_cast<int>(e.privileged().size());
+    out.layout_version = e.layout().version();
+    out.obs.insert(out.obs.end(), e.observation().begin(), e.observation().end());
+    out.priv.insert(out.priv.end(), e.privileged().begin(), e.privileged().end());
+    out.expert.insert(out.expert.end(), action.begin(), action.end());
+    if (noise > 0)
+      for (float& a : action) a += gauss(rng);
+    out.executed.insert(out.executed.end(), action.begin(), action.end());
+  };
+  PlayResult r = play_mpc_adjusted(clip, mpc, env, 0, {}, progress, nullptr, record);
+  out.rewards.assign(r.reward_per_step.begin(), r.reward_per_step.end());
+  out.dones.assign(out.rewards.size(), 0);
+  if (!out.dones.empty()) out.dones.back() = r.fell ? 1 : 2;  // Batch's: 1 terminated, 2 the clip's end
   return r;
 }
 
@@ -152,6 +193,7 @@ PlayResult play(const Clip& clip, const Controller& controller, control::ActionR
     }
     if (observer) observer(e);
     r.mean_reward += s.reward;
+    r.reward_per_step.push_back(s.reward);
     r.body_error_m += body;
     r.joint_error_rad += joint;
     r.root_error_m += root;
@@ -264,6 +306,129 @@ void LinkTrace::write_csv(const std::string& path) const {
     out << '\n';
   }
   if (!out.flush()) throw std::runtime_error(path + ": cannot write the trace");
+}
+
+namespace {
+
+motion::NpyArray float_array(std::vector<std::size_t> shape, const std::vector<float>& values) {
+  motion::NpyArray a;
+  a.dtype = "<f4";
+  a.shape = std::move(shape);
+  a.data.assign(values.begin(), values.end());
+  return a;
+}
+
+// The demonstrations' array `key` with `width` columns (0: a vector) and `rows` rows; throws naming it.
+const motion::NpyArray& demo_array(const std::map<std::string, motion::NpyArray>& arrays, const std::string& path,
+                                   const std::string& key, std::size_t rows, std::size_t width) {
+  const auto it = arrays.find(key);
+  if (it == arrays.end()) throw std::runtime_error(path + ": not a demonstrations file (no array '" + key + "')");
+  const motion::NpyArray& a = it->second;
+  const bool ok = !a.shape.empty() && a.shape[0] == rows && a.strings.empty() &&
+                  (width == 0 ? a.shape.size() == 1 : a.shape.size() == 2 && a.shape[1] == width);
+  if (!ok) {
+    throw std::runtime_error(path + ": array '" + key + "' is not " + std::to_string(rows) +
+                             (width ? " x " + std::to_string(width) : std::string()) + " numbers");
+  }
+  return a;
+}
+
+}  // namespace
+
+void write_demonstrations(const std::vector<Demonstration>& demos, const std::string& path) {
+  if (demos.empty()) throw std::runtime_error(path + ": no demonstrations to write");
+  const Demonstration& first = demos.front();
+  std::vector<float> obs, priv, expert, executed, rewards, dones, run;
+  std::size_t steps = 0, longest = 1;
+  motion::NpyArray clips;
+  for (std::size_t k = 0; k < demos.size(); ++k) {
+    const Demonstration& d = demos[k];
+    if (d.obs_dim != first.obs_dim || d.priv_dim != first.priv_dim || d.layout_version != first.layout_version)
+      throw std::runtime_error(path + ": demonstration " + std::to_string(k) + " (" + d.clip +
+                               ") has another observation layout than the first");
+    obs.insert(obs.end(), d.obs.begin(), d.obs.end());
+    priv.insert(priv.end(), d.priv.begin(), d.priv.end());
+    expert.insert(expert.end(), d.expert.begin(), d.expert.end());
+    executed.insert(executed.end(), d.executed.begin(), d.executed.end());
+    rewards.insert(rewards.end(), d.rewards.begin(), d.rewards.end());
+    dones.insert(dones.end(), d.dones.begin(), d.dones.end());
+    run.insert(run.end(), d.steps(), static_cast<float>(k));
+    steps += d.steps();
+    clips.strings.push_back(d.clip);
+    longest = std::max(longest, d.clip.size());
+  }
+  const auto obs_dim = static_cast<std::size_t>(first.obs_dim), priv_dim = static_cast<std::size_t>(first.priv_dim);
+  const std::size_t act = robot::g1::kNumJoints;
+  std::map<std::string, motion::NpyArray> arrays;
+  arrays["obs"] = float_array({steps, obs_dim}, obs);
+  arrays["priv"] = float_array({steps, priv_dim}, priv);
+  arrays["expert"] = float_array({steps, act}, expert);
+  arrays["executed"] = float_array({steps, act}, executed);
+  arrays["reward"] = float_array({steps}, rewards);
+  arrays["done"] = float_array({steps}, dones);
+  arrays["run"] = float_array({steps}, run);
+  arrays["layout_version"] = float_array({1}, {static_cast<float>(first.layout_version)});
+  clips.dtype = "<U" + std::to_string(longest);
+  clips.shape = {demos.size()};
+  arrays["clips"] = std::move(clips);
+  try {
+    motion::write_npz(arrays, path);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(path + ": cannot write the demonstrations (" + e.what() + ")");
+  }
+}
+
+std::vector<Demonstration> read_demonstrations(const std::string& path) {
+  std::map<std::string, motion::NpyArray> arrays;
+  try {
+    arrays = motion::read_npz(path);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(path + ": not a demonstrations file (" + e.what() + ")");
+  }
+  const auto clips = arrays.find("clips");
+  if (clips == arrays.end() || clips->second.strings.empty())
+    throw std::runtime_error(path + ": not a demonstrations file (no 'clips' names)");
+  const auto matrix = [&](const std::string& key) -> const motion::NpyArray& {
+    const auto it = arrays.find(key);
+    if (it == arrays.end() || it->second.shape.size() != 2)
+      throw std::runtime_error(path + ": not a demonstrations file (no '" + key + "' matrix)");
+    return it->second;
+  };
+  const motion::NpyArray& obs = matrix("obs");
+  const std::size_t steps = obs.shape[0], obs_dim = obs.shape[1];
+  const motion::NpyArray& priv = demo_array(arrays, path, "priv", steps, matrix("priv").shape[1]);
+  const std::size_t priv_dim = priv.shape[1];
+  const auto& expert = demo_array(arrays, path, "expert", steps, robot::g1::kNumJoints);
+  const auto& executed = demo_array(arrays, path, "executed", steps, robot::g1::kNumJoints);
+  const auto& reward = demo_array(arrays, path, "reward", steps, 0);
+  const auto& done = demo_array(arrays, path, "done", steps, 0);
+  const auto& run = demo_array(arrays, path, "run", steps, 0);
+  const auto& layout = demo_array(arrays, path, "layout_version", 1, 0);
+  std::vector<Demonstration> out(clips->second.strings.size());
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    out[k].clip = clips->second.strings[k];
+    out[k].obs_dim = static_cast<int>(obs_dim);
+    out[k].priv_dim = static_cast<int>(priv_dim);
+    out[k].layout_version = static_cast<int>(layout.data[0]);
+  }
+  const auto append = [](std::vector<float>& to, const motion::NpyArray& a, std::size_t row, std::size_t width) {
+    to.insert(to.end(), a.data.begin() + static_cast<std::ptrdiff_t>(row * width),
+              a.data.begin() + static_cast<std::ptrdiff_t>((row + 1) * width));
+  };
+  for (std::size_t t = 0; t < steps; ++t) {
+    const double k = run.data[t];
+    if (!(k >= 0 && k < static_cast<double>(out.size())) || done.data[t] < 0 || done.data[t] > 2)
+      throw std::runtime_error(path + ": step " + std::to_string(t) + ": run " + std::to_string(k) + " or done " +
+                               std::to_string(done.data[t]) + " out of range");
+    Demonstration& d = out[static_cast<std::size_t>(k)];
+    append(d.obs, obs, t, obs_dim);
+    append(d.priv, priv, t, priv_dim);
+    append(d.expert, expert, t, robot::g1::kNumJoints);
+    append(d.executed, executed, t, robot::g1::kNumJoints);
+    d.rewards.push_back(static_cast<float>(reward.data[t]));
+    d.dones.push_back(static_cast<std::uint8_t>(done.data[t]));
+  }
+  return out;
 }
 
 }  // namespace scenebot::rl

@@ -550,7 +550,9 @@ Evaluation evaluate(const std::vector<Clip>& clips, const control::Policy& polic
       spdlog::info("  {}: {:.2f} of {:.2f} s, the object {} ({:.2f} s), root error {:.3f} m", r.clip, r.survived_s,
                    r.duration_s, r.object_held ? "held" : "not held", r.object_kept_s, r.root_error_m);
     } else {
-      spdlog::info("  {}: {:.2f} of {:.2f} s, root error {:.3f} m", r.clip, r.survived_s, r.duration_s, r.root_error_m);
+      spdlog::info("  {}: {:.2f} of {:.2f} s, root error {:.3f} m{}", r.clip, r.survived_s, r.duration_s,
+                   r.root_error_m,
+                   r.wants_seat ? (r.seat_touched ? ", the seat touched" : ", the seat not touched") : "");
     }
     e.survived_share += r.object_kept_s / std::max(r.duration_s, 1e-9);  // an object must be kept, not only survived
     e.survived_s += r.survived_s;
@@ -594,6 +596,51 @@ Evaluation best_on_record(const std::string& path, int set, const std::vector<Cl
   }
 }
 
+/// The behaviour-cloning warm start (TrainConfig::demonstrations): the demonstrations as one batch
+/// (one environment, the runs one after another, each ending with its done), the normalizers
+/// updated with it, then the distillation update on it demonstration_epochs times.
+void clone_demonstrations(Learner& learner, const TrainConfig& c) {
+  const std::vector<Demonstration> demos = read_demonstrations(c.demonstrations);
+  Batch b;
+  b.num_envs = 1;
+  b.obs_dim = learner.obs_dim;
+  b.priv_dim = learner.priv_dim;
+  b.act_dim = learner.act_dim;
+  for (const Demonstration& d : demos) {
+    if (d.obs_dim != learner.obs_dim || d.priv_dim != learner.priv_dim || d.layout_version != c.env.layout_version) {
+      throw std::runtime_error(c.demonstrations + ": clip '" + d.clip + "' was recorded with " +
+                               std::to_string(d.obs_dim) + " observations (layout " + std::to_string(d.layout_version) +
+                               "), this run takes " + std::to_string(learner.obs_dim) + " (layout " +
+                               std::to_string(c.env.layout_version) + ")");
+    }
+    b.obs.insert(b.obs.end(), d.obs.begin(), d.obs.end());
+    b.priv.insert(b.priv.end(), d.priv.begin(), d.priv.end());
+    b.actions.insert(b.actions.end(), d.executed.begin(), d.executed.end());
+    b.teacher_actions.insert(b.teacher_actions.end(), d.expert.begin(), d.expert.end());
+    b.rewards.insert(b.rewards.end(), d.rewards.begin(), d.rewards.end());
+    b.dones.insert(b.dones.end(), d.dones.begin(), d.dones.end());
+  }
+  b.num_steps = static_cast<int>(b.rewards.size());
+  if (b.num_steps < 2) throw std::runtime_error(c.demonstrations + ": fewer than 2 steps");
+  b.log_probs.assign(b.rewards.size(), 0.0f);
+  // the last step ends its run (done), so its bootstrap state is never used: any state will do
+  b.last_obs.assign(b.obs.end() - learner.obs_dim, b.obs.end());
+  b.last_priv.assign(b.priv.end() - learner.priv_dim, b.priv.end());
+  learner.obs_norm.update(b.obs, b.samples());
+  learner.priv_norm.update(b.priv, b.samples());
+  spdlog::info("behaviour cloning: {} demonstration(s), {} steps from {}", demos.size(), b.num_steps, c.demonstrations);
+  core::ProgressBar bar("clone", c.demonstration_epochs);
+  UpdateStats first, last;
+  for (int e = 0; e < c.demonstration_epochs; ++e) {
+    last = learner.ppo.update(b, learner.obs_norm, learner.priv_norm, true);
+    if (e == 0) first = last;
+    bar.update(e + 1);
+  }
+  bar.finish();
+  spdlog::info("behaviour cloning: squared action error to the expert {:.4f} -> {:.4f}, value loss {:.4f} -> {:.4f}",
+               first.surrogate, last.surrogate, first.value_loss, last.value_loss);
+}
+
 }  // namespace
 
 TrainSummary train(const TrainConfig& c, const TrainOptions& options) {
@@ -612,9 +659,12 @@ TrainSummary train(const TrainConfig& c, const TrainOptions& options) {
   if (options.resume && fs::exists(checkpoint)) {
     iteration = learner.load(checkpoint);
     spdlog::info("resumed from {} at iteration {}", checkpoint, iteration);
-  } else if (!c.init_from.empty()) {
-    learner.init_from(c.init_from);
-    spdlog::info("starting from the networks of {}", c.init_from);
+  } else {
+    if (!c.init_from.empty()) {
+      learner.init_from(c.init_from);
+      spdlog::info("starting from the networks of {}", c.init_from);
+    }
+    if (!c.demonstrations.empty()) clone_demonstrations(learner, c);
   }
   std::vector<std::string> rows = iteration > 0 ? metrics_rows(metrics_path, iteration) : std::vector<std::string>{};
   std::unique_ptr<RemoteRollouts> remote;

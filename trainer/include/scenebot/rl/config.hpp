@@ -9,6 +9,8 @@
 //   checkpoint_every: 25         # iterations; every env restarts at these boundaries
 //   init_from: ../policies/walk/checkpoint.pt   # optional: start from another run's networks
 //   distill_iterations: 0        # > 0: DAgger from each clip's `teacher` first, then PPO
+//   demonstrations: demos.npz    # optional: behaviour cloning from `scenebot mpc --demos` first
+//   demonstration_epochs: 50
 //   envs: 32                     # in-process environments (also each worker's count)
 //   threads: 2                   # rollout threads in the learner's process
 //   steps_per_env: 24
@@ -138,6 +140,12 @@ struct TrainConfig {
   /// and the actor learns its clips' teachers' actions on the states it visits (mean squared
   /// error; the critic learns the returns as PPO's does); PPO after. 0: PPO throughout.
   int distill_iterations = 0;
+  /// An expert's demonstrations (`scenebot mpc --demos`, rl::write_demonstrations) that a run
+  /// clones before its first iteration (not when it resumes; after `init_from`'s networks when
+  /// given): the normalizers take their statistics, then the actor learns their expert actions and
+  /// the critic their returns (the distillation update), demonstration_epochs times.
+  std::string demonstrations;
+  int demonstration_epochs = 50;
   int envs = 16;
   int threads = 2;
   int steps_per_env = 24;

@@ -51,7 +51,7 @@ struct PlayResult {
   bool wants_seat = false;
   bool seat_touched = false;  ///< the pelvis touched the terrain while its label asked for it
   std::vector<double> time_s, pelvis_height_m, reference_height_m, body_error_per_step_m, root_error_per_step_m,
-      joint_error_per_step_rad;
+      joint_error_per_step_rad, reward_per_step;
 };
 
 /// Mean joint error of the joint groups a reader asks about first: legs (hips, knees, ankles),
@@ -108,5 +108,32 @@ sim::EnvOptions play_options(const EnvConfig& env, control::ActionRule rule);
 PlayResult play_mpc(const Clip& clip, const sim::MpcOptions& mpc, const EnvConfig& env, int start_frame = 0,
                     const StepObserver& observer = {}, const std::function<void(int, int)>& progress = {},
                     sim::MpcStats* stats = nullptr);
+
+/// Steps of an expert, for a behaviour-cloning warm start (TrainConfig::demonstrations): per step
+/// the policy's observation and the critic's privileged inputs before it, the expert's action, the
+/// action executed (the expert's plus noise) and the reward; `dones` as Batch's (the last step 1
+/// on a fall, 2 at the clip's end).
+struct Demonstration {
+  std::string clip;
+  int obs_dim = 0, priv_dim = 0, layout_version = 0;
+  std::vector<float> obs, priv, expert, executed, rewards;
+  std::vector<std::uint8_t> dones;
+  std::size_t steps() const { return rewards.size(); }
+};
+
+/// The clip under the MPC from its first frame with Gaussian noise of std `noise` (action units,
+/// from `seed`) added to every executed action (DART's noise injection: the expert's clean plans
+/// label states off its own path, so a student learns to come back), recorded into `out`; scored
+/// as play_mpc() scores it.
+PlayResult record_mpc_demonstration(const Clip& clip, const sim::MpcOptions& mpc, const EnvConfig& env, double noise,
+                                    std::uint64_t seed, Demonstration& out,
+                                    const std::function<void(int, int)>& progress = {});
+/// One npz (numpy opens it): obs [steps, obs_dim], priv, expert and executed [steps, 29] (float32),
+/// reward, done [steps], run [steps] (the demonstration's index), clips (names), layout_version.
+/// Throws std::runtime_error naming the path.
+void write_demonstrations(const std::vector<Demonstration>& demos, const std::string& path);
+/// What write_demonstrations() wrote; throws std::runtime_error naming the path and the array
+/// when it is not such a file.
+std::vector<Demonstration> read_demonstrations(const std::string& path);
 
 }  // namespace scenebot::rl
