@@ -177,7 +177,8 @@ bool demo_policy(const std::string& out) {
   const auto config = scenebot::rl::load_train_config(config_path.string());
   const auto policy = scenebot::control::Policy::load(policy_path.string());
   const auto clips = scenebot::rl::load_clips(config);
-  const auto r = scenebot::rl::play(clips.front(), policy, config.env);
+  scenebot::rl::LinkTrace trace;
+  const auto r = scenebot::rl::play(clips.front(), policy, config.env, 0, trace.observer());
   std::printf(
       "[6/8] Played %s (PPO iteration %s) on %s in MuJoCo: %.2f of %.2f s (%s), body error %.1f cm,\n"
       "      joint error %.3f rad, root error %.1f cm\n",
@@ -193,7 +194,10 @@ bool demo_policy(const std::string& out) {
                                                          {"body position error (dm)", err}},
                                                         "Committed policy on " + r.clip, "time (s)", ""),
                             png);
-  std::printf("      wrote %s\n", png.c_str());
+  const std::string csv = (fs::path(out) / "policy_walk_trace.csv").string();
+  trace.write_csv(csv);
+  std::printf("      wrote %s and %s (every step's key links against the reference's, contacts)\n", png.c_str(),
+              csv.c_str());
   return true;
 }
 
