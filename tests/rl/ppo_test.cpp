@@ -163,6 +163,60 @@ TEST(Ppo, DistillingFitsTheTeachersActions) {
   EXPECT_THROW(ppo.update(unlabelled, obs_norm, priv_norm, true), std::invalid_argument);
 }
 
+// Demonstrations kept in every update (DAPG): two learners from the same weights take the same PPO
+// updates; the one that keeps an expert's demonstrations (actions a linear function of the state)
+// ends near the expert's actions on those states, the other does not, and the error it reports is
+// the one measured through the exported policy.
+TEST(Ppo, KeptDemonstrationsHoldTheActorToTheExpertBesidePpo) {
+  torch::set_num_threads(1);
+  rl::PpoConfig config;
+  config.hidden = {64, 64};
+  config.learning_rate = 3e-3;
+  const int obs = 12, priv = 3;
+  rl::Ppo plain(config, obs, priv, 29, 7), keeping(config, obs, priv, 29, 7);
+  sc::RunningNormalizer obs_norm(obs), priv_norm(priv);
+  const rl::Batch demos = synthetic_batch(8, 16, obs, priv, 50);
+  std::mt19937_64 rng(9);
+  std::normal_distribution<float> n(0.0f, 1.0f);
+  Eigen::MatrixXf w(29, obs);
+  for (int i = 0; i < w.size(); ++i) w.data()[i] = 0.3f * n(rng);
+  std::vector<float> expert(demos.samples() * 29);
+  for (std::size_t i = 0; i < demos.samples(); ++i) {
+    Eigen::Map<const Eigen::VectorXf> x(demos.obs.data() + i * obs, obs);
+    Eigen::Map<Eigen::VectorXf>(expert.data() + i * 29, 29) = w * ((x.array() - 1.0f) / 3.0f).matrix();
+  }
+  obs_norm.update(demos.obs, demos.samples());
+  const auto error = [&](const rl::Ppo& ppo) {
+    const sc::Policy p = ppo.export_policy(obs_norm, sc::Ablation{});
+    double e = 0;
+    for (std::size_t i = 0; i < demos.samples(); ++i) {
+      std::vector<float> a(29);
+      p.act(std::span<const float>(demos.obs.data() + i * obs, static_cast<std::size_t>(obs)), a);
+      for (int j = 0; j < 29; ++j) e += std::pow(a[static_cast<std::size_t>(j)] - expert[i * 29 + j], 2);
+    }
+    return e / static_cast<double>(demos.samples());
+  };
+  const double before = error(plain);
+  EXPECT_THROW(keeping.keep_demonstrations(std::vector<float>(obs + 1), std::vector<float>(29), 1.0),
+               std::invalid_argument);
+  keeping.keep_demonstrations(demos.obs, expert, 1.0);
+  rl::UpdateStats s_plain, s_keeping;
+  for (int k = 0; k < 40; ++k) {
+    const rl::Batch b = synthetic_batch(16, 24, obs, priv, static_cast<std::uint64_t>(k));
+    s_plain = plain.update(b, obs_norm, priv_norm);
+    s_keeping = keeping.update(b, obs_norm, priv_norm);
+  }
+  const double after_plain = error(plain), after_keeping = error(keeping);
+  std::printf("squared error to the demonstrations: %.3f -> PPO alone %.3f, PPO keeping them %.4f (reported %.4f)\n",
+              before, after_plain, after_keeping, s_keeping.demonstration_error);
+  EXPECT_GT(before, 1.0);
+  EXPECT_GT(after_plain, 0.5 * before);
+  EXPECT_LT(after_keeping, 0.1 * before);
+  EXPECT_EQ(s_plain.demonstration_error, 0.0);
+  EXPECT_NEAR(s_keeping.demonstration_error, after_keeping, 0.5 * after_keeping + 0.02);
+  EXPECT_TRUE(keeping.finite());
+}
+
 // A warm start copies the source's networks column by column: into the same layout the actor
 // and critic are the source's; into the Local layout (no root state) they are the source's on
 // inputs whose root state is zero, for actor and critic alike.

@@ -494,8 +494,8 @@ TEST(TrainCli, BadConfigAndCheckpointAreNamed) {
 // clip under the MPC twice with noise on the executed actions; a run with `demonstrations:` clones
 // them before its first iteration (the squared error to the expert's actions falls tenfold) and its
 // first evaluation stands to the clip's end, where the same run without them falls (a fresh
-// network's offsets tip the G1 over in under a second). Demonstrations of another observation
-// layout are refused, naming the file.
+// network's offsets tip the G1 over in under a second). Kept in every update, they stay in a
+// resumed run too. Demonstrations of another observation layout are refused, naming the file.
 TEST(TrainCli, DemonstrationsWarmStartAPolicyThatStands) {
   const fs::path dir = temp_dir();
   const std::string stand = std::string(SCENEBOT_SOURCE_DIR) + "/deploy/motions/stand.csv";
@@ -518,7 +518,7 @@ TEST(TrainCli, DemonstrationsWarmStartAPolicyThatStands) {
   Process warm({scenebot_exe(), "train", config("warm.yaml", "demonstrations: " + demos + "\n", "")});
   ASSERT_EQ(warm.wait(300s), 0) << warm.output();
   const std::string out = warm.output();
-  EXPECT_NE(out.find("behaviour cloning: 2 demonstration(s), 296 steps"), std::string::npos) << out;
+  EXPECT_NE(out.find("demonstrations: 2 run(s), 296 steps from " + demos), std::string::npos) << out;
   double before = 0, after = 0;
   const auto at = out.find("squared action error to the expert ");
   ASSERT_NE(at, std::string::npos) << out;
@@ -535,6 +535,30 @@ TEST(TrainCli, DemonstrationsWarmStartAPolicyThatStands) {
   ASSERT_EQ(std::sscanf(cold.output().c_str() + line, "  stand: %lf", &survived), 1);
   std::printf("without the demonstrations the first evaluation stands %.2f of 2.96 s\n", survived);
   EXPECT_LT(survived, 2.0);
+
+  // kept in every update (DAPG's term), on the fresh start and again on resuming, where the
+  // warm start is not repeated; the error to them is in the metrics
+  const std::string kept = config("kept.yaml", "demonstrations: " + demos + "\ndemonstration_weight: 0.5\n", "");
+  Process first({scenebot_exe(), "train", kept});
+  ASSERT_EQ(first.wait(300s), 0) << first.output();
+  EXPECT_NE(first.output().find("demonstrations kept in every update, weight 0.5"), std::string::npos)
+      << first.output();
+  Process resumed({scenebot_exe(), "train", kept, "--iterations", "2"});
+  ASSERT_EQ(resumed.wait(300s), 0) << resumed.output();
+  EXPECT_NE(resumed.output().find("demonstrations kept in every update, weight 0.5"), std::string::npos)
+      << resumed.output();
+  EXPECT_EQ(resumed.output().find("behaviour cloning"), std::string::npos) << resumed.output();
+  const Table t = read_csv(dir / "kept.yaml.out" / "metrics.csv");
+  ASSERT_EQ(t.size(), 3u);
+  const auto error = static_cast<std::size_t>(column(t, "demonstration_error"));
+  for (std::size_t row = 1; row <= 2; ++row) {
+    EXPECT_GT(std::stod(t[row][error]), 0.0) << "iteration " << row - 1;
+    EXPECT_LT(std::stod(t[row][error]), 0.1 * before) << "iteration " << row - 1;
+  }
+  Process unkept({scenebot_exe(), "train", config("unkept.yaml", "demonstration_weight: 0.5\n", "")});
+  EXPECT_NE(unkept.wait(120s), 0);
+  EXPECT_NE(unkept.output().find("field 'demonstration_weight': needs a 'demonstrations' file"), std::string::npos)
+      << unkept.output();
 
   Process other(
       {scenebot_exe(), "train", config("other.yaml", "demonstrations: " + demos + "\n", ", layout_version: 2")});

@@ -185,7 +185,9 @@ TrainConfig load_train_config(const std::string& path) {
       .get<int>(
           "distill_iterations", c.distill_iterations, [](const int& v) { return v >= 0; }, "must be >= 0")
       .get<std::string>("demonstrations", c.demonstrations)
-      .get<int>("demonstration_epochs", c.demonstration_epochs, positive_int, "must be >= 1");
+      .get<int>("demonstration_epochs", c.demonstration_epochs, positive_int, "must be >= 1")
+      .get<double>(
+          "demonstration_weight", c.demonstration_weight, [](const double& v) { return v >= 0; }, "must be >= 0");
   c.seed = static_cast<std::uint64_t>(seed);
   if (c.eval_every % c.checkpoint_every != 0) {
     throw ConfigError(top.where(root["eval_every"]) + ": field 'eval_every': must be a multiple of checkpoint_every (" +
@@ -199,6 +201,10 @@ TrainConfig load_train_config(const std::string& path) {
   c.demonstrations = resolve(c.demonstrations, base, path, "demonstrations");
   if (!c.demonstrations.empty() && !fs::is_regular_file(c.demonstrations)) {
     throw ConfigError(top.where(root["demonstrations"]) + ": field 'demonstrations': no such file " + c.demonstrations);
+  }
+  if (c.demonstration_weight > 0 && c.demonstrations.empty()) {
+    throw ConfigError(top.where(root["demonstration_weight"]) +
+                      ": field 'demonstration_weight': needs a 'demonstrations' file to keep");
   }
   top.nested({"transport", "ppo", "env", "motions", "validation"});  // read below
   {

@@ -126,6 +126,17 @@ torch::Tensor Ppo::critic_input(const torch::Tensor& obs_n, const torch::Tensor&
   return torch::cat({obs_n, priv_n}, 1);
 }
 
+void Ppo::keep_demonstrations(std::vector<float> obs, std::vector<float> expert, double weight) {
+  const std::size_t states = obs.size() / static_cast<std::size_t>(obs_dim_);
+  if (weight < 0 || obs.size() != states * static_cast<std::size_t>(obs_dim_) ||
+      expert.size() != states * static_cast<std::size_t>(act_dim_) || (weight > 0 && states == 0))
+    throw std::invalid_argument("demonstrations: " + std::to_string(obs.size()) + " observation values and " +
+                                std::to_string(expert.size()) + " actions do not make whole states");
+  demo_obs_ = std::move(obs);
+  demo_expert_ = std::move(expert);
+  demo_weight_ = weight;
+}
+
 UpdateStats Ppo::update(const Batch& b, const RunningNormalizer& obs_norm, const RunningNormalizer& priv_norm,
                         bool distill) {
   const std::int64_t n = b.num_envs, steps = b.num_steps, total = n * steps;
@@ -173,6 +184,12 @@ UpdateStats Ppo::update(const Batch& b, const RunningNormalizer& obs_norm, const
     advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8f);
     values = values.view({total});
   }
+  const bool demos = demo_weight_ > 0 && !distill;
+  const std::int64_t demo_states = static_cast<std::int64_t>(demo_expert_.size()) / act_dim_;
+  const torch::Tensor demo_obs = demos ? normalize(demo_obs_, obs_dim_, obs_norm) : torch::Tensor();
+  const torch::Tensor demo_expert =
+      demos ? torch::from_blob(demo_expert_.data(), {demo_states, act_dim_}, torch::kFloat32) : torch::Tensor();
+  std::uniform_int_distribution<std::int64_t> demo_state(0, std::max<std::int64_t>(0, demo_states - 1));
   UpdateStats stats;
   const torch::Tensor old_log_std = model_->log_std.detach().clone();
   const std::int64_t mb = std::max<std::int64_t>(1, total / config_.minibatches);
@@ -212,12 +229,23 @@ UpdateStats Ppo::update(const Batch& b, const RunningNormalizer& obs_norm, const
         const torch::Tensor adv = advantages.index_select(0, idx);
         surrogate = -torch::min(ratio * adv, ratio.clamp(1 - config_.clip, 1 + config_.clip) * adv).mean();
       }
+      torch::Tensor imitation = torch::zeros({});
+      if (demos) {  // DAPG: the demonstrations' actions stay a target beside the surrogate
+        std::vector<std::int64_t> rows(static_cast<std::size_t>(end - begin));
+        for (std::int64_t& r : rows) r = demo_state(rng_);
+        const torch::Tensor di = torch::from_blob(rows.data(), {end - begin}, torch::kInt64);
+        imitation = (model_->actor->forward(demo_obs.index_select(0, di)) - demo_expert.index_select(0, di))
+                        .pow(2)
+                        .sum(1)
+                        .mean();
+      }
       const torch::Tensor v = model_->critic->forward(cin.index_select(0, idx)).view({-1});
       const torch::Tensor v_old = values.index_select(0, idx), ret = returns.index_select(0, idx);
       const torch::Tensor v_clipped = v_old + (v - v_old).clamp(-config_.clip, config_.clip);
       const torch::Tensor value_loss = torch::max((v - ret).pow(2), (v_clipped - ret).pow(2)).mean();
       const torch::Tensor loss =
-          surrogate + config_.value_coef * value_loss - (distill ? 0.0 : config_.entropy) * entropy;
+          surrogate + config_.value_coef * value_loss - (distill ? 0.0 : config_.entropy) * entropy +
+          demo_weight_ * imitation;
       optimizer_->zero_grad();
       loss.backward();
       torch::nn::utils::clip_grad_norm_(model_->parameters(), config_.max_grad_norm);
@@ -225,6 +253,7 @@ UpdateStats Ppo::update(const Batch& b, const RunningNormalizer& obs_norm, const
       stats.value_loss += value_loss.item<double>();
       stats.surrogate += surrogate.item<double>();
       stats.entropy += entropy.item<double>();
+      stats.demonstration_error += imitation.item<double>();
       ++updates;
     }
   }
@@ -232,6 +261,7 @@ UpdateStats Ppo::update(const Batch& b, const RunningNormalizer& obs_norm, const
   stats.surrogate /= updates;
   stats.entropy /= updates;
   stats.kl /= updates;
+  stats.demonstration_error /= updates;
   stats.learning_rate = learning_rate_;
   stats.noise_std = torch::exp(model_->log_std).mean().item<double>();
   return stats;

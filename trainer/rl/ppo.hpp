@@ -24,6 +24,7 @@ TORCH_MODULE(ActorCritic);
 
 struct UpdateStats {
   double value_loss = 0, surrogate = 0, entropy = 0, kl = 0, learning_rate = 0, noise_std = 0;
+  double demonstration_error = 0;  ///< squared action error to the demonstrations (0 without them)
 };
 
 class Ppo final {
@@ -36,6 +37,12 @@ class Ppo final {
   /// UpdateStats::surrogate reports it), the noise is left as it is; the critic learns as in PPO.
   UpdateStats update(const Batch& batch, const RunningNormalizer& obs_norm, const RunningNormalizer& priv_norm,
                      bool distill = false);
+  /// Keeps an expert's demonstrations in every PPO update (DAPG's behaviour-cloning term): each
+  /// minibatch's actor loss adds `weight` times the mean squared error (summed over the actions)
+  /// between the actor's mean and `expert` on as many demonstration states, drawn at random and
+  /// normalized with the update's normalizer. `obs` holds obs_dim values per state, `expert`
+  /// act_dim per state. A weight of 0 removes them.
+  void keep_demonstrations(std::vector<float> obs, std::vector<float> expert, double weight);
   /// The actor with the observation normalizer, as the policy file and the workers use it.
   control::Policy export_policy(const RunningNormalizer& obs_norm, const control::Ablation& ablation,
                                 control::ActionRule action_rule = control::ActionRule::kDefaultOffset,
@@ -63,6 +70,8 @@ class Ppo final {
   std::unique_ptr<torch::optim::Adam> optimizer_;
   double learning_rate_;
   std::mt19937_64 rng_;
+  std::vector<float> demo_obs_, demo_expert_;  ///< keep_demonstrations
+  double demo_weight_ = 0;
 };
 
 /// KL(old || new) of two diagonal Gaussians, summed over the last dimension (one value per row):

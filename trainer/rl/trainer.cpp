@@ -404,7 +404,8 @@ const char* const kTail[] = {"episode_length_s",
                              "eval_root_error_m",
                              "eval_survived_share",
                              "eval_judged_share",
-                             "eval_set"};
+                             "eval_set",
+                             "demonstration_error"};
 // eval_judged_share: the minimum survived share of the last kJudgedEvaluations evaluations, by
 // which the run is judged and policy_best.safetensors chosen (one lucky checkpoint is not a policy);
 // eval_set: which clips the evaluation played (kTrainingClips or kValidationClips)
@@ -596,10 +597,9 @@ Evaluation best_on_record(const std::string& path, int set, const std::vector<Cl
   }
 }
 
-/// The behaviour-cloning warm start (TrainConfig::demonstrations): the demonstrations as one batch
-/// (one environment, the runs one after another, each ending with its done), the normalizers
-/// updated with it, then the distillation update on it demonstration_epochs times.
-void clone_demonstrations(Learner& learner, const TrainConfig& c) {
+/// TrainConfig::demonstrations as one batch (one environment, the runs one after another, each
+/// ending with its done), checked against this run's observation layout.
+Batch demonstration_batch(const Learner& learner, const TrainConfig& c) {
   const std::vector<Demonstration> demos = read_demonstrations(c.demonstrations);
   Batch b;
   b.num_envs = 1;
@@ -626,9 +626,15 @@ void clone_demonstrations(Learner& learner, const TrainConfig& c) {
   // the last step ends its run (done), so its bootstrap state is never used: any state will do
   b.last_obs.assign(b.obs.end() - learner.obs_dim, b.obs.end());
   b.last_priv.assign(b.priv.end() - learner.priv_dim, b.priv.end());
+  spdlog::info("demonstrations: {} run(s), {} steps from {}", demos.size(), b.num_steps, c.demonstrations);
+  return b;
+}
+
+/// The behaviour-cloning warm start: the normalizers updated with the demonstrations, then the
+/// distillation update on them demonstration_epochs times.
+void clone_demonstrations(Learner& learner, const TrainConfig& c, const Batch& b) {
   learner.obs_norm.update(b.obs, b.samples());
   learner.priv_norm.update(b.priv, b.samples());
-  spdlog::info("behaviour cloning: {} demonstration(s), {} steps from {}", demos.size(), b.num_steps, c.demonstrations);
   core::ProgressBar bar("clone", c.demonstration_epochs);
   UpdateStats first, last;
   for (int e = 0; e < c.demonstration_epochs; ++e) {
@@ -664,7 +670,14 @@ TrainSummary train(const TrainConfig& c, const TrainOptions& options) {
       learner.init_from(c.init_from);
       spdlog::info("starting from the networks of {}", c.init_from);
     }
-    if (!c.demonstrations.empty()) clone_demonstrations(learner, c);
+  }
+  if (!c.demonstrations.empty()) {
+    Batch demos = demonstration_batch(learner, c);
+    if (iteration == 0) clone_demonstrations(learner, c, demos);
+    if (c.demonstration_weight > 0) {
+      spdlog::info("demonstrations kept in every update, weight {}", c.demonstration_weight);
+      learner.ppo.keep_demonstrations(std::move(demos.obs), std::move(demos.teacher_actions), c.demonstration_weight);
+    }
   }
   std::vector<std::string> rows = iteration > 0 ? metrics_rows(metrics_path, iteration) : std::vector<std::string>{};
   std::unique_ptr<RemoteRollouts> remote;
@@ -778,7 +791,7 @@ TrainSummary train(const TrainConfig& c, const TrainOptions& options) {
         << st.surrogate << ',' << st.entropy << ',' << st.kl << ',' << st.learning_rate << ',' << st.noise_std << ','
         << batches << ',' << stale << ',' << rollout_s << ',' << update_s << ',' << root_assist << ','
         << last_eval.survived_s << ',' << last_eval.root_error_m << ',' << last_eval.survived_share << ','
-        << judged(recent).survived_share << ',' << eval_set;
+        << judged(recent).survived_share << ',' << eval_set << ',' << st.demonstration_error;
     rows.push_back(row.str());
     if (it == iteration) summary.first_mean_reward = reward;
     summary.last_mean_reward = reward;

@@ -11,6 +11,7 @@
 //   distill_iterations: 0        # > 0: DAgger from each clip's `teacher` first, then PPO
 //   demonstrations: demos.npz    # optional: behaviour cloning from `scenebot mpc --demos` first
 //   demonstration_epochs: 50
+//   demonstration_weight: 0.05   # optional: keep them in every update (DAPG's cloning term)
 //   envs: 32                     # in-process environments (also each worker's count)
 //   threads: 2                   # rollout threads in the learner's process
 //   steps_per_env: 24
@@ -146,6 +147,10 @@ struct TrainConfig {
   /// the critic their returns (the distillation update), demonstration_epochs times.
   std::string demonstrations;
   int demonstration_epochs = 50;
+  /// Above 0, the demonstrations also stay in every PPO update (DAPG): the actor's loss adds this
+  /// weight times the squared action error to them (rl::Ppo::keep_demonstrations), on a fresh
+  /// start and on resuming alike. 0: the warm start only.
+  double demonstration_weight = 0;
   int envs = 16;
   int threads = 2;
   int steps_per_env = 24;
