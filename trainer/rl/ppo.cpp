@@ -243,9 +243,8 @@ UpdateStats Ppo::update(const Batch& b, const RunningNormalizer& obs_norm, const
       const torch::Tensor v_old = values.index_select(0, idx), ret = returns.index_select(0, idx);
       const torch::Tensor v_clipped = v_old + (v - v_old).clamp(-config_.clip, config_.clip);
       const torch::Tensor value_loss = torch::max((v - ret).pow(2), (v_clipped - ret).pow(2)).mean();
-      const torch::Tensor loss =
-          surrogate + config_.value_coef * value_loss - (distill ? 0.0 : config_.entropy) * entropy +
-          demo_weight_ * imitation;
+      const torch::Tensor loss = surrogate + config_.value_coef * value_loss -
+                                 (distill ? 0.0 : config_.entropy) * entropy + demo_weight_ * imitation;
       optimizer_->zero_grad();
       loss.backward();
       torch::nn::utils::clip_grad_norm_(model_->parameters(), config_.max_grad_norm);
