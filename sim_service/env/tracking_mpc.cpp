@@ -39,6 +39,16 @@ TrackingMpc::TrackingMpc(const std::function<std::unique_ptr<TrackingEnv>()>& ma
   horizon_steps_ = static_cast<int>(std::lround(options_.horizon_s / kStep_s));
   knot_spacing_s_ = horizon_steps_ * kStep_s / (options_.knots - 1);
   for (int t = 0; t < options_.threads; ++t) workers_.push_back(make());
+  if (options_.prior) {
+    const std::size_t obs = workers_.front()->observation().size();
+    if (static_cast<std::size_t>(options_.prior->obs_dim()) != obs || options_.prior->act_dim() != kJoints ||
+        options_.prior->action_rule() != control::ActionRule::kReferenceOffset) {
+      throw std::invalid_argument("mpc: the prior policy takes " + std::to_string(options_.prior->obs_dim()) +
+                                  " observations and gives " + std::to_string(options_.prior->act_dim()) +
+                                  " actions; the environment gives " + std::to_string(obs) +
+                                  " and takes 29 by the reference-offset rule");
+    }
+  }
   const std::size_t plan_size = static_cast<std::size_t>(options_.knots) * kJoints;
   nominal_.assign(plan_size, 0.0f);
   candidates_.assign(static_cast<std::size_t>(options_.rollouts), Plan(plan_size, 0.0f));
@@ -90,6 +100,11 @@ void TrackingMpc::add_feedback(const TrackingEnv& env, float* action) const {
   const mjData* d = env.robot().data();
   const mjtNum* qpos = d->qpos + 7;  // the pelvis free joint, then the 29 hinges
   const auto f = static_cast<std::size_t>(env.frame());
+  if (options_.prior) {
+    float prior[kJoints];
+    options_.prior->act(env.observation(), std::span<float>(prior, kJoints));
+    for (int j = 0; j < kJoints; ++j) action[j] += prior[j];
+  }
   if (options_.feedback > 0) {
     const auto& q_ref = env.reference()->motion.joint_pos[f];
     for (int j = 0; j < kJoints; ++j) {

@@ -164,6 +164,61 @@ TEST(TrackingMpc, TheSeedAloneDecidesTheActionsWhateverTheThreads) {
   EXPECT_EQ(actions[0], actions[1]);
 }
 
+// A prior policy under the plans: with no noise and no feedback every candidate is the zero plan,
+// so the executed action is the policy's own at every step (the plans are residuals over it); a
+// prior that does not take the environment's observations, or acts by another rule, is refused.
+scenebot::control::Policy linear_policy(int obs_dim, scenebot::control::ActionRule rule, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<float> n(0.0f, 0.05f);
+  scenebot::control::Mlp::Layer layer{scenebot::control::Mlp::Matrix(29, obs_dim), Eigen::VectorXf(29)};
+  for (int i = 0; i < layer.weight.size(); ++i) layer.weight.data()[i] = n(rng);
+  for (int i = 0; i < 29; ++i) layer.bias[i] = n(rng);
+  return scenebot::control::Policy(scenebot::control::Ablation{}, std::vector<float>(obs_dim, 0.0f),
+                                   std::vector<float>(obs_dim, 1.0f), scenebot::control::Mlp({layer}),
+                                   std::vector<float>(29, -1.0f), rule);
+}
+
+TEST(TrackingMpc, UnderAPriorTheZeroPlanIsThePolicysAction) {
+  const RobotMotion reference = standing(60);
+  const auto make = [&] {
+    return std::make_unique<ss::TrackingEnv>(g1::asset_path("g1_flat.xml"), reference, Labels{}, mpc_env());
+  };
+  ss::TrackingEnv plant(g1::asset_path("g1_flat.xml"), reference, {}, mpc_env());
+  const int obs = static_cast<int>(plant.observation().size());
+  ss::MpcOptions mo;
+  mo.rollouts = 4;
+  mo.horizon_s = 0.1;
+  mo.noise = 0;
+  mo.feedback = 0;
+  mo.balance = 0;
+  mo.threads = 1;
+  mo.prior = std::make_shared<const scenebot::control::Policy>(
+      linear_policy(obs, scenebot::control::ActionRule::kReferenceOffset, 3));
+  ss::TrackingMpc mpc(make, mo);
+  plant.reset(0);
+  std::vector<float> action(29), own(29);
+  double largest = 0, size = 0;
+  for (int k = 0; k < 10; ++k) {
+    mpc.plan(plant, action);
+    mo.prior->act(plant.observation(), own);
+    for (int j = 0; j < 29; ++j) {
+      largest = std::max(largest, static_cast<double>(std::abs(action[j] - own[j])));
+      size = std::max(size, static_cast<double>(std::abs(own[j])));
+    }
+    plant.step(action);
+  }
+  EXPECT_EQ(largest, 0.0);
+  EXPECT_GT(size, 0.01);  // the policy's actions are not zero: the test could tell them apart
+  ss::MpcOptions wide = mo;
+  wide.prior = std::make_shared<const scenebot::control::Policy>(
+      linear_policy(obs + 1, scenebot::control::ActionRule::kReferenceOffset, 3));
+  EXPECT_THROW(ss::TrackingMpc(make, wide), std::invalid_argument);
+  ss::MpcOptions other = mo;
+  other.prior = std::make_shared<const scenebot::control::Policy>(
+      linear_policy(obs, scenebot::control::ActionRule::kDefaultOffset, 3));
+  EXPECT_THROW(ss::TrackingMpc(make, other), std::invalid_argument);
+}
+
 TEST(TrackingMpc, OptionsOutOfRangeAreRefused) {
   const RobotMotion reference = standing(20);
   const auto make = [&] {

@@ -94,11 +94,12 @@ int run_eval(const EvalArgs& a) {
   }
   if (a.mpc) {  // the sampling MPC: no training, the scene part of its model (sim::TrackingMpc)
     const auto& o = a.mpc_options;
+    const std::string method = o.prior ? std::string("MPC over a policy (simulation only)") : kMpcMethod;
     std::printf("%s: %d rollouts x %.2f s, %d knots, noise %.2f, feedback %.2f, balance %.2f, %d thread(s)\n",
-                kMpcMethod, o.rollouts, o.horizon_s, o.knots, o.noise, o.feedback, o.balance, o.threads);
+                method.c_str(), o.rollouts, o.horizon_s, o.knots, o.noise, o.feedback, o.balance, o.threads);
     results.push_back(rl::evaluate(
-        kMpcMethod, [&](const rl::Clip& clip) { return scenebot::cli::play_mpc_with_progress(clip, o, suite.env); },
-        clips, progress));
+        method, [&](const rl::Clip& clip) { return scenebot::cli::play_mpc_with_progress(clip, o, suite.env); }, clips,
+        progress));
   }
   std::printf("\n%s\n", rl::table_markdown(results).c_str());
   rl::ReportInputs report;

@@ -196,10 +196,11 @@ int run_mpc(const MpcArgs& a) {
   const auto clips = selected_clips(c, a.config, a.only, scratch);
   const auto& o = a.mpc;
   std::printf(
-      "sampling MPC: %d rollouts x %.2f s (%d knots, noise %.2f, temperature %.2f, feedback %.2f, balance %.2f), "
+      "sampling MPC: %d rollouts x %.2f s (%d knots, noise %.2f, temperature %.2f, feedback %.2f, balance %.2f%s), "
       "%d thread(s), seed %llu; %zu clip(s) of %s\n",
-      o.rollouts, o.horizon_s, o.knots, o.noise, o.temperature, o.feedback, o.balance, o.threads,
-      static_cast<unsigned long long>(o.seed), clips.size(), a.config.c_str());
+      o.rollouts, o.horizon_s, o.knots, o.noise, o.temperature, o.feedback, o.balance,
+      o.prior ? ", over a prior policy" : "", o.threads, static_cast<unsigned long long>(o.seed), clips.size(),
+      a.config.c_str());
   std::printf("%s", kTableHeader);
   if (!a.demos.empty()) return record_demos(a, c, clips);
   int completed = 0;
@@ -260,6 +261,18 @@ void add_mpc_options(CLI::App* cmd, sim::MpcOptions& o, const std::string& prefi
                   "centre-of-mass balance feedback on the ankles in every rollout (0 off, 1 StandController's gains)")
       ->check(CLI::Range(0.0, 10.0))
       ->capture_default_str();
+  cmd->add_option_function<std::string>(
+         prefix + "prior",
+         [&o](const std::string& path) {
+           try {
+             o.prior = std::make_shared<const control::Policy>(control::Policy::load(path));
+           } catch (const std::exception& e) {
+             throw CLI::ValidationError(e.what());
+           }
+         },
+         "a policy under the plans: each rollout adds its action, the plans are residuals over it (not "
+         "training-free; lower --noise and --feedback 0 --balance 0 suit it)")
+      ->check(CLI::ExistingFile);
   cmd->add_option(prefix + "threads", o.threads, "rollout threads")->check(CLI::Range(1, 256))->capture_default_str();
   cmd->add_option(prefix + "seed", o.seed, "noise seed")->capture_default_str();
 }

@@ -65,9 +65,11 @@ PlayResult play(const Clip& clip, const control::Policy& policy, const EnvConfig
 namespace {
 
 // play_mpc, with `adjust` (if set) called on each planned action before it is executed.
-PlayResult play_mpc_adjusted(const Clip& clip, const sim::MpcOptions& mpc, const EnvConfig& env, int start_frame,
+PlayResult play_mpc_adjusted(const Clip& clip, const sim::MpcOptions& mpc, const EnvConfig& env_config, int start_frame,
                              const StepObserver& observer, const std::function<void(int, int)>& progress,
                              sim::MpcStats* stats, const Controller& adjust) {
+  EnvConfig env = env_config;
+  if (mpc.prior) env.layout_version = mpc.prior->layout().version();  // the prior's own table, as play() does
   const sim::EnvOptions o = play_options(env, control::ActionRule::kReferenceOffset);
   std::shared_ptr<const sim::TrackingReference> reference;  // the rollout copies share the first one's
   sim::TrackingMpc planner(

@@ -22,6 +22,7 @@
 #include <span>
 #include <vector>
 
+#include "scenebot/control/policy.hpp"
 #include "scenebot/core/thread_pool.hpp"
 #include "scenebot/sim/tracking_env.hpp"
 
@@ -45,6 +46,12 @@ struct MpcOptions {
   /// The G1 is an inverted pendulum on its ankles (their PD is 1/3 of m g h): without it every
   /// candidate falls within a second on a standing reference. 0 = off.
   double balance = 1.0;
+  /// A policy under the plans (MPC as an improvement over a learned controller, not training-free):
+  /// every rollout step, and the action executed, adds the policy's action at that state to the
+  /// plan's, so the zero plan is the policy alone and the plans are residuals over it. It must take
+  /// the environments' observations (their layout) and act by the reference-offset rule. Empty:
+  /// the plans alone (tracking without training).
+  std::shared_ptr<const control::Policy> prior;
   int threads = 2;
   std::uint64_t seed = 1;
 };
@@ -81,7 +88,8 @@ class TrackingMpc final {
   /// The plan re-timed so that its first knot is `shift_s` later (the previous plan shifted to now).
   Plan shifted(const Plan& plan, double shift_s) const;
   double rollout(TrackingEnv& env, const TrackingEnv& plant, const Plan& plan, long& steps) const;
-  /// Adds the joint feedback (options_.feedback) at `env`'s state to the 29 actions in `action`.
+  /// Adds the prior's action, the joint feedback (options_.feedback) and the balance feedback at
+  /// `env`'s state to the 29 actions in `action`.
   void add_feedback(const TrackingEnv& env, float* action) const;
   /// The reference's centre of mass and its velocity per frame (for `balance`), once per reference.
   void cache_reference_com(const TrackingEnv& plant);
