@@ -282,8 +282,9 @@ TEST(Eval, ATraceHoldsEveryStepOfTheRun) {
 
 // An expert's demonstration (rl::record_mpc_demonstration, `scenebot mpc --demos`): the standing
 // clip under a small MPC with noise of std 0.1 on the executed actions: a step per policy step, the
-// noise measured back from executed - expert, the last step the clip's end; the npz reads back as
-// written, and a file that is not one is refused by name.
+// noise measured back from executed - expert, the last step the clip's end; led by a policy for
+// its first 0.2 s, only the MPC's steps after it are recorded; the npz reads back as written, and a
+// file that is not one is refused by name.
 TEST(Eval, AnMpcDemonstrationRoundTripsItsNpz) {
   const fs::path dir = temp_dir();
   const auto clips = rl::prepare_suite(rl::load_eval_suite(tiny_suite(dir)), (dir / "work").string());
@@ -314,6 +315,29 @@ TEST(Eval, AnMpcDemonstrationRoundTripsItsNpz) {
   EXPECT_EQ(d.dones.back(), 2);
   EXPECT_EQ(std::count(d.dones.begin(), d.dones.end(), 0), static_cast<long>(d.steps()) - 1);
   EXPECT_NEAR(d.rewards.front(), r.reward_per_step.front(), 1e-6);
+
+  // led by a policy (zero offsets: PD on the reference) for the first 0.2 s, then the MPC, which
+  // alone is recorded: the lead's 10 steps are not in it, the rewards are the run's last ones
+  const int obs_dim = static_cast<int>(scenebot::control::Layout(scenebot::control::Ablation{}).dim());
+  const auto zero_policy = [&](scenebot::control::ActionRule rule) {
+    scenebot::control::Mlp::Layer layer{scenebot::control::Mlp::Matrix::Zero(29, obs_dim), Eigen::VectorXf::Zero(29)};
+    return scenebot::control::Policy(scenebot::control::Ablation{}, std::vector<float>(obs_dim, 0.0f),
+                                     std::vector<float>(obs_dim, 1.0f), scenebot::control::Mlp({layer}),
+                                     std::vector<float>(29, -1.0f), rule);
+  };
+  const auto lead = zero_policy(scenebot::control::ActionRule::kReferenceOffset);
+  rl::Demonstration led;
+  const auto r_led = rl::record_mpc_demonstration(stand, mpc, rl::EnvConfig{}, 0.1, 5, led, {}, &lead, 0.2);
+  std::printf("led for 0.2 s: %zu of %zu steps recorded (%s)\n", led.steps(), r_led.time_s.size(),
+              r_led.ended_by.c_str());
+  ASSERT_GT(r_led.time_s.size(), 10u);
+  EXPECT_EQ(led.steps(), r_led.time_s.size() - 10);
+  EXPECT_EQ(led.expert.size(), led.steps() * scenebot::robot::g1::kNumJoints);
+  EXPECT_NEAR(led.rewards.back(), r_led.reward_per_step.back(), 1e-6);
+  EXPECT_NEAR(led.rewards.front(), r_led.reward_per_step[10], 1e-6);
+  const auto other = zero_policy(scenebot::control::ActionRule::kDefaultOffset);
+  EXPECT_THROW(rl::record_mpc_demonstration(stand, mpc, rl::EnvConfig{}, 0.1, 5, led, {}, &other, 0.2),
+               std::invalid_argument);
 
   const std::string npz = (dir / "demos.npz").string();
   rl::Demonstration second = d;

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -161,9 +162,10 @@ int run_play(const PlayArgs& a) {
 }
 
 struct MpcArgs {
-  std::string config, plot, trace, only, demos;
+  std::string config, plot, trace, only, demos, demo_lead;
   double demo_noise = 0.1;
   int demo_runs = 1;
+  std::vector<double> demo_lead_s;
   scenebot::sim::MpcOptions mpc;
 };
 
@@ -171,19 +173,31 @@ struct MpcArgs {
 int record_demos(const MpcArgs& a, const scenebot::rl::TrainConfig& c, const std::vector<scenebot::rl::Clip>& clips) {
   std::vector<scenebot::rl::Demonstration> demos;
   std::size_t steps = 0;
+  std::unique_ptr<scenebot::control::Policy> lead;
+  if (!a.demo_lead.empty())
+    lead = std::make_unique<scenebot::control::Policy>(scenebot::control::Policy::load(a.demo_lead));
+  const std::vector<double> lead_s = lead ? a.demo_lead_s : std::vector<double>{0.0};
   for (const auto& clip : clips) {
-    for (int k = 0; k < a.demo_runs; ++k) {
-      scenebot::rl::Demonstration d;
-      scenebot::core::ProgressBar bar("demo " + clip.name, clip.motion.num_frames() - 1);
-      const auto r = scenebot::rl::record_mpc_demonstration(clip, a.mpc, c.env, a.demo_noise,
-                                                            a.mpc.seed + static_cast<std::uint64_t>(k), d,
-                                                            [&](int done, int) { bar.update(done); });
-      bar.finish();
-      print_row(r);
-      steps += d.steps();
-      demos.push_back(std::move(d));
+    for (const double until_s : lead_s) {
+      for (int k = 0; k < a.demo_runs; ++k) {
+        scenebot::rl::Demonstration d;
+        scenebot::core::ProgressBar bar("demo " + clip.name, clip.motion.num_frames() - 1);
+        const auto r = scenebot::rl::record_mpc_demonstration(
+            clip, a.mpc, c.env, a.demo_noise, a.mpc.seed + static_cast<std::uint64_t>(k), d,
+            [&](int done, int) { bar.update(done); }, lead.get(), until_s);
+        bar.finish();
+        print_row(r);
+        if (d.steps() == 0) {
+          std::printf("  %s: the policy fell before %.2f s, nothing recorded\n", clip.name.c_str(), until_s);
+          continue;
+        }
+        if (lead) std::printf("  the MPC from %.2f s: %zu steps\n", until_s, d.steps());
+        steps += d.steps();
+        demos.push_back(std::move(d));
+      }
     }
   }
+  if (demos.empty()) throw std::runtime_error(a.demos + ": no step recorded");
   scenebot::rl::write_demonstrations(demos, a.demos);
   std::printf("wrote %s: %zu demonstration(s), %zu steps, noise %.2f\n", a.demos.c_str(), demos.size(), steps,
               a.demo_noise);
@@ -318,6 +332,16 @@ void add_mpc_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--demo-runs", args->demo_runs, "runs per clip, each with its own noise seed (seed + k)")
       ->check(CLI::Range(1, 100))
       ->capture_default_str();
+  auto* lead_s = cmd->add_option("--demo-lead-s", args->demo_lead_s,
+                                 "with --demo-lead: the times (s) at which the MPC takes over, each its own runs")
+                     ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--demo-lead", args->demo_lead,
+                  "a policy that plays each clip first; the MPC takes over from the state it reached at each "
+                  "--demo-lead-s and only its steps are recorded (DAgger's labels on the policy's own states)")
+      ->check(CLI::ExistingFile)
+      ->needs(lead_s)
+      ->needs("--demos");
+  lead_s->needs("--demo-lead");
   add_mpc_options(cmd, args->mpc, "--");
   cmd->callback([args, &exit_code] { exit_code = run_mpc(*args); });
 }

@@ -64,12 +64,21 @@ PlayResult play(const Clip& clip, const control::Policy& policy, const EnvConfig
 
 namespace {
 
-// play_mpc, with `adjust` (if set) called on each planned action before it is executed.
+// play_mpc, with `adjust` (if set) called on each planned action before it is executed; with
+// `lead`, that policy acts instead of the MPC (and `adjust` is not called) before `lead_until_s`.
 PlayResult play_mpc_adjusted(const Clip& clip, const sim::MpcOptions& mpc, const EnvConfig& env_config, int start_frame,
                              const StepObserver& observer, const std::function<void(int, int)>& progress,
-                             sim::MpcStats* stats, const Controller& adjust) {
+                             sim::MpcStats* stats, const Controller& adjust, const control::Policy* lead = nullptr,
+                             double lead_until_s = 0) {
   EnvConfig env = env_config;
-  if (mpc.prior) env.layout_version = mpc.prior->layout().version();  // the prior's own table, as play() does
+  for (const control::Policy* p : {mpc.prior.get(), lead}) {
+    if (!p) continue;
+    if (p->action_rule() != control::ActionRule::kReferenceOffset)
+      throw std::invalid_argument("mpc: a policy beside the MPC must act by the reference-offset rule");
+    env.layout_version = p->layout().version();  // its own table, as play() does
+  }
+  if (mpc.prior && lead && mpc.prior->layout().version() != lead->layout().version())
+    throw std::invalid_argument("mpc: the prior and the leading policy read different observation tables");
   const sim::EnvOptions o = play_options(env, control::ActionRule::kReferenceOffset);
   std::shared_ptr<const sim::TrackingReference> reference;  // the rollout copies share the first one's
   sim::TrackingMpc planner(
@@ -83,8 +92,12 @@ PlayResult play_mpc_adjusted(const Clip& clip, const sim::MpcOptions& mpc, const
   const int total = clip.motion.num_frames() - 1 - start_frame;
   int done = 0;
   const Controller act = [&](const sim::TrackingEnv& e, std::span<float> action) {
-    planner.plan(e, action);
-    if (adjust) adjust(e, action);
+    if (lead && e.frame() < lead_until_s * e.reference()->motion.fps) {
+      lead->act(e.observation(), action);
+    } else {
+      planner.plan(e, action);
+      if (adjust) adjust(e, action);
+    }
     if (progress) progress(++done, total);
   };
   PlayResult r = play(clip, act, control::ActionRule::kReferenceOffset, env, start_frame, observer);
@@ -101,7 +114,8 @@ PlayResult play_mpc(const Clip& clip, const sim::MpcOptions& mpc, const EnvConfi
 
 PlayResult record_mpc_demonstration(const Clip& clip, const sim::MpcOptions& mpc, const EnvConfig& env, double noise,
                                     std::uint64_t seed, Demonstration& out,
-                                    const std::function<void(int, int)>& progress) {
+                                    const std::function<void(int, int)>& progress, const control::Policy* lead,
+                                    double lead_until_s) {
   out = Demonstration{};
   out.clip = clip.name;
   std::mt19937_64 rng(seed);
@@ -117,8 +131,10 @@ PlayResult record_mpc_demonstration(const Clip& clip, const sim::MpcOptions& mpc
       for (float& a : action) a += gauss(rng);
     out.executed.insert(out.executed.end(), action.begin(), action.end());
   };
-  PlayResult r = play_mpc_adjusted(clip, mpc, env, 0, {}, progress, nullptr, record);
-  out.rewards.assign(r.reward_per_step.begin(), r.reward_per_step.end());
+  PlayResult r = play_mpc_adjusted(clip, mpc, env, 0, {}, progress, nullptr, record, lead, lead_until_s);
+  const std::size_t recorded = out.expert.size() / robot::g1::kNumJoints;  // the steps after the lead's
+  if (recorded > r.reward_per_step.size()) throw std::logic_error("demonstration: more actions than steps");
+  out.rewards.assign(r.reward_per_step.end() - static_cast<std::ptrdiff_t>(recorded), r.reward_per_step.end());
   out.dones.assign(out.rewards.size(), 0);
   if (!out.dones.empty()) out.dones.back() = r.fell ? 1 : 2;  // Batch's: 1 terminated, 2 the clip's end
   return r;

@@ -125,9 +125,14 @@ struct Demonstration {
 /// from `seed`) added to every executed action (DART's noise injection: the expert's clean plans
 /// label states off its own path, so a student learns to come back), recorded into `out`; scored
 /// as play_mpc() scores it.
+/// With `lead` (a policy by the reference-offset rule), the policy plays the clip up to
+/// `lead_until_s` and the MPC takes over from the state it reached, recording from there: the
+/// expert's actions on the states the policy itself visits (DAgger's labels, where cloning the
+/// expert's own path leaves the student lost).
 PlayResult record_mpc_demonstration(const Clip& clip, const sim::MpcOptions& mpc, const EnvConfig& env, double noise,
                                     std::uint64_t seed, Demonstration& out,
-                                    const std::function<void(int, int)>& progress = {});
+                                    const std::function<void(int, int)>& progress = {},
+                                    const control::Policy* lead = nullptr, double lead_until_s = 0);
 /// One npz (numpy opens it): obs [steps, obs_dim], priv, expert and executed [steps, 29] (float32),
 /// reward, done [steps], run [steps] (the demonstration's index), clips (names), layout_version.
 /// Throws std::runtime_error naming the path.
