@@ -221,15 +221,17 @@ bool demo_evaluate(const std::string& out, const st::TransportConfig& transport)
       rl::evaluate("SceneBot walk policy (iteration " + iteration(policy) + ")", policy, clips, suite.env)};
   // the per-category experts (#18), the four-category policy and its ablations (trainer/configs/scenes.yaml),
   // where committed
-  const std::pair<const char*, const char*> kScenes[] = {{"sit", "SceneBot sitting expert"},
-                                                         {"climb", "SceneBot climbing expert"},
-                                                         {"climb_mpc", "SceneBot climbing expert + MPC demonstrations"},
-                                                         {"carry", "SceneBot carrying expert"},
-                                                         {"student", "SceneBot student (distilled)"},
-                                                         {"scenes", "SceneBot four-category policy"},
-                                                         {"scenes_no_label", "No label"},
-                                                         {"scenes_no_foot_label", "No foot label"},
-                                                         {"scenes_local", "Local"}};
+  const std::pair<const char*, const char*> kScenes[] = {
+      {"sit", "SceneBot sitting expert"},
+      {"climb", "SceneBot climbing expert"},
+      {"climb_mpc", "SceneBot climbing expert + MPC demonstrations"},
+      {"climb_iter", "SceneBot climbing expert taught by the MPC over itself"},
+      {"carry", "SceneBot carrying expert"},
+      {"student", "SceneBot student (distilled)"},
+      {"scenes", "SceneBot four-category policy"},
+      {"scenes_no_label", "No label"},
+      {"scenes_no_foot_label", "No foot label"},
+      {"scenes_local", "Local"}};
   for (const auto& [dir, name] : kScenes) {
     const fs::path file = root / "trainer/policies" / dir / "policy_best.safetensors";
     if (!fs::is_regular_file(file)) continue;
