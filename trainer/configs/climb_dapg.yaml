@@ -2,8 +2,10 @@
 # clips, start (the climbing expert's networks, 4,463) and 100 epochs of cloning on climb_mpc's six
 # noisy MPC step-up runs (trainer/policies/climb_mpc/demonstrations.npz), and then DAPG's cloning term
 # beside PPO's surrogate in every update (demonstration_weight): climb_mpc, cloned once, unlearned
-# the step once PPO had moved on.
-#   scenebot train trainer/configs/climb_dapg.yaml      # ../policies/climb_dapg, resumes from its checkpoint
+# the step once PPO had moved on. The outcome (2026-12-25, 4,000 iterations, 6.1 M samples, 28 min):
+# no terrain success at any of 159 snapshots (docs/TRAINING.md "Demonstrations kept in every
+# update"); ../policies/climb_dapg keeps its metrics and curves only, no checkpoint to resume.
+#   scenebot train trainer/configs/climb_dapg.yaml      # ../policies/climb_dapg, from the start
 seed: 4
 iterations: 4000
 output: ../policies/climb_dapg
