@@ -228,6 +228,7 @@ bool demo_evaluate(const std::string& out, const st::TransportConfig& transport)
       {"climb_iter", "SceneBot climbing expert taught by the MPC over itself"},
       {"carry", "SceneBot carrying expert"},
       {"student", "SceneBot student (distilled)"},
+      {"student_climb", "SceneBot student re-distilled with climb_iter"},
       {"scenes", "SceneBot four-category policy"},
       {"scenes_no_label", "No label"},
       {"scenes_no_foot_label", "No foot label"},
