@@ -3,10 +3,11 @@
 #   scenebot mpc climb_steps_record.yaml --prior ../policies/climb_iter/policy_best.safetensors \
 #       --rollouts 32 --horizon 0.8 --knots 5 --noise 0.1 --feedback 0 --balance 0 \
 #       --demos ../policies/climb_iter2/demonstrations.npz --demo-runs 3 --demo-noise 0.05
-# ; 1,327 steps, 3 of 6 runs to the end), cloned into climb_iter's last networks (3,000) and kept in every update. The outcome
+# : 1,327 steps, 3 of 6 runs to the end), cloned into climb_iter's last networks (3,000) and kept
+# in every update. The outcome
 # (2026-12-25, 2,000 iterations, 3.1 M samples, 16 min): a terrain success at 12 of 78 snapshots
 # (climb_iter: 29 of 117), 3/5 at two (1,099, 1,524): the second round did not improve on the first.
-# ../policies/climb_iter2 keeps its metrics, curves and the recording's log only (no checkpoint).
+# ../policies/climb_iter2 keeps its demonstrations, metrics and curves (no checkpoint).
 #   scenebot train trainer/configs/climb_iter2.yaml     # ../policies/climb_iter2, from the start
 seed: 4
 iterations: 2000
