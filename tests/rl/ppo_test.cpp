@@ -35,6 +35,49 @@ rl::Batch synthetic_batch(int envs, int steps, int obs, int priv, std::uint64_t 
   return b;
 }
 
+// The small learner of the distillation tests: 12 observations, 3 privileged, [64, 64].
+constexpr int kObs = 12, kPriv = 3;
+rl::PpoConfig small_config() {
+  rl::PpoConfig config;
+  config.hidden = {64, 64};
+  config.learning_rate = 3e-3;
+  return config;
+}
+
+// A teacher whose actions are a linear function of the observation: a = 0.3 W (x - 1) / 3, about
+// unit scale on synthetic_batch's observations.
+struct LinearTeacher {
+  Eigen::MatrixXf w{29, kObs};
+  explicit LinearTeacher(std::uint64_t seed) {
+    std::mt19937_64 rng(seed);
+    std::normal_distribution<float> n(0.0f, 1.0f);
+    for (int i = 0; i < w.size(); ++i) w.data()[i] = 0.3f * n(rng);
+  }
+  std::vector<float> label(const std::vector<float>& obs) const {
+    const std::size_t rows = obs.size() / kObs;
+    std::vector<float> a(rows * 29);
+    for (std::size_t i = 0; i < rows; ++i) {
+      Eigen::Map<const Eigen::VectorXf> x(obs.data() + i * kObs, kObs);
+      Eigen::Map<Eigen::VectorXf>(a.data() + i * 29, 29) = w * ((x.array() - 1.0f) / 3.0f).matrix();
+    }
+    return a;
+  }
+};
+
+// Mean over the states of |policy mean - target|^2, through the exported policy.
+double squared_error(const rl::Ppo& ppo, const sc::RunningNormalizer& obs_norm, const std::vector<float>& obs,
+                     const std::vector<float>& target) {
+  const sc::Policy p = ppo.export_policy(obs_norm, sc::Ablation{});
+  const std::size_t rows = obs.size() / kObs;
+  double e = 0;
+  for (std::size_t i = 0; i < rows; ++i) {
+    std::vector<float> a(29);
+    p.act(std::span<const float>(obs.data() + i * kObs, kObs), a);
+    for (std::size_t j = 0; j < 29; ++j) e += std::pow(a[j] - target[i * 29 + j], 2);
+  }
+  return e / static_cast<double>(rows);
+}
+
 }  // namespace
 
 TEST(Ppo, EigenPolicyMatchesLibtorchWithin1e5) {
@@ -114,52 +157,28 @@ TEST(Ppo, UpdateLearnsTheSyntheticPreferenceAndStaysFinite) {
 // observations it was not fitted on too; the noise is left as it was.
 TEST(Ppo, DistillingFitsTheTeachersActions) {
   torch::set_num_threads(1);
-  rl::PpoConfig config;
-  config.hidden = {64, 64};
-  config.learning_rate = 3e-3;
-  const int obs = 12, priv = 3;
-  rl::Ppo ppo(config, obs, priv, 29, 7);
-  sc::RunningNormalizer obs_norm(obs), priv_norm(priv);
-  std::mt19937_64 rng(9);
-  std::normal_distribution<float> n(0.0f, 1.0f);
-  Eigen::MatrixXf w(29, obs);  // the teacher: a = 0.3 W (x - 1) / 3, about unit scale
-  for (int i = 0; i < w.size(); ++i) w.data()[i] = 0.3f * n(rng);
-  const auto label = [&](rl::Batch& b) {
-    b.teacher_actions.resize(b.samples() * 29);
-    for (std::size_t i = 0; i < b.samples(); ++i) {
-      Eigen::Map<const Eigen::VectorXf> x(b.obs.data() + i * obs, obs);
-      Eigen::Map<Eigen::VectorXf>(b.teacher_actions.data() + i * 29, 29) = w * ((x.array() - 1.0f) / 3.0f).matrix();
-    }
-  };
-  const auto error = [&](const rl::Batch& b) {  // mean over samples of |mean - teacher|^2
-    const sc::Policy p = ppo.export_policy(obs_norm, sc::Ablation{});
-    double e = 0;
-    for (std::size_t i = 0; i < b.samples(); ++i) {
-      std::vector<float> a(29);
-      p.act(std::span<const float>(b.obs.data() + i * obs, static_cast<std::size_t>(obs)), a);
-      for (int j = 0; j < 29; ++j) e += std::pow(a[static_cast<std::size_t>(j)] - b.teacher_actions[i * 29 + j], 2);
-    }
-    return e / static_cast<double>(b.samples());
-  };
-  rl::Batch held_out = synthetic_batch(16, 24, obs, priv, 100);
-  label(held_out);
+  rl::Ppo ppo(small_config(), kObs, kPriv, 29, 7);
+  sc::RunningNormalizer obs_norm(kObs), priv_norm(kPriv);
+  const LinearTeacher teacher(9);
+  rl::Batch held_out = synthetic_batch(16, 24, kObs, kPriv, 100);
+  held_out.teacher_actions = teacher.label(held_out.obs);
   obs_norm.update(held_out.obs, held_out.samples());
-  const double before = error(held_out);
+  const double before = squared_error(ppo, obs_norm, held_out.obs, held_out.teacher_actions);
   const float noise_before = ppo.model()->log_std[0].item<float>();
   rl::UpdateStats s;
   for (int k = 0; k < 40; ++k) {
-    rl::Batch b = synthetic_batch(16, 24, obs, priv, static_cast<std::uint64_t>(k));
-    label(b);
+    rl::Batch b = synthetic_batch(16, 24, kObs, kPriv, static_cast<std::uint64_t>(k));
+    b.teacher_actions = teacher.label(b.obs);
     s = ppo.update(b, obs_norm, priv_norm, true);
   }
-  const double after = error(held_out);
+  const double after = squared_error(ppo, obs_norm, held_out.obs, held_out.teacher_actions);
   std::printf("squared error to the teacher: %.3f -> %.4f (held-out samples); last batch's loss %.4f\n", before, after,
               s.surrogate);
   EXPECT_GT(before, 1.0);
   EXPECT_LT(after, 0.05 * before);
   EXPECT_NEAR(s.surrogate, after, 0.5 * after + 0.01);  // the loss it reports is that error
   EXPECT_EQ(ppo.model()->log_std[0].item<float>(), noise_before);
-  rl::Batch unlabelled = synthetic_batch(4, 4, obs, priv, 1);
+  rl::Batch unlabelled = synthetic_batch(4, 4, kObs, kPriv, 1);
   EXPECT_THROW(ppo.update(unlabelled, obs_norm, priv_norm, true), std::invalid_argument);
 }
 
@@ -169,44 +188,23 @@ TEST(Ppo, DistillingFitsTheTeachersActions) {
 // the one measured through the exported policy.
 TEST(Ppo, KeptDemonstrationsHoldTheActorToTheExpertBesidePpo) {
   torch::set_num_threads(1);
-  rl::PpoConfig config;
-  config.hidden = {64, 64};
-  config.learning_rate = 3e-3;
-  const int obs = 12, priv = 3;
-  rl::Ppo plain(config, obs, priv, 29, 7), keeping(config, obs, priv, 29, 7);
-  sc::RunningNormalizer obs_norm(obs), priv_norm(priv);
-  const rl::Batch demos = synthetic_batch(8, 16, obs, priv, 50);
-  std::mt19937_64 rng(9);
-  std::normal_distribution<float> n(0.0f, 1.0f);
-  Eigen::MatrixXf w(29, obs);
-  for (int i = 0; i < w.size(); ++i) w.data()[i] = 0.3f * n(rng);
-  std::vector<float> expert(demos.samples() * 29);
-  for (std::size_t i = 0; i < demos.samples(); ++i) {
-    Eigen::Map<const Eigen::VectorXf> x(demos.obs.data() + i * obs, obs);
-    Eigen::Map<Eigen::VectorXf>(expert.data() + i * 29, 29) = w * ((x.array() - 1.0f) / 3.0f).matrix();
-  }
+  rl::Ppo plain(small_config(), kObs, kPriv, 29, 7), keeping(small_config(), kObs, kPriv, 29, 7);
+  sc::RunningNormalizer obs_norm(kObs), priv_norm(kPriv);
+  const rl::Batch demos = synthetic_batch(8, 16, kObs, kPriv, 50);
+  const std::vector<float> expert = LinearTeacher(9).label(demos.obs);
   obs_norm.update(demos.obs, demos.samples());
-  const auto error = [&](const rl::Ppo& ppo) {
-    const sc::Policy p = ppo.export_policy(obs_norm, sc::Ablation{});
-    double e = 0;
-    for (std::size_t i = 0; i < demos.samples(); ++i) {
-      std::vector<float> a(29);
-      p.act(std::span<const float>(demos.obs.data() + i * obs, static_cast<std::size_t>(obs)), a);
-      for (int j = 0; j < 29; ++j) e += std::pow(a[static_cast<std::size_t>(j)] - expert[i * 29 + j], 2);
-    }
-    return e / static_cast<double>(demos.samples());
-  };
-  const double before = error(plain);
-  EXPECT_THROW(keeping.keep_demonstrations(std::vector<float>(obs + 1), std::vector<float>(29), 1.0),
+  const double before = squared_error(plain, obs_norm, demos.obs, expert);
+  EXPECT_THROW(keeping.keep_demonstrations(std::vector<float>(kObs + 1), std::vector<float>(29), 1.0),
                std::invalid_argument);
   keeping.keep_demonstrations(demos.obs, expert, 1.0);
   rl::UpdateStats s_plain, s_keeping;
   for (int k = 0; k < 40; ++k) {
-    const rl::Batch b = synthetic_batch(16, 24, obs, priv, static_cast<std::uint64_t>(k));
+    const rl::Batch b = synthetic_batch(16, 24, kObs, kPriv, static_cast<std::uint64_t>(k));
     s_plain = plain.update(b, obs_norm, priv_norm);
     s_keeping = keeping.update(b, obs_norm, priv_norm);
   }
-  const double after_plain = error(plain), after_keeping = error(keeping);
+  const double after_plain = squared_error(plain, obs_norm, demos.obs, expert);
+  const double after_keeping = squared_error(keeping, obs_norm, demos.obs, expert);
   std::printf("squared error to the demonstrations: %.3f -> PPO alone %.3f, PPO keeping them %.4f (reported %.4f)\n",
               before, after_plain, after_keeping, s_keeping.demonstration_error);
   EXPECT_GT(before, 1.0);
