@@ -229,6 +229,7 @@ bool demo_evaluate(const std::string& out, const st::TransportConfig& transport)
       {"carry", "SceneBot carrying expert"},
       {"student", "SceneBot student (distilled)"},
       {"student_climb", "SceneBot student re-distilled with climb_iter"},
+      {"student_iter", "SceneBot student taught by the MPC over itself"},
       {"scenes", "SceneBot four-category policy"},
       {"scenes_no_label", "No label"},
       {"scenes_no_foot_label", "No foot label"},

@@ -1,0 +1,93 @@
+# student_climb fine-tuned with the MPC over itself as the step-ups' teacher (issues #18, #19 item
+# 4), climb_iter's recipe applied to the student: the MPC over student_climb's policy_best (1,574)
+# records the two step-ups (demonstrations.npz beside the run, recorded by
+#   scenebot mpc climb_steps_record.yaml --prior ../policies/student_climb/policy_best.safetensors \
+#       --rollouts 32 --horizon 0.8 --knots 5 --noise 0.1 --feedback 0 --balance 0 \
+#       --demos ../policies/student_iter/demonstrations.npz --demo-runs 3 --demo-noise 0.05
+# ), cloned into student_climb's last networks (2,000) and kept in every PPO update (no DAgger).
+# 2026-12-25: 1,000 iterations, 1.54 M samples, 11 min: a terrain success at 13 of 40 snapshots,
+# every category at 3 (299, 599, 874); policy_best 299 by hand (free 7/10, terrain 2/5, object 1/2, sit 2/2).
+#   scenebot train trainer/configs/student_iter.yaml     # ../policies/student_iter, resumes from its checkpoint
+seed: 5
+iterations: 1000
+output: ../policies/student_iter
+init_from: ../policies/student_climb/checkpoint.pt
+demonstrations: ../policies/student_iter/demonstrations.npz
+demonstration_epochs: 50
+demonstration_weight: 0.2
+checkpoint_every: 25
+eval_every: 50
+envs: 64
+threads: 2
+steps_per_env: 24
+ppo:
+  hidden: [512, 256, 128]
+  learning_rate: 1.0e-3
+  desired_kl: 0.01
+  clip: 0.2
+  entropy: 0.005
+  gamma: 0.99
+  lambda: 0.95
+  epochs: 4
+  minibatches: 4
+  init_noise_std: 0.15
+  torch_threads: 2
+env:
+  randomization: false
+  start_noise: true
+  pushes: true
+  action_rule: reference_offset
+  max_root_drift_m: 0.3
+motions:
+  - {name: walk1_subject1, motion: "data:g1_lafan1_csv/walk1_subject1.csv", fps: 30, start_s: 0, end_s: 12, mirror: true,
+     teacher: ../policies/sit/policy_best.safetensors}
+  - {name: walk2_subject1, motion: "data:g1_lafan1_csv/walk2_subject1.csv", fps: 30, start_s: 5, end_s: 35, mirror: true,
+     teacher: ../policies/sit/policy_best.safetensors}
+  - {name: walk3_subject2, motion: "data:g1_lafan1_csv/walk3_subject2.csv", fps: 30, start_s: 5, end_s: 35, mirror: true,
+     teacher: ../policies/sit/policy_best.safetensors}
+  - {name: sit_0.30, generate: sit, seat_height_m: 0.30, teacher: ../policies/sit/policy_best.safetensors}
+  - {name: sit_0.36, generate: sit, seat_height_m: 0.36, teacher: ../policies/sit/policy_best.safetensors}
+  - {name: sit_0.42, generate: sit, seat_height_m: 0.42, teacher: ../policies/sit/policy_best.safetensors}
+  - {name: sit_0.45, generate: sit, seat_height_m: 0.45, teacher: ../policies/sit/policy_best.safetensors}
+  - name: climb_seq_2
+    reconstruct: true
+    motion: "data:holosoma/climb/mocap_climb_seq_2/mocap_climb_seq_2_joint_positions_f100-3110.npy"
+    fps: 120
+    teacher: ../policies/climb_iter/policy_best.safetensors
+  - name: climb_seq_0_start
+    reconstruct: true
+    motion: "data:holosoma/climb/mocap_climb_seq_0/mocap_climb_seq_0_joint_positions_f900-3700.npy"
+    fps: 120
+    end_s: 7
+    teacher: ../policies/climb_iter/policy_best.safetensors
+  - name: climb_seq_0_step
+    reconstruct: true
+    motion: "data:holosoma/climb/mocap_climb_seq_0/mocap_climb_seq_0_joint_positions_f900-3700.npy"
+    fps: 120
+    end_s: 5
+    weight: 1.5
+    teacher: ../policies/climb_iter/policy_best.safetensors
+  - name: climb_seq_2_step
+    reconstruct: true
+    motion: "data:holosoma/climb/mocap_climb_seq_2/mocap_climb_seq_2_joint_positions_f100-3110.npy"
+    fps: 120
+    end_s: 5
+    weight: 1.5
+    teacher: ../policies/climb_iter/policy_best.safetensors
+  - name: largebox_003
+    reconstruct: true
+    mirror: true
+    motion: "data:holosoma/g1_wbt_npz/sub3_largebox_003_mj_w_obj.npz"
+    weight: 3
+    teacher: ../policies/carry/policy_best.safetensors
+validation:
+  - {name: walk1_subject2_c, motion: "data:g1_lafan1_csv/walk1_subject2.csv", fps: 30, start_s: 80, end_s: 95}
+  - {name: sit_0.33, generate: sit, seat_height_m: 0.33}
+  - name: largebox_003
+    reconstruct: true
+    mirror: true
+    motion: "data:holosoma/g1_wbt_npz/sub3_largebox_003_mj_w_obj.npz"
+  - name: climb_seq_1
+    reconstruct: true
+    motion: "data:holosoma/climb/mocap_climb_seq_1/mocap_climb_seq_1_joint_positions_f0-2422.npy"
+    fps: 120
