@@ -70,15 +70,17 @@ PlayResult play_mpc_adjusted(const Clip& clip, const sim::MpcOptions& mpc, const
                              const StepObserver& observer, const std::function<void(int, int)>& progress,
                              sim::MpcStats* stats, const Controller& adjust, const control::Policy* lead = nullptr,
                              double lead_until_s = 0) {
+  // a prior or a leading policy plays on its own observation table, as play() does (TrackingMpc
+  // checks the prior's sizes and action rule)
   EnvConfig env = env_config;
-  for (const control::Policy* p : {mpc.prior.get(), lead}) {
-    if (!p) continue;
-    if (p->action_rule() != control::ActionRule::kReferenceOffset)
-      throw std::invalid_argument("mpc: a policy beside the MPC must act by the reference-offset rule");
-    env.layout_version = p->layout().version();  // its own table, as play() does
+  if (mpc.prior) env.layout_version = mpc.prior->layout().version();
+  if (lead) {
+    if (lead->action_rule() != control::ActionRule::kReferenceOffset)
+      throw std::invalid_argument("mpc: the leading policy must act by the reference-offset rule, as the MPC does");
+    if (mpc.prior && mpc.prior->layout().version() != lead->layout().version())
+      throw std::invalid_argument("mpc: the prior and the leading policy read different observation tables");
+    env.layout_version = lead->layout().version();
   }
-  if (mpc.prior && lead && mpc.prior->layout().version() != lead->layout().version())
-    throw std::invalid_argument("mpc: the prior and the leading policy read different observation tables");
   const sim::EnvOptions o = play_options(env, control::ActionRule::kReferenceOffset);
   std::shared_ptr<const sim::TrackingReference> reference;  // the rollout copies share the first one's
   sim::TrackingMpc planner(

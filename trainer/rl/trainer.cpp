@@ -665,11 +665,9 @@ TrainSummary train(const TrainConfig& c, const TrainOptions& options) {
   if (options.resume && fs::exists(checkpoint)) {
     iteration = learner.load(checkpoint);
     spdlog::info("resumed from {} at iteration {}", checkpoint, iteration);
-  } else {
-    if (!c.init_from.empty()) {
-      learner.init_from(c.init_from);
-      spdlog::info("starting from the networks of {}", c.init_from);
-    }
+  } else if (!c.init_from.empty()) {
+    learner.init_from(c.init_from);
+    spdlog::info("starting from the networks of {}", c.init_from);
   }
   if (!c.demonstrations.empty()) {
     Batch demos = demonstration_batch(learner, c);
