@@ -13,6 +13,7 @@ set(sources
   src/core/data.cpp
   src/core/progress.cpp
   src/core/thread_pool.cpp
+  src/core/child_process.cpp
   src/core/image.cpp
   src/control/observation.cpp
   src/control/policy.cpp

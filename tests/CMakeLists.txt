@@ -164,6 +164,7 @@ scenebot_gtest(scene_folder_test SOURCES scene/scene_folder_test.cpp LIBS sceneb
 
 # --- pictures ------------------------------------------------------------------------------------
 scenebot_gtest(image_test SOURCES core/image_test.cpp LIBS scenebot::common)
+scenebot_gtest(child_process_test SOURCES core/child_process_test.cpp LIBS scenebot::common)
 scenebot_gtest(render_test SOURCES sim/render_test.cpp LIBS scenebot::sim FILTER -RenderNoEgl.Child)
 
 # --- controller interface ------------------------------------------------------------------------

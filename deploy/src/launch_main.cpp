@@ -6,9 +6,7 @@
 // Transport: --dds / --domain, then SCENEBOT_DDS / SCENEBOT_DOMAIN / SCENEBOT_SECURITY_DIR, then the
 // file's `transport:`, then the defaults (config::choose_transport); the result goes to every service
 // in its environment, which a service's own --dds / --domain in the file would override (warned).
-#include <fcntl.h>
 #include <signal.h>
-#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 #include <CLI/CLI.hpp>
@@ -25,6 +23,7 @@
 #include <thread>
 #include <vector>
 
+#include "scenebot/core/child_process.hpp"
 #include "scenebot/core/config.hpp"
 #include "scenebot/deploy/launch_file.hpp"
 #include "scenebot/transport/heartbeat.hpp"
@@ -60,47 +59,30 @@ struct Running {
   bool given_up = false;
 };
 
+// Starts the service as its own process group (a stop signal reaches its children too), its output
+// appended to its log; a launcher that dies without stopping it (SIGKILL, a crash) stops it too: no
+// unsupervised service. Its environment carries the launcher's transport.
 pid_t spawn(const ServiceSpec& s, const fs::path& self_dir, const fs::path& log, const st::TransportConfig& t) {
-  const pid_t launcher = ::getpid();
-  const pid_t pid = ::fork();
-  if (pid < 0) throw std::runtime_error(s.name + ": fork failed: " + std::strerror(errno));
-  if (pid > 0) return pid;
-  // child: own process group (a stop signal reaches its children too), output to the log; a
-  // launcher that dies without stopping it (SIGKILL, a crash) stops it too: no unsupervised service
-  ::setpgid(0, 0);
-  ::prctl(PR_SET_PDEATHSIG, SIGTERM);
-  if (::getppid() != launcher) ::_exit(1);  // it died before the line above
-  const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-  if (fd >= 0) {
-    ::dup2(fd, 1);
-    ::dup2(fd, 2);
-    ::close(fd);
-  }
-  ::setenv("SCENEBOT_DOMAIN", std::to_string(t.domain_id).c_str(), 1);
-  ::setenv("SCENEBOT_DDS", std::string(st::to_string(t.vendor)).c_str(), 1);
+  scenebot::core::ChildProcess child;
+  child.command = s.command;
+  child.command[0] = resolve_program(child.command[0], self_dir);
+  child.output = log.string();
+  child.own_process_group = true;
+  child.stop_with_parent = true;
+  child.env["SCENEBOT_DOMAIN"] = std::to_string(t.domain_id);
+  child.env["SCENEBOT_DDS"] = std::string(st::to_string(t.vendor));
   // the network (a laptop on the robot's Ethernet: transport.interface, peers, multicast)
-  ::setenv("SCENEBOT_INTERFACE", t.interface_address.c_str(), 1);
+  child.env["SCENEBOT_INTERFACE"] = t.interface_address;
   std::string peers;
   for (const auto& p : t.peers) peers += (peers.empty() ? "" : ",") + p;
-  if (peers.empty()) {
-    ::unsetenv("SCENEBOT_PEERS");
-  } else {
-    ::setenv("SCENEBOT_PEERS", peers.c_str(), 1);
-  }
-  ::setenv("SCENEBOT_MULTICAST", t.multicast ? "1" : "0", 1);
+  child.env["SCENEBOT_PEERS"] = peers.empty() ? std::nullopt : std::optional(peers);
+  child.env["SCENEBOT_MULTICAST"] = t.multicast ? "1" : "0";
   // DDS-Security (docs/SECURITY.md): one directory for all, each service its own identity in it (its
   // default, or the service's env), never a launcher-wide SCENEBOT_SECURITY_IDENTITY.
-  ::unsetenv("SCENEBOT_SECURITY_IDENTITY");
-  if (!t.security.directory.empty()) ::setenv("SCENEBOT_SECURITY_DIR", t.security.directory.c_str(), 1);
-  for (const auto& [k, v] : s.env) ::setenv(k.c_str(), v.c_str(), 1);
-  std::vector<std::string> words = s.command;
-  words[0] = resolve_program(words[0], self_dir);
-  std::vector<char*> argv;
-  for (auto& w : words) argv.push_back(w.data());
-  argv.push_back(nullptr);
-  ::execvp(argv[0], argv.data());
-  std::fprintf(stderr, "scenebot-launch: cannot run %s: %s\n", argv[0], std::strerror(errno));
-  ::_exit(127);
+  child.env["SCENEBOT_SECURITY_IDENTITY"] = std::nullopt;
+  if (!t.security.directory.empty()) child.env["SCENEBOT_SECURITY_DIR"] = t.security.directory;
+  for (const auto& [k, v] : s.env) child.env[k] = v;
+  return scenebot::core::start(child);
 }
 
 std::string describe(int status) {

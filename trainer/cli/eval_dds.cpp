@@ -14,6 +14,7 @@
 #include <optional>
 #include <thread>
 
+#include "scenebot/core/child_process.hpp"
 #include "scenebot/motion/reference_file.hpp"
 #include "scenebot/msg/scenebot.hpp"
 #include "scenebot/msg/unitree_hg.hpp"
@@ -44,20 +45,12 @@ std::string self_dir() {
 class Launch {
  public:
   Launch(const std::string& launch_file, const std::string& log, const std::string& dds, int domain) {
-    // the child's freopen flushes the stdio buffers it inherits: with output to a file, what the
-    // parent had not written yet would appear twice
-    std::fflush(nullptr);
-    pid_ = fork();
-    if (pid_ < 0) throw std::runtime_error("fork failed");
-    if (pid_ == 0) {
-      setenv("SCENEBOT_DDS", dds.c_str(), 1);
-      setenv("SCENEBOT_DOMAIN", std::to_string(domain).c_str(), 1);
-      std::FILE* out = std::freopen(log.c_str(), "w", stdout);
-      if (out) dup2(fileno(stdout), fileno(stderr));
-      const std::string exe = self_dir() + "/scenebot-launch";
-      execl(exe.c_str(), exe.c_str(), launch_file.c_str(), static_cast<char*>(nullptr));
-      std::_Exit(127);
-    }
+    scenebot::core::ChildProcess child;
+    child.command = {self_dir() + "/scenebot-launch", launch_file};
+    child.env = {{"SCENEBOT_DDS", dds}, {"SCENEBOT_DOMAIN", std::to_string(domain)}};
+    child.output = log;
+    child.truncate_output = true;
+    pid_ = scenebot::core::start(child);
   }
   ~Launch() {
     kill(pid_, SIGINT);
