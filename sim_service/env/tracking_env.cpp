@@ -89,6 +89,14 @@ std::shared_ptr<const TrackingReference> TrackingReference::make(
   }
   r->bodies = forward_kinematics(model, r->motion);
   r->frames = reference_frames(r->motion, r->bodies, r->labels);
+  using namespace control::contact;
+  for (int f = 0; f < static_cast<int>(r->labels.size()); ++f) {
+    const auto& l = r->labels[static_cast<std::size_t>(f)];
+    if (l[label_index(kLeftWrist, kObject)] && l[label_index(kRightWrist, kObject)]) {
+      r->grasp_last = f;
+      if (r->grasp_first < 0) r->grasp_first = f;
+    }
+  }
   return r;
 }
 

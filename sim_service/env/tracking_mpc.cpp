@@ -36,6 +36,8 @@ TrackingMpc::TrackingMpc(const std::function<std::unique_ptr<TrackingEnv>()>& ma
     throw std::invalid_argument("mpc: feedback must be >= 0");
   if (!(options_.balance >= 0) || !std::isfinite(options_.balance))
     throw std::invalid_argument("mpc: balance must be >= 0");
+  if (!(options_.object_weight >= 0) || !std::isfinite(options_.object_weight))
+    throw std::invalid_argument("mpc: object_weight must be >= 0");
   horizon_steps_ = static_cast<int>(std::lround(options_.horizon_s / kStep_s));
   knot_spacing_s_ = horizon_steps_ * kStep_s / (options_.knots - 1);
   for (int t = 0; t < options_.threads; ++t) workers_.push_back(make());
@@ -131,6 +133,18 @@ void TrackingMpc::add_feedback(const TrackingEnv& env, float* action) const {
   }
 }
 
+std::optional<double> TrackingMpc::object_cost(const TrackingEnv& env) const {
+  constexpr double kLost_m = 0.2;  // rl::success's rule for a held object
+  const ObjectAssist* assist = env.object_assist();
+  const TrackingReference& ref = *env.reference();
+  const int f = env.frame();
+  if (options_.object_weight <= 0 || assist == nullptr || ref.grasp_first < 0 || f > ref.grasp_last) return 0.0;
+  if (!assist->released()) return f >= ref.grasp_first ? options_.object_weight : 0.0;
+  const double error = assist->position_error(env.robot().data(), f / ref.motion.fps);
+  if (error >= kLost_m) return std::nullopt;
+  return options_.object_weight * error / kLost_m;
+}
+
 double TrackingMpc::rollout(TrackingEnv& env, const TrackingEnv& plant, const Plan& plan, long& steps) const {
   env.copy_state_from(plant);
   float action[kJoints];
@@ -141,7 +155,12 @@ double TrackingMpc::rollout(TrackingEnv& env, const TrackingEnv& plant, const Pl
     add_feedback(env, action);
     const StepResult r = env.step(std::span<const float>(action, kJoints));
     ++steps;
-    ret += r.reward;
+    const std::optional<double> object = object_cost(env);
+    if (!object) {
+      ret -= options_.fall_penalty;
+      break;
+    }
+    ret += r.reward - *object;
     if (r.termination == Termination::kTimeOut) break;  // the clip's end: nothing left to track
     if (r.termination != Termination::kNone) {
       ret -= options_.fall_penalty;

@@ -15,11 +15,13 @@
 #include "scenebot/core/data.hpp"
 #include "scenebot/core/image.hpp"
 #include "scenebot/rl/eval.hpp"
+#include "scenebot/rl/play.hpp"
 #include "scenebot/robot/g1.hpp"
 #include "scenebot/scene/reference_check.hpp"
 #include "scenebot/scene/scene.hpp"
 #include "scenebot/sim/motion_kinematics.hpp"
 #include "scenebot/sim/mujoco.hpp"
+#include "scenebot/sim/tracking_mpc.hpp"
 #include "support/process.hpp"
 
 using namespace std::chrono_literals;
@@ -595,6 +597,67 @@ TEST(Eval, StandingThroughACarryKeepsTheBoxOnlyUntilTheGrasp) {
   EXPECT_NEAR(r.object_kept_s, std::min(r.survived_s, grasp / scenebot::control::kPolicyHz), 1e-9);
   EXPECT_NEAR(r.survived_s, r.duration_s, 1e-9);
   EXPECT_GT(r.survived_s, r.object_kept_s + 5);  // it lives well past the grasp it never makes
+  fs::remove_all(dir);
+}
+
+// The MPC's object term (MpcOptions::object_weight) on the box carry, 1 s from 5 frames before the
+// grasp: a plan of zeros (no noise, no feedback) returns the training reward of those steps, less
+// one per step inside the grasp while the assist still holds the box (and error / 0.2 m per step
+// once it has let go), as a copy of the plant stepped by hand counts them. PD on the reference
+// never takes the box: the assist holds it through all 46 steps from the grasp's first frame.
+TEST(Eval, TheMpcsObjectTermCostsTheStepsTheHandsHaveNotTakenTheBox) {
+  if (!scenebot::data::shared_data_dir()) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
+  const fs::path dir = temp_dir();
+  const std::string suite = write(dir / "suite.yaml",
+                                  "sequences:\n  - {category: object, name: carry, reconstruct: true,\n"
+                                  "     motion: \"data:holosoma/g1_wbt_npz/sub3_largebox_003_mj_w_obj.npz\"}\n");
+  const rl::Clip clip = rl::prepare_suite(rl::load_eval_suite(suite), dir.string()).at(0).clip;
+  const auto options = rl::play_options(rl::EnvConfig{.fall_height_error_m = 10, .fall_tilt = 10},
+                                        scenebot::control::ActionRule::kReferenceOffset);
+  scenebot::sim::TrackingEnv plant(clip.scene, clip.motion, clip.labels, options);
+  const int grasp = plant.reference()->grasp_first;
+  ASSERT_GT(grasp, 5);
+  plant.reset(grasp - 5);
+  double reward = 0, cost = 0;
+  int held_by_the_assist = 0;
+  scenebot::sim::TrackingEnv copy(clip.scene, plant.reference(), options);
+  copy.copy_state_from(plant);
+  const std::vector<float> zeros(29, 0.0f);
+  int let_go = 0;
+  for (int k = 0; k < 50; ++k) {  // 1 s
+    reward += copy.step(zeros).reward;
+    const auto* assist = copy.object_assist();
+    ASSERT_NE(assist, nullptr);
+    if (!assist->released()) {
+      held_by_the_assist += copy.frame() >= grasp;
+      cost += copy.frame() >= grasp;
+    } else {
+      ++let_go;
+      cost += assist->position_error(copy.robot().data(), copy.frame() / scenebot::control::kPolicyHz) / 0.2;
+    }
+  }
+  EXPECT_EQ(held_by_the_assist, 46);
+  EXPECT_EQ(let_go, 0);
+  auto best_return = [&](double weight) {
+    scenebot::sim::MpcOptions o{.rollouts = 2,
+                                .horizon_s = 1.0,
+                                .noise = 0,
+                                .feedback = 0,
+                                .balance = 0,
+                                .prior = nullptr,
+                                .object_weight = weight,
+                                .threads = 1};
+    scenebot::sim::TrackingMpc mpc(
+        [&] { return std::make_unique<scenebot::sim::TrackingEnv>(clip.scene, plant.reference(), options); }, o);
+    std::vector<float> action(29);
+    mpc.plan(plant, action);
+    return mpc.stats().best_return;
+  };
+  std::printf("50 steps from frame %d: reward %.3f, object cost %.3f (%d steps held by the assist, %d let go)\n",
+              grasp - 5, reward, cost, held_by_the_assist, let_go);
+  EXPECT_NEAR(best_return(0), reward, 1e-6);
+  EXPECT_NEAR(best_return(1), reward - cost, 1e-6);
+  EXPECT_NEAR(best_return(2.5), reward - 2.5 * cost, 1e-6);
   fs::remove_all(dir);
 }
 

@@ -275,6 +275,11 @@ void add_mpc_options(CLI::App* cmd, sim::MpcOptions& o, const std::string& prefi
                   "centre-of-mass balance feedback on the ankles in every rollout (0 off, 1 StandController's gains)")
       ->check(CLI::Range(0.0, 10.0))
       ->capture_default_str();
+  cmd->add_option(prefix + "object-weight", o.object_weight,
+                  "the carried box in every rollout's return: a rollout ends like a fall once the let-go object is "
+                  "0.2 m off its path, and loses this much a step while the hands have not taken it (0 off)")
+      ->check(CLI::Range(0.0, 1e3))
+      ->capture_default_str();
   cmd->add_option_function<std::string>(
          prefix + "prior",
          [&o](const std::string& path) {

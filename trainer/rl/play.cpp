@@ -155,15 +155,8 @@ PlayResult play(const Clip& clip, const Controller& controller, control::ActionR
   long labelled = 0, matched = 0;
   const sim::ObjectAssist* assist = e.object_assist();
   r.has_object = assist != nullptr;
-  // the grasp: the frames whose labels put both wrists on the object (indices 1 and 3)
-  int grasp_start = -1, grasp_end = -1;
-  for (int f = 0; f < static_cast<int>(clip.labels.size()); ++f) {
-    if (clip.labels[static_cast<std::size_t>(f)][1] && clip.labels[static_cast<std::size_t>(f)][3]) {
-      grasp_end = f;
-      if (grasp_start < 0) grasp_start = f;
-    }
-    r.wants_seat = r.wants_seat || clip.labels[static_cast<std::size_t>(f)][8];
-  }
+  const int grasp_start = e.reference()->grasp_first, grasp_end = e.reference()->grasp_last;
+  for (const auto& l : clip.labels) r.wants_seat = r.wants_seat || l[kSeatLabel];
   bool object_ok = true;
   double object_lost_s = -1;  // the step the object fell off its trajectory
   while (true) {

@@ -166,6 +166,8 @@ struct TrackingReference {
   std::vector<std::array<std::uint8_t, control::kNumLabels>> labels;  ///< one row per frame
   motion::BodyTrajectories bodies;
   std::vector<msg::ReferenceFrame> frames;
+  /// The grasp: the first and last frame whose labels put both wrists on the object (-1: none).
+  int grasp_first = -1, grasp_last = -1;
   /// `labels` has one row per frame (empty: free-space tracking, all zeros); the motion must be at
   /// the policy rate (50 Hz); `model` is the G1 (any scene's). Throws std::invalid_argument
   /// naming the problem.

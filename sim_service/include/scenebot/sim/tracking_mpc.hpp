@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <random>
 #include <span>
 #include <vector>
@@ -52,6 +53,14 @@ struct MpcOptions {
   /// the environments' observations (their layout) and act by the reference-offset rule. Empty:
   /// the plans alone (tracking without training).
   std::shared_ptr<const control::Policy> prior;
+  /// The box carried as the suite scores it (rl::success): up to the last frame whose labels put
+  /// both wrists on the object, a rollout ends like a fall once the object, let go by the assist,
+  /// is 0.2 m or more off its trajectory, and loses object_weight x error / 0.2 m a step before
+  /// that; from the first such frame it loses object_weight a step while the assist still holds
+  /// the object (the hands have not taken it). The training reward has no such term: without it
+  /// the MPC plays a carry to its end with the box on the floor. 0 = off; clips without an object
+  /// are unaffected.
+  double object_weight = 1.0;
   int threads = 2;
   std::uint64_t seed = 1;
 };
@@ -88,6 +97,8 @@ class TrackingMpc final {
   /// The plan re-timed so that its first knot is `shift_s` later (the previous plan shifted to now).
   Plan shifted(const Plan& plan, double shift_s) const;
   double rollout(TrackingEnv& env, const TrackingEnv& plant, const Plan& plan, long& steps) const;
+  /// The object term of one rollout step (options_.object_weight); nullopt: the object is lost.
+  std::optional<double> object_cost(const TrackingEnv& env) const;
   /// Adds the prior's action, the joint feedback (options_.feedback) and the balance feedback at
   /// `env`'s state to the 29 actions in `action`.
   void add_feedback(const TrackingEnv& env, float* action) const;
