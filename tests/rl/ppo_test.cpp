@@ -117,6 +117,38 @@ TEST(Ppo, EigenPolicyMatchesLibtorchWithin1e5) {
   std::printf("largest Eigen - libtorch action difference: %.3g\n", worst);
 }
 
+// Ppo::import_actor (`init_actor_from`): a trained learner's exported actor copied into another of
+// other weights exports the same actor and action noise exactly, and its critic is untouched; an
+// actor of other hidden layers is refused naming the layer.
+TEST(Ppo, AnImportedActorIsTheExportedOne) {
+  sc::RunningNormalizer obs_norm(kObs), priv_norm(kPriv);
+  const rl::Batch b = synthetic_batch(8, 6, kObs, kPriv, 1);
+  obs_norm.update(b.obs, b.samples());
+  priv_norm.update(b.priv, b.samples());
+  rl::Ppo trained(small_config(), kObs, kPriv, 29, 7), other(small_config(), kObs, kPriv, 29, 8);
+  for (int i = 0; i < 3; ++i) trained.update(b, obs_norm, priv_norm);
+  const sc::Policy exported = trained.export_policy(obs_norm, sc::Ablation{});
+  const torch::Tensor critic_before = other.model()->critic->forward(torch::ones({1, kObs + kPriv})).detach().clone();
+  other.import_actor(exported);
+  const sc::Policy again = other.export_policy(obs_norm, sc::Ablation{});
+  ASSERT_EQ(again.actor().layers().size(), exported.actor().layers().size());
+  for (std::size_t i = 0; i < again.actor().layers().size(); ++i) {
+    EXPECT_EQ(again.actor().layers()[i].weight, exported.actor().layers()[i].weight) << "layer " << i;
+    EXPECT_EQ(again.actor().layers()[i].bias, exported.actor().layers()[i].bias) << "layer " << i;
+  }
+  EXPECT_EQ(again.log_std(), exported.log_std());
+  EXPECT_TRUE(torch::equal(other.model()->critic->forward(torch::ones({1, kObs + kPriv})), critic_before));
+  rl::PpoConfig wider = small_config();
+  wider.hidden = {64, 32};
+  rl::Ppo narrow(wider, kObs, kPriv, 29, 9);
+  try {
+    narrow.import_actor(exported);
+    ADD_FAILURE() << "a [64, 64] actor went into a [64, 32] one";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("layer 1 is 64 x 64, this one 32 x 64"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Ppo, UpdateLearnsTheSyntheticPreferenceAndStaysFinite) {
   torch::set_num_threads(1);
   rl::PpoConfig config;

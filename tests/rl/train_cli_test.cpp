@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cstdio>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -345,6 +346,60 @@ TEST(TrainCli, StartsFromAnotherRunsNetworks) {
       junk.output().find("field 'init_from': " + (dir / "junk.pt").string() + ": not a usable SceneBot checkpoint"),
       std::string::npos)
       << junk.output();
+  fs::remove_all(dir);
+}
+
+// `init_actor_from`: over init_from's checkpoint (iteration 8), the actor of an earlier snapshot
+// (iteration 4): one iteration later the run's actor is near that snapshot's, not the checkpoint's
+// (Ppo.AnImportedActorIsTheExportedOne checks the copy itself); without init_from it is refused by
+// name.
+TEST(TrainCli, StartsFromAnEarlierSnapshotsActorOverTheLastCheckpoint) {
+  const auto clip = walk_clip();
+  if (!clip) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
+  const fs::path dir = temp_dir();
+  const std::string cfg = write_config(dir, *clip);
+  Process first({scenebot_exe(), "train", cfg, "--iterations", "4"});
+  ASSERT_EQ(first.wait(300s), 0) << first.output();
+  fs::copy_file(dir / "out" / "policy.safetensors", dir / "snapshot4.safetensors");
+  Process more({scenebot_exe(), "train", cfg, "--iterations", "8"});
+  ASSERT_EQ(more.wait(300s), 0) << more.output();
+  std::string text;
+  {
+    std::ifstream in(cfg);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    text = ss.str();
+  }
+  text.replace(text.find("output: out"), 11, "output: again");
+  const std::string again = (dir / "again.yaml").string();
+  std::ofstream(again) << "init_from: out/checkpoint.pt\ninit_actor_from: snapshot4.safetensors\n" << text;
+  Process run({scenebot_exe(), "train", again, "--iterations", "1"});
+  ASSERT_EQ(run.wait(300s), 0) << run.output();
+  EXPECT_NE(
+      run.output().find("with the actor and observation normalizer of " + (dir / "snapshot4.safetensors").string()),
+      std::string::npos)
+      << run.output();
+  const auto load = [](const fs::path& p) {
+    return scenebot::control::Policy::from_safetensors(scenebot::control::SafeTensors::read(p.string()), p.string());
+  };
+  const auto snapshot = load(dir / "snapshot4.safetensors"), last = load(dir / "out" / "policy.safetensors"),
+             started = load(dir / "again" / "policy.safetensors");
+  const auto distance = [](const scenebot::control::Policy& a, const scenebot::control::Policy& b) {
+    double d = 0;
+    for (std::size_t i = 0; i < a.actor().layers().size(); ++i)
+      d += (a.actor().layers()[i].weight - b.actor().layers()[i].weight).squaredNorm();
+    return std::sqrt(d);
+  };
+  std::printf("actor distance to the snapshot %.2e, to the last checkpoint's %.2e (snapshot to last %.2e)\n",
+              distance(started, snapshot), distance(started, last), distance(snapshot, last));
+  EXPECT_GT(distance(snapshot, last), 1e-3);
+  EXPECT_LT(distance(started, snapshot), 0.5 * distance(started, last));
+
+  std::ofstream(dir / "alone.yaml") << "init_actor_from: snapshot4.safetensors\n" << text;
+  Process alone({scenebot_exe(), "train", (dir / "alone.yaml").string()});
+  EXPECT_EQ(alone.wait(60s), 2);
+  EXPECT_NE(alone.output().find("alone.yaml:1: field 'init_actor_from': needs init_from"), std::string::npos)
+      << alone.output();
   fs::remove_all(dir);
 }
 

@@ -171,6 +171,7 @@ TrainConfig load_train_config(const std::string& path) {
       .get<int>("iterations", c.iterations, positive_int, "must be >= 1")
       .get<std::string>("output", c.output)
       .get<std::string>("init_from", c.init_from)
+      .get<std::string>("init_actor_from", c.init_actor_from)
       .get<int>("checkpoint_every", c.checkpoint_every, positive_int, "must be >= 1")
       .get<int>(
           "eval_every", c.eval_every, [](const int& v) { return v >= 0; }, "must be >= 0 (0: never)")
@@ -197,6 +198,15 @@ TrainConfig load_train_config(const std::string& path) {
   c.init_from = resolve(c.init_from, base, path, "init_from");
   if (!c.init_from.empty() && !fs::is_regular_file(c.init_from)) {
     throw ConfigError(top.where(root["init_from"]) + ": field 'init_from': no such file " + c.init_from);
+  }
+  c.init_actor_from = resolve(c.init_actor_from, base, path, "init_actor_from");
+  if (!c.init_actor_from.empty() && !fs::is_regular_file(c.init_actor_from)) {
+    throw ConfigError(top.where(root["init_actor_from"]) + ": field 'init_actor_from': no such file " +
+                      c.init_actor_from);
+  }
+  if (!c.init_actor_from.empty() && c.init_from.empty()) {
+    throw ConfigError(top.where(root["init_actor_from"]) +
+                      ": field 'init_actor_from': needs init_from (the checkpoint whose critic it goes with)");
   }
   c.demonstrations = resolve(c.demonstrations, base, path, "demonstrations");
   if (!c.demonstrations.empty() && !fs::is_regular_file(c.demonstrations)) {

@@ -282,6 +282,34 @@ control::Policy Ppo::export_policy(const RunningNormalizer& obs_norm, const cont
                          layout_version);
 }
 
+void Ppo::import_actor(const control::Policy& policy) {
+  const auto layers = linears(model_->actor);
+  const auto& from = policy.actor().layers();
+  if (from.size() != layers.size()) {
+    throw std::invalid_argument("the policy's actor has " + std::to_string(from.size()) + " layers, this one " +
+                                std::to_string(layers.size()));
+  }
+  torch::NoGradGuard no_grad;
+  for (std::size_t i = 0; i < layers.size(); ++i) {
+    const auto& w = from[i].weight;
+    if (w.rows() != layers[i]->weight.size(0) || w.cols() != layers[i]->weight.size(1)) {
+      throw std::invalid_argument("the policy's actor layer " + std::to_string(i) + " is " + std::to_string(w.rows()) +
+                                  " x " + std::to_string(w.cols()) + ", this one " +
+                                  std::to_string(layers[i]->weight.size(0)) + " x " +
+                                  std::to_string(layers[i]->weight.size(1)));
+    }
+    // both row-major [out, in]
+    layers[i]->weight.copy_(torch::from_blob(const_cast<float*>(w.data()), {w.rows(), w.cols()}, torch::kFloat32));
+    layers[i]->bias.copy_(
+        torch::from_blob(const_cast<float*>(from[i].bias.data()), {from[i].bias.size()}, torch::kFloat32));
+  }
+  const auto& log_std = policy.log_std();
+  if (static_cast<std::int64_t>(log_std.size()) != model_->log_std.numel())
+    throw std::invalid_argument("the policy acts on " + std::to_string(log_std.size()) + " joints");
+  model_->log_std.copy_(torch::from_blob(const_cast<float*>(log_std.data()),
+                                         {static_cast<std::int64_t>(log_std.size())}, torch::kFloat32));
+}
+
 bool Ppo::finite() const {
   for (const auto& p : model_->parameters()) {
     if (!torch::isfinite(p).all().item<bool>()) return false;

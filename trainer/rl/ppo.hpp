@@ -50,6 +50,10 @@ class Ppo final {
   /// Network, optimizer, learning rate and minibatch generator into / from an archive.
   void save(torch::serialize::OutputArchive& archive) const;
   void load(torch::serialize::InputArchive& archive);
+  /// The actor's weights and action noise from an exported policy (export_policy's inverse; its
+  /// normalizer is the caller's); the critic and the optimizer stay. Throws std::invalid_argument
+  /// naming the layer whose shape differs.
+  void import_actor(const control::Policy& policy);
   /// Takes `source`'s weights (a network of the same hidden layers): input column j of this
   /// actor (and critic) takes source column `obs_columns[j]`, or zero weights where that is -1
   /// (so the networks compute what the source's did); the critic's privileged input k takes the

@@ -269,6 +269,35 @@ struct Learner {
     }
   }
 
+  /// The actor and observation normalizer of a policy file (`init_actor_from`), over the networks
+  /// init_from gave: the normalizer keeps its sample count and takes the policy's means and spreads.
+  void init_actor_from(const std::string& path) {
+    const control::Policy p = control::Policy::load(path);
+    const control::Layout run(config.env.ablation, config.env.layout_version);
+    const auto fail = [&](const std::string& why) {
+      return std::runtime_error(config.source + ": field 'init_actor_from': " + path + ": " + why);
+    };
+    if (p.layout().version() != run.version() || p.obs_dim() != obs_dim) {
+      throw fail("its observation table is version " + std::to_string(p.layout().version()) + ", " +
+                 std::to_string(p.obs_dim()) + " inputs; the run's is version " + std::to_string(run.version()) + ", " +
+                 std::to_string(obs_dim));
+    }
+    try {
+      ppo.import_actor(p);
+    } catch (const std::invalid_argument& e) {
+      throw fail(e.what());
+    }
+    std::vector<double> state = obs_norm.state();  // count, mean..., m2...
+    const double count = std::max(state[0], 2.0);
+    state[0] = count;
+    for (std::size_t i = 0; i < static_cast<std::size_t>(obs_dim); ++i) {
+      const double sd = p.stddev()[i];
+      state[1 + i] = p.mean()[i];
+      state[1 + static_cast<std::size_t>(obs_dim) + i] = std::max(0.0, sd * sd - 1e-8) * count;
+    }
+    obs_norm.set_state(state);
+  }
+
   /// The privileged inputs a checkpoint's critic takes: its normalizer holds 1 + 2 n numbers.
   static int privileged_dim_of(const torch::Tensor& priv_norm_state) {
     return static_cast<int>((priv_norm_state.numel() - 1) / 2);
@@ -668,6 +697,10 @@ TrainSummary train(const TrainConfig& c, const TrainOptions& options) {
   } else if (!c.init_from.empty()) {
     learner.init_from(c.init_from);
     spdlog::info("starting from the networks of {}", c.init_from);
+    if (!c.init_actor_from.empty()) {
+      learner.init_actor_from(c.init_actor_from);
+      spdlog::info("with the actor and observation normalizer of {}", c.init_actor_from);
+    }
   }
   if (!c.demonstrations.empty()) {
     Batch demos = demonstration_batch(learner, c);

@@ -8,6 +8,7 @@
 //   output: runs/walk            # checkpoint.pt, policy.safetensors, metrics.csv, curves.png
 //   checkpoint_every: 25         # iterations; every env restarts at these boundaries
 //   init_from: ../policies/walk/checkpoint.pt   # optional: start from another run's networks
+//   init_actor_from: ../policies/walk/policy_best.safetensors   # optional, with init_from: its actor
 //   distill_iterations: 0        # > 0: DAgger from each clip's `teacher` first, then PPO
 //   demonstrations: demos.npz    # optional: behaviour cloning from `scenebot mpc --demos` first
 //   demonstration_epochs: 50
@@ -137,6 +138,12 @@ struct TrainConfig {
   /// iteration or optimizer) when OUTPUT has no checkpoint yet: fine-tuning, and ablations that
   /// share a starting point. Empty: random initial weights.
   std::string init_from;
+  /// With init_from: a policy file (a policy_best or any snapshot of the run) whose actor, action
+  /// noise and observation normalizer replace the checkpoint's; the critic, the optimizer and the
+  /// privileged normalizer stay the checkpoint's. A run keeps one checkpoint, its last, while the
+  /// snapshot a sweep of the suite picks is often earlier: this starts from that one. It must have
+  /// the run's hidden layers and observation table (refused by name otherwise).
+  std::string init_actor_from;
   /// DAgger (one policy from per-category experts): for this many iterations the student plays
   /// and the actor learns its clips' teachers' actions on the states it visits (mean squared
   /// error; the critic learns the returns as PPO's does); PPO after. 0: PPO throughout.
