@@ -134,8 +134,8 @@ struct TrainConfig {
   /// any, else the training clips; the best so far is kept as OUTPUT/policy_best.safetensors (most
   /// of the clips survived, then the lowest root error).
   int eval_every = 0;
-  /// A checkpoint.pt of another run to start from (its networks and normalizers, not its
-  /// iteration or optimizer) when OUTPUT has no checkpoint yet: fine-tuning, and ablations that
+  /// A checkpoint.pt of another run to start from (its networks, normalizers, learning rate and
+  /// Adam state, not its iteration) when OUTPUT has no checkpoint yet: fine-tuning, and ablations that
   /// share a starting point. Empty: random initial weights.
   std::string init_from;
   /// With init_from: a policy file (a policy_best or any snapshot of the run) whose actor, action
