@@ -1,0 +1,106 @@
+# From the snapshot the suite picked, PPO alone at a small step: student_iter's last checkpoint
+# (1,000) had lost the step-ups (terrain 0/5, free 5/10, object 0/2), and student_iter2, started
+# from it, never got them back (terrain 0/5 at 39 of its 40 snapshots). Here its critic and
+# optimizer (learning rate 1e-5, its floor) with the actor and observation normalizer of
+# student_iter's policy_best (299: free 7/10, terrain 2/5, object 1/2, sit 2/2; init_actor_from),
+# desired KL 0.005, no demonstrations: cloning student_iter2's (the MPC over 299 on four climb
+# excerpts, squared error 1.99 -> 0.86) had taken terrain to 0/5 at the first four snapshots.
+# 2026-12-25: 600 iterations, 0.92 M samples, 5.2 min: terrain at 1 of 24 snapshots (599), object
+# 1/2 or 2/2 at 11, sit 2/2 at all, free 5-7/10; after one iteration it still had 299's terrain 2/5.
+#   scenebot train trainer/configs/student_iter3.yaml     # ../policies/student_iter3, resumes from its checkpoint
+seed: 5
+iterations: 600
+output: ../policies/student_iter3
+init_from: ../policies/student_iter/checkpoint.pt
+init_actor_from: ../policies/student_iter/policy_best.safetensors
+checkpoint_every: 25
+eval_every: 50
+envs: 64
+threads: 2
+steps_per_env: 24
+ppo:
+  hidden: [512, 256, 128]
+  learning_rate: 3.0e-4
+  desired_kl: 0.005
+  clip: 0.2
+  entropy: 0.005
+  gamma: 0.99
+  lambda: 0.95
+  epochs: 4
+  minibatches: 4
+  init_noise_std: 0.15
+  torch_threads: 2
+env:
+  randomization: false
+  start_noise: true
+  pushes: true
+  action_rule: reference_offset
+  max_root_drift_m: 0.3
+motions:
+  - {name: walk1_subject1, motion: "data:g1_lafan1_csv/walk1_subject1.csv", fps: 30, start_s: 0, end_s: 12, mirror: true,
+     teacher: ../policies/sit/policy_best.safetensors}
+  - {name: walk2_subject1, motion: "data:g1_lafan1_csv/walk2_subject1.csv", fps: 30, start_s: 5, end_s: 35, mirror: true,
+     teacher: ../policies/sit/policy_best.safetensors}
+  - {name: walk3_subject2, motion: "data:g1_lafan1_csv/walk3_subject2.csv", fps: 30, start_s: 5, end_s: 35, mirror: true,
+     teacher: ../policies/sit/policy_best.safetensors}
+  - {name: sit_0.30, generate: sit, seat_height_m: 0.30, teacher: ../policies/sit/policy_best.safetensors}
+  - {name: sit_0.36, generate: sit, seat_height_m: 0.36, teacher: ../policies/sit/policy_best.safetensors}
+  - {name: sit_0.42, generate: sit, seat_height_m: 0.42, teacher: ../policies/sit/policy_best.safetensors}
+  - {name: sit_0.45, generate: sit, seat_height_m: 0.45, teacher: ../policies/sit/policy_best.safetensors}
+  - name: climb_seq_2
+    reconstruct: true
+    motion: "data:holosoma/climb/mocap_climb_seq_2/mocap_climb_seq_2_joint_positions_f100-3110.npy"
+    fps: 120
+    teacher: ../policies/climb_iter/policy_best.safetensors
+  - name: climb_seq_0_start
+    reconstruct: true
+    motion: "data:holosoma/climb/mocap_climb_seq_0/mocap_climb_seq_0_joint_positions_f900-3700.npy"
+    fps: 120
+    end_s: 7
+    teacher: ../policies/climb_iter/policy_best.safetensors
+  - name: climb_seq_0_step
+    reconstruct: true
+    motion: "data:holosoma/climb/mocap_climb_seq_0/mocap_climb_seq_0_joint_positions_f900-3700.npy"
+    fps: 120
+    end_s: 5
+    weight: 1.5
+    teacher: ../policies/climb_iter/policy_best.safetensors
+  - name: climb_seq_2_step
+    reconstruct: true
+    motion: "data:holosoma/climb/mocap_climb_seq_2/mocap_climb_seq_2_joint_positions_f100-3110.npy"
+    fps: 120
+    end_s: 5
+    weight: 1.5
+    teacher: ../policies/climb_iter/policy_best.safetensors
+  - name: climb_seq_2_up2
+    reconstruct: true
+    motion: "data:holosoma/climb/mocap_climb_seq_2/mocap_climb_seq_2_joint_positions_f100-3110.npy"
+    fps: 120
+    start_s: 4.5
+    end_s: 11
+    weight: 1.5
+    teacher: ../policies/climb_iter/policy_best.safetensors
+  - name: climb_seq_2_down
+    reconstruct: true
+    motion: "data:holosoma/climb/mocap_climb_seq_2/mocap_climb_seq_2_joint_positions_f100-3110.npy"
+    fps: 120
+    start_s: 12
+    end_s: 20
+    teacher: ../policies/climb_iter/policy_best.safetensors
+  - name: largebox_003
+    reconstruct: true
+    mirror: true
+    motion: "data:holosoma/g1_wbt_npz/sub3_largebox_003_mj_w_obj.npz"
+    weight: 3
+    teacher: ../policies/carry/policy_best.safetensors
+validation:
+  - {name: walk1_subject2_c, motion: "data:g1_lafan1_csv/walk1_subject2.csv", fps: 30, start_s: 80, end_s: 95}
+  - {name: sit_0.33, generate: sit, seat_height_m: 0.33}
+  - name: largebox_003
+    reconstruct: true
+    mirror: true
+    motion: "data:holosoma/g1_wbt_npz/sub3_largebox_003_mj_w_obj.npz"
+  - name: climb_seq_1
+    reconstruct: true
+    motion: "data:holosoma/climb/mocap_climb_seq_1/mocap_climb_seq_1_joint_positions_f0-2422.npy"
+    fps: 120
