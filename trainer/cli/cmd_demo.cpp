@@ -230,6 +230,8 @@ bool demo_evaluate(const std::string& out, const st::TransportConfig& transport)
       {"student", "SceneBot student (distilled)"},
       {"student_climb", "SceneBot student re-distilled with climb_iter"},
       {"student_iter", "SceneBot student taught by the MPC over itself"},
+      {"student_terrain", "SceneBot student, climbs weighted"},
+      {"student_anchor", "SceneBot student anchored to its own runs"},
       {"scenes", "SceneBot four-category policy"},
       {"scenes_no_label", "No label"},
       {"scenes_no_foot_label", "No foot label"},

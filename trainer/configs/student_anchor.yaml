@@ -8,6 +8,10 @@
 #       --rollouts 2 --horizon 0.02 --knots 2 --noise 0 --feedback 0 --balance 0 --object-weight 0 \
 #       --threads 1 --demos ../policies/student_anchor/demonstrations.npz --demo-runs 3 --demo-noise 0.05
 #   scenebot train trainer/configs/student_anchor.yaml     # ../policies/student_anchor
+# 2026-12-25: 600 iterations, 0.92 M samples, 6.1 min: both of seq 0's climbs at 10 of 24 snapshots
+# (a terrain success at 13), every category at 4 (274, 324, 424, 524), the carry at 10, sit 2/2 at
+# 20; resumed to 882 (--iterations 1200, stopped) it lost the sits (0/2 from 799). policy_best = 274
+# by hand (free 7/10, terrain 2/5, object 1/2, sit 2/2); the checkpoint is not kept.
 seed: 5
 iterations: 600
 output: ../policies/student_anchor
