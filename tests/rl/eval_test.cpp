@@ -569,6 +569,16 @@ TEST(Eval, MirroredSceneClipsRebuildTheirMirroredScene) {
   fs::remove_all(dir);
 }
 
+namespace {
+// The suite's box carry (its scene rebuilt in `dir`), as one object sequence.
+rl::Clip box_carry(const fs::path& dir) {
+  const std::string suite = write(dir / "suite.yaml",
+                                  "sequences:\n  - {category: object, name: carry, reconstruct: true,\n"
+                                  "     motion: \"data:holosoma/g1_wbt_npz/sub3_largebox_003_mj_w_obj.npz\"}\n");
+  return rl::prepare_suite(rl::load_eval_suite(suite), dir.string()).at(0).clip;
+}
+}  // namespace
+
 // A robot that lives through the box carry without taking the box (the standing policy, the fall
 // rules off: it ends on the floor, as a policy that stood still while the box went on): the magic
 // force never lets go, the object is not held, and the time it counts as kept (what the trainer
@@ -576,12 +586,7 @@ TEST(Eval, MirroredSceneClipsRebuildTheirMirroredScene) {
 TEST(Eval, StandingThroughACarryKeepsTheBoxOnlyUntilTheGrasp) {
   if (!scenebot::data::shared_data_dir()) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
   const fs::path dir = temp_dir();
-  const std::string suite = write(dir / "suite.yaml",
-                                  "sequences:\n  - {category: object, name: carry, reconstruct: true,\n"
-                                  "     motion: \"data:holosoma/g1_wbt_npz/sub3_largebox_003_mj_w_obj.npz\"}\n");
-  const auto clips = rl::prepare_suite(rl::load_eval_suite(suite), dir.string());
-  ASSERT_EQ(clips.size(), 1u);
-  const rl::Clip& clip = clips[0].clip;
+  const rl::Clip clip = box_carry(dir);
   int grasp = -1;
   for (std::size_t f = 0; f < clip.labels.size() && grasp < 0; ++f) {
     if (clip.labels[f][1] && clip.labels[f][3]) grasp = static_cast<int>(f);
@@ -608,10 +613,7 @@ TEST(Eval, StandingThroughACarryKeepsTheBoxOnlyUntilTheGrasp) {
 TEST(Eval, TheMpcsObjectTermCostsTheStepsTheHandsHaveNotTakenTheBox) {
   if (!scenebot::data::shared_data_dir()) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
   const fs::path dir = temp_dir();
-  const std::string suite = write(dir / "suite.yaml",
-                                  "sequences:\n  - {category: object, name: carry, reconstruct: true,\n"
-                                  "     motion: \"data:holosoma/g1_wbt_npz/sub3_largebox_003_mj_w_obj.npz\"}\n");
-  const rl::Clip clip = rl::prepare_suite(rl::load_eval_suite(suite), dir.string()).at(0).clip;
+  const rl::Clip clip = box_carry(dir);
   const auto options = rl::play_options(rl::EnvConfig{.fall_height_error_m = 10, .fall_tilt = 10},
                                         scenebot::control::ActionRule::kReferenceOffset);
   scenebot::sim::TrackingEnv plant(clip.scene, clip.motion, clip.labels, options);

@@ -1,6 +1,7 @@
 # The clips a policy's own runs anchor it on (student_anchor.yaml): seq 0's first 7 s (its step-up
 # onto the 0.36 m box) and the box carry with its mirror (what student_iter's 299 succeeds on),
-# under the suite's 0.25 m fall rule. Recorded with the MPC reduced to its zero plan over the policy (2 rollouts, no
+# under the suite's 0.25 m fall rule; student_anchor2.yaml adds the training sits
+# (anchor_sits_record.yaml). Recorded with the MPC reduced to its zero plan over the policy (2 rollouts, no
 # knot noise: the action is the policy's), noise on the executed actions only (DART): the policy's
 # own actions on the states around its own runs. Not a training run.
 seed: 4
