@@ -232,6 +232,7 @@ bool demo_evaluate(const std::string& out, const st::TransportConfig& transport)
       {"student_iter", "SceneBot student taught by the MPC over itself"},
       {"student_terrain", "SceneBot student, climbs weighted"},
       {"student_anchor", "SceneBot student anchored to its own runs"},
+      {"student_anchor2", "SceneBot student, sits anchored too"},
       {"scenes", "SceneBot four-category policy"},
       {"scenes_no_label", "No label"},
       {"scenes_no_foot_label", "No foot label"},
