@@ -9,7 +9,8 @@
 # 2026-12-25: 1,200 iterations, 1.84 M samples, 12.1 min: every category at 10 of 48 snapshots, 4 in
 # a row (99-174: seq 0's 7 s excerpt and step-up, the mirrored carry, both sits, 5-6/10 free); sit
 # 2/2 at all 48, terrain at 19, object at 21. policy_best = 99 (free 6/10, terrain 2/5, object 1/2,
-# sit 2/2), the first of the four.
+# sit 2/2), the first of the four. With seed 6 (otherwise the same): every category at 7 of 48
+# snapshots, at most 2 in a row, terrain at 13, sit 2/2 at all 48.
 seed: 5
 iterations: 1200
 output: ../policies/student_anchor2
