@@ -102,14 +102,21 @@ std::shared_ptr<const TrackingReference> TrackingReference::make(
 
 TrackingEnv::TrackingEnv(const std::string& scene, motion::RobotMotion reference,
                          std::vector<std::array<std::uint8_t, control::kNumLabels>> labels, EnvOptions options)
-    : robot_(scene), options_(options), layout_(options.ablation, options.layout_version) {
+    : robot_(scene),
+      options_(options),
+      layout_(options.ablation, options.layout_version),
+      unablated_layout_(control::Ablation{}, options.layout_version) {
   ref_ = TrackingReference::make(robot_.model(), std::move(reference), std::move(labels));
   init();
 }
 
 TrackingEnv::TrackingEnv(const std::string& scene, std::shared_ptr<const TrackingReference> reference,
                          EnvOptions options)
-    : robot_(scene), ref_(std::move(reference)), options_(options), layout_(options.ablation, options.layout_version) {
+    : robot_(scene),
+      ref_(std::move(reference)),
+      options_(options),
+      layout_(options.ablation, options.layout_version),
+      unablated_layout_(control::Ablation{}, options.layout_version) {
   if (!ref_) throw std::invalid_argument("tracking reference: none given");
   init();
 }
@@ -124,6 +131,8 @@ void TrackingEnv::init() {
     tracked_ref_index_.push_back(static_cast<int>(it - ref_->bodies.body_names.begin()));
   }
   observation_.assign(layout_.dim(), 0.0f);
+  const control::Ablation& a = options_.ablation;
+  if (a.local || a.no_labels || a.no_foot_labels) unablated_.assign(unablated_layout_.dim(), 0.0f);
   privileged_.assign(kPrivilegedDim, 0.0f);
   action_.assign(g1::kNumJoints, 0.0f);
   previous_action_.assign(g1::kNumJoints, 0.0f);
@@ -301,6 +310,7 @@ void TrackingEnv::copy_state_from(const TrackingEnv& other) {
   robot_.copy_state_from(other.robot_);
   frame_ = other.frame_;
   observation_ = other.observation_;
+  unablated_ = other.unablated_;
   privileged_ = other.privileged_;
   action_ = other.action_;
   previous_action_ = other.previous_action_;
@@ -580,6 +590,8 @@ StepResult TrackingEnv::evaluate(std::span<const float> action) {
   if (!control::build_observation(layout_, options_.ablation, s, ref, action_, observation_)) {
     out.termination = Termination::kFall;  // a non-finite state: the simulation diverged
   }
+  if (!unablated_.empty())
+    control::build_observation(unablated_layout_, control::Ablation{}, s, ref, action_, unablated_);
   return out;
 }
 

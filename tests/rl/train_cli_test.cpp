@@ -405,7 +405,8 @@ TEST(TrainCli, StartsFromAnEarlierSnapshotsActorOverTheLastCheckpoint) {
 
 // Distillation (DAgger): a small student from scratch learns the committed standing policy's
 // actions on the states it visits itself: the loss it reports (squared error to the teacher's
-// actions) falls to a fraction; a teacher of another observation layout, or a clip without one,
+// actions) falls to a fraction, and so it does for a student without the root state (the local
+// ablation) from the same teacher; a teacher of another observation layout, or a clip without one,
 // is refused by name.
 TEST(TrainCli, AStudentLearnsItsTeachersActions) {
   const fs::path dir = temp_dir();
@@ -434,6 +435,22 @@ TEST(TrainCli, AStudentLearnsItsTeachersActions) {
   std::printf("squared error to the teacher's actions: iterations 0-2 %.3f, 13-15 %.3f\n", first, last);
   EXPECT_GT(first, 0.5);
   EXPECT_LT(last, 0.3 * first);
+
+  // an ablated student (no root state) distils from the same teacher, which reads the unablated
+  // observation (the ablation study's students learn from the full students' experts)
+  Process local(
+      {scenebot_exe(), "train", config("local.yaml", "layout_version: 2, local: true", ", teacher: " + teacher)});
+  ASSERT_EQ(local.wait(600s), 0) << local.output();
+  const Table lt = read_csv(dir / "local.yaml.out" / "metrics.csv");
+  ASSERT_EQ(lt.size(), 17u);
+  double local_first = 0, local_last = 0;
+  for (int i = 1; i <= 3; ++i)
+    local_first += std::stod(lt[static_cast<std::size_t>(i)][static_cast<std::size_t>(loss)]) / 3;
+  for (int i = 14; i <= 16; ++i)
+    local_last += std::stod(lt[static_cast<std::size_t>(i)][static_cast<std::size_t>(loss)]) / 3;
+  std::printf("local student: squared error to the teacher's actions: iterations 0-2 %.3f, 13-15 %.3f\n", local_first,
+              local_last);
+  EXPECT_LT(local_last, 0.3 * local_first);
 
   Process other({scenebot_exe(), "train", config("other.yaml", "layout_version: 3", ", teacher: " + teacher)});
   EXPECT_NE(other.wait(120s), 0);
@@ -550,7 +567,8 @@ TEST(TrainCli, BadConfigAndCheckpointAreNamed) {
 // them before its first iteration (the squared error to the expert's actions falls tenfold) and its
 // first evaluation stands to the clip's end, where the same run without them falls (a fresh
 // network's offsets tip the G1 over in under a second). Kept in every update, they stay in a
-// resumed run too. Demonstrations of another observation layout are refused, naming the file.
+// resumed run too. Demonstrations of another observation layout are refused, naming the file;
+// a list of files is one batch.
 TEST(TrainCli, DemonstrationsWarmStartAPolicyThatStands) {
   const fs::path dir = temp_dir();
   const std::string stand = std::string(SCENEBOT_SOURCE_DIR) + "/deploy/motions/stand.csv";
@@ -619,5 +637,15 @@ TEST(TrainCli, DemonstrationsWarmStartAPolicyThatStands) {
       {scenebot_exe(), "train", config("other.yaml", "demonstrations: " + demos + "\n", ", layout_version: 2")});
   EXPECT_NE(other.wait(120s), 0);
   EXPECT_NE(other.output().find(demos + ": clip 'stand' was recorded with"), std::string::npos) << other.output();
+
+  // several files are one batch (an anchor beside a teacher's runs); a missing one is named by its place
+  Process both({scenebot_exe(), "train", config("both.yaml", "demonstrations: [" + demos + ", " + demos + "]\n", "")});
+  ASSERT_EQ(both.wait(300s), 0) << both.output();
+  EXPECT_NE(both.output().find("demonstrations: 4 run(s), 592 steps from " + demos + ", " + demos), std::string::npos)
+      << both.output();
+  Process missing(
+      {scenebot_exe(), "train", config("missing.yaml", "demonstrations: [" + demos + ", nowhere.npz]\n", "")});
+  EXPECT_NE(missing.wait(120s), 0);
+  EXPECT_NE(missing.output().find("field 'demonstrations[1]': no such file"), std::string::npos) << missing.output();
   fs::remove_all(dir);
 }

@@ -170,6 +170,27 @@ TEST(TrackingEnv, SameActionsGiveTheSameRewards) {
                std::invalid_argument);
 }
 
+// An ablated environment also builds the observation without its ablation (a DAgger teacher
+// trained without it reads that one while the ablated student plays): step for step the
+// observation an environment without the ablation builds.
+TEST(TrackingEnv, AnAblatedEnvironmentAlsoBuildsTheUnablatedObservation) {
+  ss::EnvOptions local;
+  local.ablation.local = true;
+  ss::TrackingEnv a(g1::asset_path("g1_flat.xml"), standing(100, 0.05), {}, local);
+  ss::TrackingEnv b(g1::asset_path("g1_flat.xml"), standing(100, 0.05), {});
+  ASSERT_LT(a.observation().size(), b.observation().size());
+  EXPECT_EQ(b.unablated_observation().data(), b.observation().data());
+  std::vector<float> action(29, 0.0f);
+  for (int k = 0; k < 30; ++k) {
+    action[3] = 0.2f * std::sin(0.3f * k);
+    a.step(action);
+    b.step(action);
+    ASSERT_EQ(a.unablated_observation().size(), b.observation().size());
+    ASSERT_TRUE(std::equal(b.observation().begin(), b.observation().end(), a.unablated_observation().begin()))
+        << "step " << k;
+  }
+}
+
 TEST(TrackingEnv, BadInputIsRefusedByName) {
   RobotMotion slow = standing(50);
   slow.fps = 30;

@@ -185,7 +185,6 @@ TrainConfig load_train_config(const std::string& path) {
       .get<double>("worker_timeout_s", c.worker_timeout_s, positive, "must be > 0")
       .get<int>(
           "distill_iterations", c.distill_iterations, [](const int& v) { return v >= 0; }, "must be >= 0")
-      .get<std::string>("demonstrations", c.demonstrations)
       .get<int>("demonstration_epochs", c.demonstration_epochs, positive_int, "must be >= 1")
       .get<double>(
           "demonstration_weight", c.demonstration_weight, [](const double& v) { return v >= 0; }, "must be >= 0");
@@ -208,9 +207,23 @@ TrainConfig load_train_config(const std::string& path) {
     throw ConfigError(top.where(root["init_actor_from"]) +
                       ": field 'init_actor_from': needs init_from (the checkpoint whose critic it goes with)");
   }
-  c.demonstrations = resolve(c.demonstrations, base, path, "demonstrations");
-  if (!c.demonstrations.empty() && !fs::is_regular_file(c.demonstrations)) {
-    throw ConfigError(top.where(root["demonstrations"]) + ": field 'demonstrations': no such file " + c.demonstrations);
+  // one file or a list of them (an anchor and a teacher's runs, say), kept as one batch
+  if (root["demonstrations"] && root["demonstrations"].IsSequence()) {
+    top.get<std::vector<std::string>>(
+        "demonstrations", c.demonstrations, [](const std::vector<std::string>& v) { return !v.empty(); },
+        "expected at least one file");
+  } else {
+    std::string one;
+    top.get<std::string>("demonstrations", one);
+    if (!one.empty()) c.demonstrations = {one};
+  }
+  for (std::size_t i = 0; i < c.demonstrations.size(); ++i) {
+    const std::string field = root["demonstrations"].IsSequence() ? "demonstrations[" + std::to_string(i) + "]"
+                                                                  : std::string("demonstrations");
+    std::string& file = c.demonstrations[i];
+    file = resolve(file, base, path, field);
+    if (!fs::is_regular_file(file))
+      throw ConfigError(top.where(root["demonstrations"]) + ": field '" + field + "': no such file " + file);
   }
   if (c.demonstration_weight > 0 && c.demonstrations.empty()) {
     throw ConfigError(top.where(root["demonstration_weight"]) +

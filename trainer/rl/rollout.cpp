@@ -166,18 +166,37 @@ void RolloutEngine::restart_all() {
   for (int i = 0; i < num_envs(); ++i) start(i);
 }
 
+namespace {
+bool same(const control::Ablation& a, const control::Ablation& b) {
+  return a.local == b.local && a.no_labels == b.no_labels && a.no_foot_labels == b.no_foot_labels;
+}
+}  // namespace
+
 void RolloutEngine::set_teachers(std::vector<const control::Policy*> teachers) {
   if (!teachers.empty() && teachers.size() != library_.clips().size()) {
     throw std::invalid_argument("rollout: " + std::to_string(teachers.size()) + " teachers for " +
                                 std::to_string(library_.clips().size()) + " clips");
   }
+  // a teacher reads the students' observation, or, trained without the ablation the student has,
+  // the environment's unablated one (the labels an ablated student does not see)
+  const control::Ablation& ea = config_.env.ablation;
+  const auto unablated_dim = static_cast<int>(control::Layout(control::Ablation{}, config_.env.layout_version).dim());
+  teacher_unablated_.assign(teachers.size(), false);
   for (std::size_t c = 0; c < teachers.size(); ++c) {
     const control::Policy* t = teachers[c];
-    if (!t || t->obs_dim() != obs_dim() || t->act_dim() != static_cast<int>(robot::g1::kNumJoints)) {
-      throw std::invalid_argument("clip '" + library_.clip(static_cast<int>(c)).name + "': its teacher takes " +
+    const std::string clip = "clip '" + library_.clip(static_cast<int>(c)).name + "'";
+    if (t && !same(t->ablation(), ea) && !same(t->ablation(), control::Ablation{})) {
+      throw std::invalid_argument(clip +
+                                  ": its teacher has ablation switches of its own (local, no_labels, "
+                                  "no_foot_labels) other than the student's");
+    }
+    teacher_unablated_[c] = t && !same(t->ablation(), ea);
+    const int want = teacher_unablated_[c] ? unablated_dim : obs_dim();
+    if (!t || t->obs_dim() != want || t->act_dim() != static_cast<int>(robot::g1::kNumJoints)) {
+      throw std::invalid_argument(clip + ": its teacher takes " +
                                   (t ? std::to_string(t->obs_dim()) : std::string("no")) +
-                                  " inputs, the environments give " + std::to_string(obs_dim()) +
-                                  " (the same env.layout_version and ablation switches as the teacher's run)");
+                                  " inputs, the environments give " + std::to_string(want) +
+                                  " (the same env.layout_version as the teacher's run)");
     }
   }
   teachers_ = std::move(teachers);
@@ -230,9 +249,10 @@ Batch RolloutEngine::collect(const control::Policy& policy, std::uint32_t policy
       float mean[robot::g1::kNumJoints];
       policy.act(obs, mean);
       if (!teachers_.empty()) {  // what the clip's expert would do here (DAgger's label)
-        teachers_[static_cast<std::size_t>(slot.clip)]->act(
-            obs, std::span<float>(b.teacher_actions.data() + k * static_cast<std::size_t>(ad),
-                                  static_cast<std::size_t>(ad)));
+        const auto c = static_cast<std::size_t>(slot.clip);
+        teachers_[c]->act(teacher_unablated_[c] ? env.unablated_observation() : obs,
+                          std::span<float>(b.teacher_actions.data() + k * static_cast<std::size_t>(ad),
+                                           static_cast<std::size_t>(ad)));
       }
       const std::span<float> action(b.actions.data() + k * static_cast<std::size_t>(ad), static_cast<std::size_t>(ad));
       std::normal_distribution<float> normal;  // fresh each step: its state is the generator's alone

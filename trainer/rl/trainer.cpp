@@ -626,36 +626,41 @@ Evaluation best_on_record(const std::string& path, int set, const std::vector<Cl
   }
 }
 
-/// TrainConfig::demonstrations as one batch (one environment, the runs one after another, each
-/// ending with its done), checked against this run's observation layout.
+/// TrainConfig::demonstrations as one batch (one environment, the runs of every file one after
+/// another, each ending with its done), checked against this run's observation layout.
 Batch demonstration_batch(const Learner& learner, const TrainConfig& c) {
-  const std::vector<Demonstration> demos = read_demonstrations(c.demonstrations);
   Batch b;
   b.num_envs = 1;
   b.obs_dim = learner.obs_dim;
   b.priv_dim = learner.priv_dim;
   b.act_dim = learner.act_dim;
-  for (const Demonstration& d : demos) {
-    if (d.obs_dim != learner.obs_dim || d.priv_dim != learner.priv_dim || d.layout_version != c.env.layout_version) {
-      throw std::runtime_error(c.demonstrations + ": clip '" + d.clip + "' was recorded with " +
-                               std::to_string(d.obs_dim) + " observations (layout " + std::to_string(d.layout_version) +
-                               "), this run takes " + std::to_string(learner.obs_dim) + " (layout " +
-                               std::to_string(c.env.layout_version) + ")");
+  std::size_t runs = 0;
+  for (const std::string& file : c.demonstrations) {
+    for (const Demonstration& d : read_demonstrations(file)) {
+      if (d.obs_dim != learner.obs_dim || d.priv_dim != learner.priv_dim || d.layout_version != c.env.layout_version) {
+        throw std::runtime_error(file + ": clip '" + d.clip + "' was recorded with " + std::to_string(d.obs_dim) +
+                                 " observations (layout " + std::to_string(d.layout_version) + "), this run takes " +
+                                 std::to_string(learner.obs_dim) + " (layout " + std::to_string(c.env.layout_version) +
+                                 ")");
+      }
+      b.obs.insert(b.obs.end(), d.obs.begin(), d.obs.end());
+      b.priv.insert(b.priv.end(), d.priv.begin(), d.priv.end());
+      b.actions.insert(b.actions.end(), d.executed.begin(), d.executed.end());
+      b.teacher_actions.insert(b.teacher_actions.end(), d.expert.begin(), d.expert.end());
+      b.rewards.insert(b.rewards.end(), d.rewards.begin(), d.rewards.end());
+      b.dones.insert(b.dones.end(), d.dones.begin(), d.dones.end());
+      ++runs;
     }
-    b.obs.insert(b.obs.end(), d.obs.begin(), d.obs.end());
-    b.priv.insert(b.priv.end(), d.priv.begin(), d.priv.end());
-    b.actions.insert(b.actions.end(), d.executed.begin(), d.executed.end());
-    b.teacher_actions.insert(b.teacher_actions.end(), d.expert.begin(), d.expert.end());
-    b.rewards.insert(b.rewards.end(), d.rewards.begin(), d.rewards.end());
-    b.dones.insert(b.dones.end(), d.dones.begin(), d.dones.end());
   }
+  std::string files;
+  for (const std::string& file : c.demonstrations) files += (files.empty() ? "" : ", ") + file;
   b.num_steps = static_cast<int>(b.rewards.size());
-  if (b.num_steps < 2) throw std::runtime_error(c.demonstrations + ": fewer than 2 steps");
+  if (b.num_steps < 2) throw std::runtime_error(files + ": fewer than 2 steps");
   b.log_probs.assign(b.rewards.size(), 0.0f);
   // the last step ends its run (done), so its bootstrap state is never used: any state will do
   b.last_obs.assign(b.obs.end() - learner.obs_dim, b.obs.end());
   b.last_priv.assign(b.priv.end() - learner.priv_dim, b.priv.end());
-  spdlog::info("demonstrations: {} run(s), {} steps from {}", demos.size(), b.num_steps, c.demonstrations);
+  spdlog::info("demonstrations: {} run(s), {} steps from {}", runs, b.num_steps, files);
   return b;
 }
 

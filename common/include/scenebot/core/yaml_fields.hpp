@@ -69,6 +69,8 @@ class Fields {
       return "an integer";
     else if constexpr (std::is_floating_point_v<T>)
       return "a number";
+    else if constexpr (std::is_same_v<T, std::vector<std::string>>)
+      return "a list of strings";
     else
       return "a list of integers";
   }

@@ -199,6 +199,10 @@ class TrackingEnv final {
   StepResult score_pose(int frame, const motion::RobotMotion& pose, int pose_frame);
 
   std::span<const float> observation() const { return observation_; }
+  /// The observation without the options' ablation (every label, the root state even when
+  /// `local`): what a DAgger teacher trained without the ablation reads while an ablated student
+  /// plays. observation() itself when no ablation is on.
+  std::span<const float> unablated_observation() const { return unablated_.empty() ? observation_ : unablated_; }
   /// The critic's extra inputs (asymmetric actor-critic), kPrivilegedDim floats: root linear
   /// velocity in the root frame (3), root height error (1), tracked-body position errors against
   /// the anchor-aligned reference, in the robot's heading frame (13 x 3), ground-truth contacts in label order (10),
@@ -244,10 +248,12 @@ class TrackingEnv final {
   std::shared_ptr<const TrackingReference> ref_;
   EnvOptions options_;
   control::Layout layout_;
+  control::Layout unablated_layout_;    ///< unablated_observation()'s
   std::vector<int> tracked_bodies_;     ///< model body ids of the bodies scored
   std::vector<int> tracked_ref_index_;  ///< their index in ref_->bodies
   int frame_ = 0;
   std::vector<float> observation_, privileged_, action_, previous_action_;
+  std::vector<float> unablated_;  ///< empty without an ablation
   std::array<double, control::kNumLabels> contact_time_s_{};
   std::array<double, control::kNumLabels> missing_time_s_{};
   std::array<double, control::kNumLabels> label_time_s_{};  ///< how long each label has been on

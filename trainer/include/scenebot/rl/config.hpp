@@ -11,6 +11,7 @@
 //   init_actor_from: ../policies/walk/policy_best.safetensors   # optional, with init_from: its actor
 //   distill_iterations: 0        # > 0: DAgger from each clip's `teacher` first, then PPO
 //   demonstrations: demos.npz    # optional: behaviour cloning from `scenebot mpc --demos` first
+//                                # (or a list of files: [anchor.npz, teacher.npz], one batch)
 //   demonstration_epochs: 50
 //   demonstration_weight: 0.05   # optional: keep them in every update (DAPG's cloning term)
 //   envs: 32                     # in-process environments (also each worker's count)
@@ -151,8 +152,9 @@ struct TrainConfig {
   /// An expert's demonstrations (`scenebot mpc --demos`, rl::write_demonstrations) that a run
   /// clones before its first iteration (not when it resumes; after `init_from`'s networks when
   /// given): the normalizers take their statistics, then the actor learns their expert actions and
-  /// the critic their returns (the distillation update), demonstration_epochs times.
-  std::string demonstrations;
+  /// the critic their returns (the distillation update), demonstration_epochs times. Several
+  /// files are one batch, their runs one after another.
+  std::vector<std::string> demonstrations;
   int demonstration_epochs = 50;
   /// Above 0, the demonstrations also stay in every PPO update (DAPG): the actor's loss adds this
   /// weight times the squared action error to them (rl::Ppo::keep_demonstrations), on a fresh

@@ -112,8 +112,10 @@ class RolloutEngine final {
   /// The root assist's scale for the next collect() (the trainer anneals it per iteration).
   void set_root_assist(double scale) { root_assist_ = scale; }
   /// One expert per library clip (by index; kept by pointer) whose action collect() records for
-  /// every sample of that clip (Batch::teacher_actions); empty: none recorded. Throws
-  /// std::invalid_argument naming the clip when the count or an expert's inputs do not fit.
+  /// every sample of that clip (Batch::teacher_actions); empty: none recorded. An expert trained
+  /// without the run's ablation reads the unablated observation (an ablated student distilled
+  /// from the same experts as the full one). Throws std::invalid_argument naming the clip when the
+  /// count or an expert's inputs do not fit.
   void set_teachers(std::vector<const control::Policy*> teachers);
   /// Starts a fresh episode in every environment (checkpoint boundaries).
   void restart_all();
@@ -135,6 +137,7 @@ class RolloutEngine final {
   std::vector<std::shared_ptr<const sim::TrackingReference>> references_;
   double root_assist_ = 0;
   std::vector<const control::Policy*> teachers_;
+  std::vector<bool> teacher_unablated_;  ///< by clip: its teacher reads TrackingEnv::unablated_observation()
   core::ThreadPool pool_;
 };
 
