@@ -177,7 +177,7 @@ void RolloutEngine::set_teachers(std::vector<const control::Policy*> teachers) {
     throw std::invalid_argument("rollout: " + std::to_string(teachers.size()) + " teachers for " +
                                 std::to_string(library_.clips().size()) + " clips");
   }
-  // a teacher reads the students' observation, or, trained without the ablation the student has,
+  // a teacher reads the student's observation, or, trained without the ablation the student has,
   // the environment's unablated one (the labels an ablated student does not see)
   const control::Ablation& ea = config_.env.ablation;
   const auto unablated_dim = static_cast<int>(control::Layout(control::Ablation{}, config_.env.layout_version).dim());
@@ -208,9 +208,7 @@ Batch RolloutEngine::collect(const control::Policy& policy, std::uint32_t policy
     throw std::invalid_argument("rollout: the policy takes " + std::to_string(policy.obs_dim()) +
                                 " inputs, the environments give " + std::to_string(od));
   }
-  const control::Ablation& pa = policy.ablation();
-  const control::Ablation& ea = config_.env.ablation;
-  if (pa.local != ea.local || pa.no_labels != ea.no_labels || pa.no_foot_labels != ea.no_foot_labels) {
+  if (!same(policy.ablation(), config_.env.ablation)) {
     throw std::invalid_argument(
         "rollout: the policy's ablation switches (local, no_labels, no_foot_labels) differ from the "
         "environments' (give the worker the learner's --ablation)");
