@@ -209,6 +209,35 @@ TEST(Eval, StandingPolicyStandsButDoesNotSit) {
   fs::remove_all(dir);
 }
 
+// A policy plays with its own file's ablation switches, as it plays on its own layout version: the
+// standing policy's networks in a file marked no-label play the labelled sit exactly as the
+// standing policy does with the labels zeroed at test time, not as it does seeing them (from the
+// seated frame, where the pelvis label is on).
+TEST(Eval, APolicyPlaysWithItsOwnAblationSwitches) {
+  namespace sc = scenebot::control;
+  const fs::path dir = temp_dir();
+  const rl::EvalSuite suite = rl::load_eval_suite(tiny_suite(dir));
+  const auto clips = rl::prepare_suite(suite, (dir / "work").string());
+  const rl::Clip& sit = clips.at(1).clip;
+  const auto stand = sc::Policy::load(stand_policy());
+  const sc::Policy marked(sc::Ablation{.no_labels = true}, stand.mean(), stand.stddev(), stand.actor(), stand.log_std(),
+                          stand.action_rule(), stand.layout().version());
+  rl::EnvConfig zeroed = suite.env;
+  zeroed.ablation.no_labels = true;
+  const int seated = 175;  // 3.5 s: the pelvis on the seat, its label on
+  const rl::PlayResult own = rl::play(sit, marked, suite.env, seated);
+  const rl::PlayResult blind = rl::play(sit, stand, zeroed, seated);
+  const rl::PlayResult seeing = rl::play(sit, stand, suite.env, seated);
+  std::printf("sit: marked no-label %.2f s, E_root %.5f m; labels zeroed %.2f s, %.5f m; seen %.2f s, %.5f m\n",
+              own.survived_s, own.root_error_m, blind.survived_s, blind.root_error_m, seeing.survived_s,
+              seeing.root_error_m);
+  EXPECT_EQ(own.survived_s, blind.survived_s);
+  EXPECT_EQ(own.root_error_m, blind.root_error_m);
+  EXPECT_EQ(own.joint_error_rad, blind.joint_error_rad);
+  EXPECT_NE(seeing.root_error_m, blind.root_error_m);
+  fs::remove_all(dir);
+}
+
 // The trace of a run (rl::LinkTrace, `scenebot play --trace`): the standing policy through the
 // generated sit with the fall rules off (it topples onto the seat): a row per step, the reference's
 // pelvis the clip's root, the robot's the run's pelvis height, the labels and contacts giving the
@@ -387,6 +416,12 @@ TEST(Eval, CommandsWriteTheTableAndTheVideo) {
       {scenebot_exe(), "eval", "--policy", stand_policy(), "--suite", suite, "--ablation", "nolabel=x.safetensors"});
   EXPECT_NE(bad.wait(60s), 0);
   EXPECT_NE(bad.output().find("--ablation 'nolabel=x.safetensors'"), std::string::npos) << bad.output();
+  Process unmarked({scenebot_exe(), "eval", "--policy", stand_policy(), "--suite", suite, "--ablation",
+                    "no-label=" + stand_policy()});
+  EXPECT_NE(unmarked.wait(60s), 0);
+  EXPECT_NE(unmarked.output().find("--ablation no-label: " + stand_policy() + " was not trained with that switch"),
+            std::string::npos)
+      << unmarked.output();
 
   if (std::system("command -v ffmpeg >/dev/null 2>&1") != 0)
     GTEST_SKIP() << "ffmpeg not installed (scripts/setup.sh installs it)";

@@ -219,8 +219,8 @@ bool demo_evaluate(const std::string& out, const st::TransportConfig& transport)
   };
   std::vector<rl::MethodResult> m{
       rl::evaluate("SceneBot walk policy (iteration " + iteration(policy) + ")", policy, clips, suite.env)};
-  // the per-category experts (#18), the four-category policy and its ablations (trainer/configs/scenes.yaml),
-  // where committed
+  // the per-category experts (#18), the students, their ablations (student_nolabel.yaml, student_local.yaml),
+  // the four-category policy and its ablations (trainer/configs/scenes.yaml), where committed
   const std::pair<const char*, const char*> kScenes[] = {
       {"sit", "SceneBot sitting expert"},
       {"climb", "SceneBot climbing expert"},
@@ -233,6 +233,9 @@ bool demo_evaluate(const std::string& out, const st::TransportConfig& transport)
       {"student_terrain", "SceneBot student, climbs weighted"},
       {"student_anchor", "SceneBot student anchored to its own runs"},
       {"student_anchor2", "SceneBot student, sits anchored too"},
+      {"student_control", "SceneBot student, retrained (the ablations' control)"},
+      {"student_nolabel", "No label (the student's recipe)"},
+      {"student_local", "Local (the student's recipe)"},
       {"scenes", "SceneBot four-category policy"},
       {"scenes_no_label", "No label"},
       {"scenes_no_foot_label", "No foot label"},
@@ -240,10 +243,8 @@ bool demo_evaluate(const std::string& out, const st::TransportConfig& transport)
   for (const auto& [dir, name] : kScenes) {
     const fs::path file = root / "trainer/policies" / dir / "policy_best.safetensors";
     if (!fs::is_regular_file(file)) continue;
-    const auto p = scenebot::control::Policy::load(file.string());
-    rl::EnvConfig env = suite.env;
-    env.ablation = p.ablation();
-    m.push_back(rl::evaluate(std::string(name) + " (iteration " + iteration(p) + ")", p, clips, env));
+    const auto p = scenebot::control::Policy::load(file.string());  // it plays with its own ablation switches
+    m.push_back(rl::evaluate(std::string(name) + " (iteration " + iteration(p) + ")", p, clips, suite.env));
   }
   std::printf("[7/8] Evaluated %zu policies on %zu sequences of %s (scenes rebuilt in %s/eval/scenes):\n\n%s\n",
               m.size(), clips.size(), suite_path.c_str(), out.c_str(), rl::table_markdown(m).c_str());

@@ -50,6 +50,12 @@ PlayResult play(const Clip& clip, const control::Policy& policy, const EnvConfig
                 const StepObserver& observer) {
   EnvConfig env = env_config;
   env.layout_version = policy.layout().version();  // an older policy plays on its own table
+  // and with its own ablation switches (a policy trained without labels never sees them); the
+  // config's add to them (the labels zeroed at test time)
+  const control::Ablation& own = policy.ablation();
+  env.ablation.local = env.ablation.local || own.local;
+  env.ablation.no_labels = env.ablation.no_labels || own.no_labels;
+  env.ablation.no_foot_labels = env.ablation.no_foot_labels || own.no_foot_labels;
   const int obs_dim = static_cast<int>(control::Layout(env.ablation, env.layout_version).dim());
   if (policy.obs_dim() != obs_dim) {
     throw std::invalid_argument("policy takes " + std::to_string(policy.obs_dim()) +
