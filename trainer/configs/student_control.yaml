@@ -3,6 +3,9 @@
 # the same way (the carrying expert from the first iteration, where the committed student got it
 # at 2,025), judged over the same snapshots 3,224-3,549.
 #   scenebot train trainer/configs/student_control.yaml     # ../policies/student_control
+# 2026-12-25: 3,575 iterations, 5.49 M samples, 29 min. Over the snapshots 3,224-3,549: free 5.5 of
+# 10 on average, terrain 0, the carry at none of 14, sits 2/2 at all 14; policy_best 2,399 (free
+# 5/10, object 1/2, sit 2/2).
 seed: 5
 iterations: 3575
 distill_iterations: 3500

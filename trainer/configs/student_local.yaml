@@ -6,6 +6,9 @@
 # teaches the carry from the first iteration (the student's got it at 2,025), and 75 PPO
 # iterations follow, so that the snapshots 3,224-3,549 can be judged as the student's were.
 #   scenebot train trainer/configs/student_local.yaml     # ../policies/student_local
+# 2026-12-25: 3,575 iterations, 5.49 M samples, 30 min. Over the snapshots 3,224-3,549: free 3.8
+# of 10 on average (control 5.5), free E_root 0.81 m (0.15), the carry at 5 of 14 (0), sits 2/2 at
+# 6 of 14 (14); policy_best 2,349 (free 4/10, object 1/2, sit 2/2, free E_root 0.706 m).
 seed: 5
 iterations: 3575
 distill_iterations: 3500

@@ -6,6 +6,9 @@
 # its DAgger phase was extended). 75 PPO iterations after, so that the snapshots 3,224-3,549 can be
 # judged as the student's were.
 #   scenebot train trainer/configs/student_nolabel.yaml     # ../policies/student_nolabel
+# 2026-12-25: 3,575 iterations, 5.49 M samples, 30 min. Over the snapshots 3,224-3,549: free 6.2
+# of 10 on average, terrain 0, the carry at 4 of 14, sits 2/2 at all 14; policy_best 1,749 (free
+# 7/10, object 1/2, sit 2/2). Its control (student_control.yaml): the carry at 0 of 14 - no separation.
 seed: 5
 iterations: 3575
 distill_iterations: 3500
