@@ -131,8 +131,7 @@ void TrackingEnv::init() {
     tracked_ref_index_.push_back(static_cast<int>(it - ref_->bodies.body_names.begin()));
   }
   observation_.assign(layout_.dim(), 0.0f);
-  const control::Ablation& a = options_.ablation;
-  if (a.local || a.no_labels || a.no_foot_labels) unablated_.assign(unablated_layout_.dim(), 0.0f);
+  if (options_.ablation != control::Ablation{}) unablated_.assign(unablated_layout_.dim(), 0.0f);
   privileged_.assign(kPrivilegedDim, 0.0f);
   action_.assign(g1::kNumJoints, 0.0f);
   previous_action_.assign(g1::kNumJoints, 0.0f);

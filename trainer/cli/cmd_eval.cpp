@@ -62,8 +62,7 @@ int run_eval(const EvalArgs& a) {
     rl::switch_on(m.env.ablation, name);
     // the row is the policy trained with that switch (a policy plays with its own file's switches)
     const scenebot::control::Ablation own = scenebot::control::Policy::load(m.policy).ablation();
-    const scenebot::control::Ablation& want = m.env.ablation;
-    if (own.local != want.local || own.no_labels != want.no_labels || own.no_foot_labels != want.no_foot_labels) {
+    if (own != m.env.ablation) {
       throw std::invalid_argument("--ablation " + name + ": " + m.policy + " was not trained with that switch alone" +
                                   " (its file: local " + (own.local ? "on" : "off") + ", no_labels " +
                                   (own.no_labels ? "on" : "off") + ", no_foot_labels " +

@@ -166,12 +166,6 @@ void RolloutEngine::restart_all() {
   for (int i = 0; i < num_envs(); ++i) start(i);
 }
 
-namespace {
-bool same(const control::Ablation& a, const control::Ablation& b) {
-  return a.local == b.local && a.no_labels == b.no_labels && a.no_foot_labels == b.no_foot_labels;
-}
-}  // namespace
-
 void RolloutEngine::set_teachers(std::vector<const control::Policy*> teachers) {
   if (!teachers.empty() && teachers.size() != library_.clips().size()) {
     throw std::invalid_argument("rollout: " + std::to_string(teachers.size()) + " teachers for " +
@@ -185,12 +179,12 @@ void RolloutEngine::set_teachers(std::vector<const control::Policy*> teachers) {
   for (std::size_t c = 0; c < teachers.size(); ++c) {
     const control::Policy* t = teachers[c];
     const std::string clip = "clip '" + library_.clip(static_cast<int>(c)).name + "'";
-    if (t && !same(t->ablation(), ea) && !same(t->ablation(), control::Ablation{})) {
+    if (t && t->ablation() != ea && t->ablation() != control::Ablation{}) {
       throw std::invalid_argument(clip +
                                   ": its teacher has ablation switches of its own (local, no_labels, "
                                   "no_foot_labels) other than the student's");
     }
-    teacher_unablated_[c] = t && !same(t->ablation(), ea);
+    teacher_unablated_[c] = t && t->ablation() != ea;
     const int want = teacher_unablated_[c] ? unablated_dim : obs_dim();
     if (!t || t->obs_dim() != want || t->act_dim() != static_cast<int>(robot::g1::kNumJoints)) {
       throw std::invalid_argument(clip + ": its teacher takes " +
@@ -208,7 +202,7 @@ Batch RolloutEngine::collect(const control::Policy& policy, std::uint32_t policy
     throw std::invalid_argument("rollout: the policy takes " + std::to_string(policy.obs_dim()) +
                                 " inputs, the environments give " + std::to_string(od));
   }
-  if (!same(policy.ablation(), config_.env.ablation)) {
+  if (policy.ablation() != config_.env.ablation) {
     throw std::invalid_argument(
         "rollout: the policy's ablation switches (local, no_labels, no_foot_labels) differ from the "
         "environments' (give the worker the learner's --ablation)");

@@ -55,6 +55,7 @@ struct Ablation {
   bool no_labels = false;       ///< contact labels zeroed
   bool no_foot_labels = false;  ///< the feet's labels (contact::kFeet, both scenes) zeroed
   bool local = false;           ///< no global information (the root_state segment is absent)
+  bool operator==(const Ablation&) const = default;
 };
 
 enum class Segment { kCommand, kArmCommand, kContactLabels, kProprioception, kRootState, kPreviousAction };
