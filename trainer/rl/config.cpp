@@ -208,7 +208,8 @@ TrainConfig load_train_config(const std::string& path) {
                       ": field 'init_actor_from': needs init_from (the checkpoint whose critic it goes with)");
   }
   // one file or a list of them (an anchor and a teacher's runs, say), kept as one batch
-  if (root["demonstrations"] && root["demonstrations"].IsSequence()) {
+  const bool listed = root["demonstrations"] && root["demonstrations"].IsSequence();
+  if (listed) {
     top.get<std::vector<std::string>>(
         "demonstrations", c.demonstrations, [](const std::vector<std::string>& v) { return !v.empty(); },
         "expected at least one file");
@@ -218,8 +219,7 @@ TrainConfig load_train_config(const std::string& path) {
     if (!one.empty()) c.demonstrations = {one};
   }
   for (std::size_t i = 0; i < c.demonstrations.size(); ++i) {
-    const std::string field = root["demonstrations"].IsSequence() ? "demonstrations[" + std::to_string(i) + "]"
-                                                                  : std::string("demonstrations");
+    const std::string field = listed ? "demonstrations[" + std::to_string(i) + "]" : std::string("demonstrations");
     std::string& file = c.demonstrations[i];
     file = resolve(file, base, path, field);
     if (!fs::is_regular_file(file))
