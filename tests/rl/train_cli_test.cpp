@@ -300,6 +300,35 @@ TEST(TrainCli, AKilledWorkerCostsThroughputOnly) {
   fs::remove_all(dir);
 }
 
+// --seed: the config's seed, overridden. The same seed given on the command line repeats the
+// config's run number for number; another seed gives another run (a second seed of a recipe
+// without a copy of its config).
+TEST(TrainCli, TheSeedFlagOverridesTheConfigs) {
+  const auto clip = walk_clip();
+  if (!clip) GTEST_SKIP() << "shared data not found (set SCENEBOT_DATA)";
+  const fs::path dir = temp_dir();
+  const std::string cfg = write_config(dir, *clip, {.iterations = 3});  // seed: 3
+  const auto rewards = [&](const std::vector<std::string>& extra, const std::string& out) {
+    std::vector<std::string> args{scenebot_exe(), "train", cfg, "-o", (dir / out).string()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    Process p(args);
+    EXPECT_EQ(p.wait(300s), 0) << p.output();
+    const Table t = read_csv(dir / out / "metrics.csv");
+    std::vector<std::string> r;
+    for (std::size_t i = 1; i < t.size(); ++i) r.push_back(t[i][static_cast<std::size_t>(column(t, "mean_reward"))]);
+    return r;
+  };
+  const auto config = rewards({}, "config"), same = rewards({"--seed", "3"}, "same"),
+             other = rewards({"--seed", "4"}, "other");
+  ASSERT_EQ(config.size(), 3u);
+  EXPECT_EQ(same, config);
+  EXPECT_NE(other, config);
+  Process bad({scenebot_exe(), "train", cfg, "--seed", "-1", "-o", (dir / "bad").string()});
+  EXPECT_NE(bad.wait(60s), 0);
+  EXPECT_NE(bad.output().find("--seed"), std::string::npos) << bad.output();
+  fs::remove_all(dir);
+}
+
 // `init_from` / --init-from: a run starts from another's networks, here into the Local layout
 // (no root state); a file that is not a checkpoint is named with the field.
 TEST(TrainCli, StartsFromAnotherRunsNetworks) {

@@ -2,6 +2,7 @@
 // format). Resumes from OUTPUT/checkpoint.pt; Ctrl-C checkpoints and stops.
 #include <atomic>
 #include <csignal>
+#include <cstdint>
 #include <cstdio>
 
 #include "commands.hpp"
@@ -20,6 +21,7 @@ struct TrainArgs {
   int max_iterations = 0;
   int workers = -1;
   int envs = 0;
+  long long seed = -1;
   std::string ablation;
   std::string init_from;
   bool fresh = false;
@@ -31,6 +33,7 @@ int run_train(const TrainArgs& a) {
   if (a.iterations > 0) c.iterations = a.iterations;
   if (a.workers >= 0) c.workers = a.workers;
   if (a.envs > 0) c.envs = a.envs;
+  if (a.seed >= 0) c.seed = static_cast<std::uint64_t>(a.seed);
   if (!a.init_from.empty()) c.init_from = a.init_from;
   if (!a.ablation.empty()) scenebot::rl::switch_on(c.env.ablation, a.ablation);
   std::signal(SIGINT, on_signal);
@@ -62,6 +65,9 @@ void add_train_command(CLI::App& app, int& exit_code) {
   cmd->add_option("--max-iterations", args->max_iterations, "stop after this many iterations in this run");
   cmd->add_option("--workers", args->workers, "0: roll out in-process; N: wait for N scenebot-worker processes");
   cmd->add_option("--envs", args->envs, "in-process environments (overrides the config's)");
+  cmd->add_option("--seed", args->seed,
+                  "seed of the networks, the environments and the sampling (overrides the config's)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--ablation", args->ablation,
                   "train with a switch of the paper's ablations on (the config's env field)")
       ->check(CLI::IsMember(scenebot::rl::kAblationNames));
