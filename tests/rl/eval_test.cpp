@@ -209,6 +209,64 @@ TEST(Eval, StandingPolicyStandsButDoesNotSit) {
   fs::remove_all(dir);
 }
 
+// Robustness trials (`scenebot eval --trials`): a perturbed start is the training's start noise,
+// scaled and seeded (the same seed plays the same run, another seed another, scale 0 the
+// deterministic run); evaluate() counts the trials beside the deterministic run, whose figures do
+// not change, and the tables show their rate.
+TEST(Eval, TrialsStartFromSeededPerturbationsBesideTheDeterministicRun) {
+  const fs::path dir = temp_dir();
+  const rl::EvalSuite suite = rl::load_eval_suite(tiny_suite(dir));
+  const auto clips = rl::prepare_suite(suite, (dir / "work").string());
+  ASSERT_EQ(clips.size(), 2u);
+  const auto policy = scenebot::control::Policy::load(stand_policy());
+  const rl::Clip& stand = clips[0].clip;
+  const rl::PlayResult plain = rl::play(stand, policy, suite.env);
+  const rl::PlayResult zero = rl::play(stand, policy, suite.env, 0, {}, {0.0, 7});
+  const rl::PlayResult a = rl::play(stand, policy, suite.env, 0, {}, {0.5, 7});
+  const rl::PlayResult again = rl::play(stand, policy, suite.env, 0, {}, {0.5, 7});
+  const rl::PlayResult b = rl::play(stand, policy, suite.env, 0, {}, {0.5, 8});
+  std::printf("root error: deterministic %.4f m, seed 7 %.4f m (first step %.4f), seed 8 %.4f m\n", plain.root_error_m,
+              a.root_error_m, a.root_error_per_step_m.front(), b.root_error_m);
+  EXPECT_EQ(zero.root_error_m, plain.root_error_m);
+  EXPECT_EQ(again.root_error_m, a.root_error_m);
+  EXPECT_EQ(again.survived_s, a.survived_s);
+  EXPECT_GT(std::abs(a.root_error_m - plain.root_error_m), 1e-4);
+  EXPECT_GT(std::abs(a.root_error_m - b.root_error_m), 1e-4);
+  EXPECT_GT(a.root_error_per_step_m.front(), plain.root_error_per_step_m.front() + 1e-3) << "the start is moved";
+  EXPECT_THROW(rl::play(stand, policy, suite.env, 0, {}, {-1.0, 1}), std::invalid_argument);
+
+  const rl::MethodResult m = rl::evaluate("stand", policy, clips, suite.env, {}, {.count = 3, .start_noise = 0.5});
+  ASSERT_EQ(m.sequences.size(), 2u);
+  const auto& free = m.sequences[0];
+  const auto& sit = m.sequences[1];
+  std::printf("trials: free %d of %d, sit %d of %d\n", free.trial_successes, free.trials, sit.trial_successes,
+              sit.trials);
+  EXPECT_EQ(free.play.root_error_m, plain.root_error_m) << "the deterministic run is the same";
+  EXPECT_TRUE(free.success);
+  EXPECT_EQ(free.trials, 3);
+  EXPECT_EQ(free.trial_successes, 3) << "the standing policy stands from half the training's start noise";
+  EXPECT_EQ(sit.trials, 3);
+  EXPECT_EQ(sit.trial_successes, 0) << "and never sits";
+  const auto& cell = m.cells[static_cast<std::size_t>(rl::Category::kFree)];
+  EXPECT_EQ(cell.sequences, 1);
+  EXPECT_EQ(cell.trials, 3);
+  EXPECT_DOUBLE_EQ(cell.trial_success_rate(), 1.0);
+  const std::string md = rl::table_markdown({m});
+  EXPECT_NE(md.find("| stand | 100 % (1/1), 100 % (3/3) perturbed |"), std::string::npos) << md;
+  const std::string csv = rl::table_csv({m});
+  EXPECT_NE(csv.find("category,stand,free,,1,1.0000,"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",,,,3,1.0000\n"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",clip end,3,1.0000\n"), std::string::npos) << csv;
+  // without trials the two columns are empty
+  EXPECT_NE(rl::table_csv({rl::evaluate("plain", policy, {clips[0]}, suite.env)}).find(",clip end,,\n"),
+            std::string::npos);
+
+  Process refused({scenebot_exe(), "eval", "--suite", tiny_suite(dir), "--mpc", "--trials", "2"});
+  EXPECT_NE(refused.wait(60s), 0);
+  EXPECT_NE(refused.output().find("--trials plays the policy in-process"), std::string::npos) << refused.output();
+  fs::remove_all(dir);
+}
+
 // A policy plays with its own file's ablation switches, as it plays on its own layout version: the
 // standing policy's networks in a file marked no-label play the labelled sit exactly as the
 // standing policy does with the labels zeroed at test time, not as it does seeing them (from the
@@ -481,11 +539,11 @@ TEST(Eval, ViaDdsTheStandingPolicyStands) {
   while (std::getline(csv, line)) {
     if (line.rfind("sequence,", 0) == 0) row = line;
   }
-  // sequence,method,category,name,1,success,root_pos,root_ori,joint,survived,duration,ended_by
+  // sequence,method,category,name,1,success,root_pos,root_ori,joint,survived,duration,ended_by,trials,trial_rate
   std::vector<std::string> cells;
-  std::stringstream split(row);
+  std::stringstream split(row + ",");  // the last (empty: no trials) field counted too
   for (std::string c; std::getline(split, c, ',');) cells.push_back(c);
-  ASSERT_EQ(cells.size(), 12u) << row;
+  ASSERT_EQ(cells.size(), 14u) << row;
   EXPECT_EQ(cells[5], "1") << row;              // success: no fall
   EXPECT_LT(std::stod(cells[6]), 0.10) << row;  // root position error (m): the fused state, not the sim's
   EXPECT_LT(std::stod(cells[8]), 0.10) << row;  // joint error (rad)

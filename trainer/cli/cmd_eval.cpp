@@ -22,6 +22,7 @@ struct EvalArgs {
   bool zeroed_row = true;
   bool via_dds = false, videos = false, mpc = false;
   scenebot::sim::MpcOptions mpc_options;
+  rl::Trials trials;
   std::string dds = "cyclonedds";
   int domain = 60;
 };
@@ -38,6 +39,8 @@ int run_eval(const EvalArgs& a) {
   if (a.policy.empty() && !a.ablations.empty()) throw std::invalid_argument("eval: --ablation needs --policy");
   if (a.policy.empty() && (a.videos || a.via_dds))
     throw std::invalid_argument("eval: --videos and --via-dds play the policy: give --policy");
+  if (a.trials.count > 0 && (a.policy.empty() || a.via_dds))
+    throw std::invalid_argument("eval: --trials plays the policy in-process: give --policy, without --via-dds");
   const rl::EvalSuite suite = rl::load_eval_suite(a.suite);
   // every method, checked before any work: names, files, layouts
   std::vector<Method> methods;
@@ -81,10 +84,12 @@ int run_eval(const EvalArgs& a) {
   }
   std::vector<rl::MethodResult> results;
   auto progress = [](const rl::SequenceResult& r) {
-    std::printf("  %-8s %-28s %s  %.2f of %.2f s (%s), E_root %.3f m, E_ori %.3f rad, E_joint %.3f rad\n",
+    std::printf("  %-8s %-28s %s  %.2f of %.2f s (%s), E_root %.3f m, E_ori %.3f rad, E_joint %.3f rad",
                 rl::category_name(r.category), r.name.c_str(), r.success ? "success" : "failure", r.play.survived_s,
                 r.play.duration_s, r.play.ended_by.c_str(), r.play.root_error_m, r.play.root_orientation_error_rad,
                 r.play.joint_error_rad);
+    if (r.trials > 0) std::printf("; perturbed %d of %d", r.trial_successes, r.trials);
+    std::printf("\n");
     std::fflush(stdout);
   };
   for (const Method& m : methods) {
@@ -97,7 +102,7 @@ int run_eval(const EvalArgs& a) {
       o.work_dir = (fs::path(a.out) / "dds").string();
       results.push_back(scenebot::cli::evaluate_via_dds(m.name, m.policy, clips, m.env, o, progress));
     } else {
-      results.push_back(rl::evaluate(m.name, policy, clips, m.env, progress));
+      results.push_back(rl::evaluate(m.name, policy, clips, m.env, progress, a.trials));
     }
   }
   if (a.mpc) {  // the sampling MPC: no training, the scene part of its model (sim::TrackingMpc)
@@ -160,6 +165,14 @@ void add_eval_command(CLI::App& app, int& exit_code) {
                 "-fusion, -reference, -policy under scenebot-launch) instead of in-process");
   cmd->add_option("--dds", a->dds, "DDS vendor for --via-dds")
       ->check(CLI::IsMember({"fastdds", "cyclonedds"}))
+      ->capture_default_str();
+  cmd->add_option("--trials", a->trials.count,
+                  "robustness: also play every sequence N times from perturbed starts (the training's start noise, "
+                  "scaled by --trial-noise, trial k seeded k); the table adds their success rate")
+      ->check(CLI::Range(0, 10000))
+      ->capture_default_str();
+  cmd->add_option("--trial-noise", a->trials.start_noise, "share of the training's start-noise ranges for --trials")
+      ->check(CLI::Range(0.0, 10.0))
       ->capture_default_str();
   cmd->add_flag("--mpc", a->mpc,
                 "also a row for the sampling MPC (no policy, no training: can the sequences be tracked at all?); "

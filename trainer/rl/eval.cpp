@@ -18,6 +18,11 @@ std::string fixed(double v, int decimals) {
   return buf;
 }
 
+// the CSV's trials and trial_success_rate columns (empty without trials)
+std::string trial_columns(int trials, double rate) {
+  return trials > 0 ? std::to_string(trials) + "," + fixed(rate, 4) : std::string(",");
+}
+
 /// A CSV field (RFC 4180): quoted where it holds a comma, a quote or a line break.
 std::string csv_field(const std::string& v) {
   if (v.find_first_of(",\"\n\r") == std::string::npos) return v;
@@ -117,6 +122,8 @@ void MethodResult::add(SequenceResult r) {
   mean(c.root_orientation_error_rad, r.play.root_orientation_error_rad);
   ++c.sequences;
   c.successes += r.success;
+  c.trials += r.trials;
+  c.trial_successes += r.trial_successes;
   sequences.push_back(std::move(r));
 }
 
@@ -137,9 +144,27 @@ MethodResult evaluate(const std::string& method, const Player& player, const std
 }
 
 MethodResult evaluate(const std::string& method, const control::Policy& policy, const std::vector<EvalClip>& clips,
-                      const EnvConfig& env, const std::function<void(const SequenceResult&)>& progress) {
-  return evaluate(
-      method, [&](const Clip& clip) { return play(clip, policy, env); }, clips, progress);
+                      const EnvConfig& env, const std::function<void(const SequenceResult&)>& progress,
+                      const Trials& trials) {
+  if (trials.count < 0) throw std::invalid_argument("eval: trials " + std::to_string(trials.count) + " (at least 0)");
+  MethodResult m;
+  m.method = method;
+  for (const EvalClip& c : clips) {
+    SequenceResult r;
+    r.name = c.clip.name;
+    r.category = c.category;
+    r.play = play(c.clip, policy, env);
+    r.success = success(c.category, r.play);
+    for (int k = 1; k <= trials.count; ++k) {
+      const PlayResult t =
+          play(c.clip, policy, env, 0, {}, {trials.start_noise, trials.seed + static_cast<std::uint64_t>(k - 1)});
+      ++r.trials;
+      r.trial_successes += success(c.category, t);
+    }
+    if (progress) progress(r);
+    m.add(std::move(r));
+  }
+  return m;
 }
 
 std::string table_markdown(const std::vector<MethodResult>& methods, bool paper) {
@@ -165,8 +190,11 @@ std::string table_markdown(const std::vector<MethodResult>& methods, bool paper)
         out << " - | - | - | - |";
         continue;
       }
-      out << " " << fixed(100 * c.success_rate(), 0) << " % (" << c.successes << "/" << c.sequences << ") | "
-          << fixed(c.root_position_error_m, 3) << " | " << fixed(c.root_orientation_error_rad, 3) << " | "
+      out << " " << fixed(100 * c.success_rate(), 0) << " % (" << c.successes << "/" << c.sequences << ")";
+      if (c.trials > 0)
+        out << ", " << fixed(100 * c.trial_success_rate(), 0) << " % (" << c.trial_successes << "/" << c.trials
+            << ") perturbed";
+      out << " | " << fixed(c.root_position_error_m, 3) << " | " << fixed(c.root_orientation_error_rad, 3) << " | "
           << fixed(c.joint_error_rad, 3) << " |";
     }
     out << "\n";
@@ -177,20 +205,22 @@ std::string table_markdown(const std::vector<MethodResult>& methods, bool paper)
 std::string table_csv(const std::vector<MethodResult>& methods) {
   std::ostringstream out;
   out << "kind,method,category,sequence,sequences,success_rate,root_position_error_m,root_orientation_error_rad,"
-         "joint_error_rad,survived_s,duration_s,ended_by\n";
+         "joint_error_rad,survived_s,duration_s,ended_by,trials,trial_success_rate\n";
   for (const MethodResult& m : methods) {
     for (int c = 0; c < kNumCategories; ++c) {
       const auto& cell = m.cells[static_cast<std::size_t>(c)];
       if (cell.sequences == 0) continue;
       out << "category," << csv_field(m.method) << "," << category_name(static_cast<Category>(c)) << ",,"
           << cell.sequences << "," << fixed(cell.success_rate(), 4) << "," << fixed(cell.root_position_error_m, 5)
-          << "," << fixed(cell.root_orientation_error_rad, 5) << "," << fixed(cell.joint_error_rad, 5) << ",,,\n";
+          << "," << fixed(cell.root_orientation_error_rad, 5) << "," << fixed(cell.joint_error_rad, 5) << ",,,,"
+          << trial_columns(cell.trials, cell.trial_success_rate()) << "\n";
     }
     for (const SequenceResult& s : m.sequences) {
       out << "sequence," << csv_field(m.method) << "," << category_name(s.category) << "," << csv_field(s.name) << ",1,"
           << (s.success ? 1 : 0) << "," << fixed(s.play.root_error_m, 5) << ","
           << fixed(s.play.root_orientation_error_rad, 5) << "," << fixed(s.play.joint_error_rad, 5) << ","
-          << fixed(s.play.survived_s, 3) << "," << fixed(s.play.duration_s, 3) << "," << s.play.ended_by << "\n";
+          << fixed(s.play.survived_s, 3) << "," << fixed(s.play.duration_s, 3) << "," << s.play.ended_by << ","
+          << trial_columns(s.trials, s.trials ? static_cast<double>(s.trial_successes) / s.trials : 0.0) << "\n";
     }
   }
   return out.str();

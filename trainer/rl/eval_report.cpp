@@ -115,8 +115,11 @@ std::string report_html(const std::vector<MethodResult>& methods, const ReportIn
         h << "<td>-</td><td>-</td><td>-</td>";
         continue;
       }
-      h << "<td>" << fixed(100 * c.success_rate(), 0) << " % (" << c.successes << "/" << c.sequences << ")</td><td>"
-        << fixed(c.root_position_error_m, 3) << "</td><td>" << fixed(c.joint_error_rad, 3) << "</td>";
+      h << "<td>" << fixed(100 * c.success_rate(), 0) << " % (" << c.successes << "/" << c.sequences << ")";
+      if (c.trials > 0)
+        h << "<br>" << fixed(100 * c.trial_success_rate(), 0) << " % (" << c.trial_successes << "/" << c.trials
+          << ") perturbed";
+      h << "</td><td>" << fixed(c.root_position_error_m, 3) << "</td><td>" << fixed(c.joint_error_rad, 3) << "</td>";
     }
     h << "</tr>\n";
   }
@@ -140,7 +143,9 @@ std::string report_html(const std::vector<MethodResult>& methods, const ReportIn
         }
         const SequenceResult& r = m.sequences[s];
         h << "<td class=\"" << (r.success ? "ok" : "fail") << "\">" << (r.success ? "success" : "failure") << ", "
-          << fixed(r.play.survived_s, 2) << " of " << fixed(r.play.duration_s, 2) << " s</td>";
+          << fixed(r.play.survived_s, 2) << " of " << fixed(r.play.duration_s, 2) << " s";
+        if (r.trials > 0) h << "; perturbed " << r.trial_successes << " of " << r.trials;
+        h << "</td>";
       }
       h << "</tr>\n";
     }

@@ -19,7 +19,7 @@ constexpr std::size_t kSeatLabel = control::contact::label_index(control::contac
 
 }  // namespace
 
-sim::EnvOptions play_options(const EnvConfig& env, control::ActionRule rule) {
+sim::EnvOptions play_options(const EnvConfig& env, control::ActionRule rule, const Perturbation& perturbation) {
   sim::EnvOptions o = env.options();
   o.max_root_drift_m = 0;  // a drift is measured here (root error), not a reason to stop
   o.foot_contact_window_s = o.hand_contact_window_s = o.pelvis_contact_window_s =
@@ -27,6 +27,14 @@ sim::EnvOptions play_options(const EnvConfig& env, control::ActionRule rule) {
   o.start_noise.enabled = false;  // deterministic: the clip's own first frame, no kicks
   o.pushes.enabled = false;
   o.action_rule = rule;
+  if (perturbation.start_noise > 0) {  // a trial: the training's start noise, scaled, seeded
+    sim::StartNoise& n = o.start_noise;
+    n.enabled = true;
+    for (auto* range : {&n.position_m, &n.rotation_rad, &n.lin_vel_m_s, &n.ang_vel_rad_s})
+      for (double& v : *range) v *= perturbation.start_noise;
+    n.joint_rad *= perturbation.start_noise;
+    o.randomization.seed = perturbation.seed;
+  }
   return o;
 }
 
@@ -47,7 +55,7 @@ std::array<double, 4> joint_group_errors(const PlayResult& r) {
 }
 
 PlayResult play(const Clip& clip, const control::Policy& policy, const EnvConfig& env_config, int start_frame,
-                const StepObserver& observer) {
+                const StepObserver& observer, const Perturbation& perturbation) {
   EnvConfig env = env_config;
   env.layout_version = policy.layout().version();  // an older policy plays on its own table
   // and with its own ablation switches (a policy trained without labels never sees them); the
@@ -65,7 +73,7 @@ PlayResult play(const Clip& clip, const control::Policy& policy, const EnvConfig
   const Controller act = [&policy](const sim::TrackingEnv& e, std::span<float> action) {
     policy.act(e.observation(), action);
   };
-  return play(clip, act, policy.action_rule(), env, start_frame, observer);
+  return play(clip, act, policy.action_rule(), env, start_frame, observer, perturbation);
 }
 
 namespace {
@@ -149,8 +157,10 @@ PlayResult record_mpc_demonstration(const Clip& clip, const sim::MpcOptions& mpc
 }
 
 PlayResult play(const Clip& clip, const Controller& controller, control::ActionRule rule, const EnvConfig& env,
-                int start_frame, const StepObserver& observer) {
-  sim::TrackingEnv e(clip.scene, clip.motion, clip.labels, play_options(env, rule));
+                int start_frame, const StepObserver& observer, const Perturbation& perturbation) {
+  if (!(perturbation.start_noise >= 0) || !std::isfinite(perturbation.start_noise))
+    throw std::invalid_argument("play: the start noise scale must be >= 0");
+  sim::TrackingEnv e(clip.scene, clip.motion, clip.labels, play_options(env, rule, perturbation));
   e.reset(start_frame);
   PlayResult r;
   r.clip = clip.name;

@@ -69,8 +69,20 @@ std::vector<EvalClip> prepare_suite(const EvalSuite& suite, const std::string& w
 struct SequenceResult {
   std::string name;
   Category category = Category::kFree;
-  bool success = false;
+  bool success = false;  ///< of the deterministic run (`play`)
   PlayResult play;
+  /// Robustness trials (Trials): runs from perturbed starts, and how many of them succeeded.
+  int trials = 0, trial_successes = 0;
+};
+
+/// Robustness trials: each sequence played `count` more times after its deterministic run, trial
+/// k (1..count) from a start perturbed by Perturbation{start_noise, seed + k - 1}. One
+/// deterministic run judges a knife's edge that floating-point differences tip; a rate over
+/// perturbed starts does not.
+struct Trials {
+  int count = 0;
+  double start_noise = 0.5;  ///< share of the training's start-noise ranges
+  std::uint64_t seed = 1;
 };
 
 /// The success rule of the sequence's category (above).
@@ -81,9 +93,11 @@ struct MethodResult {
   std::string method;
   std::vector<SequenceResult> sequences;
   struct Cell {
-    int sequences = 0, successes = 0;
-    double joint_error_rad = 0, root_position_error_m = 0, root_orientation_error_rad = 0;  ///< means
+    int sequences = 0, successes = 0;                                                       ///< the deterministic runs
+    double joint_error_rad = 0, root_position_error_m = 0, root_orientation_error_rad = 0;  ///< their means
+    int trials = 0, trial_successes = 0;  ///< the perturbed runs (Trials)
     double success_rate() const { return sequences ? static_cast<double>(successes) / sequences : 0.0; }
+    double trial_success_rate() const { return trials ? static_cast<double>(trial_successes) / trials : 0.0; }
   };
   std::array<Cell, kNumCategories> cells{};
   void add(SequenceResult r);
@@ -96,9 +110,10 @@ using Player = std::function<PlayResult(const Clip& clip)>;
 MethodResult evaluate(const std::string& method, const Player& player, const std::vector<EvalClip>& clips,
                       const std::function<void(const SequenceResult&)>& progress = {});
 /// `policy` on every clip, with `env` (its ablation switches included: the policy's layout must
-/// match).
+/// match), each clip also under `trials`.
 MethodResult evaluate(const std::string& method, const control::Policy& policy, const std::vector<EvalClip>& clips,
-                      const EnvConfig& env, const std::function<void(const SequenceResult&)>& progress = {});
+                      const EnvConfig& env, const std::function<void(const SequenceResult&)>& progress = {},
+                      const Trials& trials = {});
 
 /// The paper's Table 3 ("Ours"), per category: success, root position error (m), joint error (rad).
 struct PaperFigures {
@@ -108,9 +123,11 @@ inline constexpr std::array<PaperFigures, kNumCategories> kPaperOurs{
     {{1.00, 0.089, 0.098}, {1.00, 0.147, 0.141}, {0.95, 0.122, 0.184}, {1.00, 0.070, 0.134}}};
 
 /// The table in the paper's layout: a row per method, per category success / E_root / E_ori /
-/// E_joint; categories without sequences are "-". With `paper`, the paper's row comes first.
+/// E_joint; categories without sequences are "-". With `paper`, the paper's row comes first. A
+/// cell with trials shows their rate after the deterministic one: "50 % (1/2), 35 % (7/20) perturbed".
 std::string table_markdown(const std::vector<MethodResult>& methods, bool paper = true);
-/// One row per method and category, and one per sequence (kind "sequence").
+/// One row per method and category, and one per sequence (kind "sequence"); the last two columns
+/// the trials and their success rate (empty without trials).
 std::string table_csv(const std::vector<MethodResult>& methods);
 /// A radar plot: one axis per (category, metric) shown, scored so that outward is better
 /// (success as is, errors as 1 - min(err / worst, 1) with fixed worst values); one polygon per

@@ -4,6 +4,7 @@
 // tracks. `scenebot play POLICY CONFIG` prints this; the demo runs it on the committed policy.
 
 #include <array>
+#include <cstdint>
 #include <functional>
 #include <span>
 #include <string>
@@ -89,18 +90,26 @@ class LinkTrace {
   std::array<std::size_t, control::contact::kNumLinks> reference_body_{};
 };
 
+/// A perturbed start, for robustness trials (`scenebot eval --trials`): the training's start noise
+/// (sim::StartNoise, BeyondMimic's ranges: root moved and turned, velocities kicked, joints offset)
+/// with every range scaled by `start_noise`, drawn from `seed`. 0: the clip's own first frame.
+struct Perturbation {
+  double start_noise = 0;
+  std::uint64_t seed = 1;
+};
+
 /// Throws std::invalid_argument when the policy's layout does not fit the environment config.
 PlayResult play(const Clip& clip, const control::Policy& policy, const EnvConfig& env, int start_frame = 0,
-                const StepObserver& observer = {});
+                const StepObserver& observer = {}, const Perturbation& perturbation = {});
 
 /// Anything that turns the environment's state into the next action (29 floats).
 using Controller = std::function<void(const sim::TrackingEnv& env, std::span<float> action)>;
 /// The same run and scores with any controller whose actions follow `rule`.
 PlayResult play(const Clip& clip, const Controller& controller, control::ActionRule rule, const EnvConfig& env,
-                int start_frame = 0, const StepObserver& observer = {});
-/// The environment options play() runs under: `env`'s, deterministic (no start noise, no pushes,
-/// no drift termination), with the controller's action rule.
-sim::EnvOptions play_options(const EnvConfig& env, control::ActionRule rule);
+                int start_frame = 0, const StepObserver& observer = {}, const Perturbation& perturbation = {});
+/// The environment options play() runs under: `env`'s, deterministic (no start noise but the
+/// perturbation's, no pushes, no drift termination), with the controller's action rule.
+sim::EnvOptions play_options(const EnvConfig& env, control::ActionRule rule, const Perturbation& perturbation = {});
 
 /// The clip under the sampling MPC (sim::TrackingMpc; reference-offset actions, no training),
 /// scored as play() scores a policy. `progress` (if set) is called after each step with the
