@@ -13,6 +13,7 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <string_view>
 #include <thread>
 
 #include "scenebot/core/config.hpp"
@@ -244,7 +245,9 @@ bool demo_evaluate(const std::string& out, const st::TransportConfig& transport)
     const fs::path file = root / "trainer/policies" / dir / "policy_best.safetensors";
     if (!fs::is_regular_file(file)) continue;
     const auto p = scenebot::control::Policy::load(file.string());  // it plays with its own ablation switches
-    m.push_back(rl::evaluate(std::string(name) + " (iteration " + iteration(p) + ")", p, clips, suite.env));
+    // the distilled student also from 5 perturbed starts per sequence (`scenebot eval --trials`)
+    const rl::Trials trials{.count = std::string_view(dir) == "student" ? 5 : 0};
+    m.push_back(rl::evaluate(std::string(name) + " (iteration " + iteration(p) + ")", p, clips, suite.env, {}, trials));
   }
   std::printf("[7/8] Evaluated %zu policies on %zu sequences of %s (scenes rebuilt in %s/eval/scenes):\n\n%s\n",
               m.size(), clips.size(), suite_path.c_str(), out.c_str(), rl::table_markdown(m).c_str());
