@@ -111,8 +111,11 @@ int run_eval(const EvalArgs& a) {
     std::printf("%s: %d rollouts x %.2f s, %d knots, noise %.2f, feedback %.2f, balance %.2f, %d thread(s)\n",
                 method.c_str(), o.rollouts, o.horizon_s, o.knots, o.noise, o.feedback, o.balance, o.threads);
     results.push_back(rl::evaluate(
-        method, [&](const rl::Clip& clip) { return scenebot::cli::play_mpc_with_progress(clip, o, suite.env); }, clips,
-        progress));
+        method,
+        [&](const rl::Clip& clip, const rl::Perturbation&) {  // evaluated without trials: never perturbed
+          return scenebot::cli::play_mpc_with_progress(clip, o, suite.env);
+        },
+        clips, progress));
   }
   std::printf("\n%s\n", rl::table_markdown(results).c_str());
   rl::ReportInputs report;

@@ -128,15 +128,21 @@ void MethodResult::add(SequenceResult r) {
 }
 
 MethodResult evaluate(const std::string& method, const Player& player, const std::vector<EvalClip>& clips,
-                      const std::function<void(const SequenceResult&)>& progress) {
+                      const std::function<void(const SequenceResult&)>& progress, const Trials& trials) {
+  if (trials.count < 0) throw std::invalid_argument("eval: trials " + std::to_string(trials.count) + " (at least 0)");
   MethodResult m;
   m.method = method;
   for (const EvalClip& c : clips) {
     SequenceResult r;
     r.name = c.clip.name;
     r.category = c.category;
-    r.play = player(c.clip);
+    r.play = player(c.clip, {});
     r.success = success(c.category, r.play);
+    for (int k = 1; k <= trials.count; ++k) {
+      const Perturbation start{trials.start_noise, trials.seed + static_cast<std::uint64_t>(k - 1)};
+      ++r.trials;
+      r.trial_successes += success(c.category, player(c.clip, start));
+    }
     if (progress) progress(r);
     m.add(std::move(r));
   }
@@ -146,25 +152,9 @@ MethodResult evaluate(const std::string& method, const Player& player, const std
 MethodResult evaluate(const std::string& method, const control::Policy& policy, const std::vector<EvalClip>& clips,
                       const EnvConfig& env, const std::function<void(const SequenceResult&)>& progress,
                       const Trials& trials) {
-  if (trials.count < 0) throw std::invalid_argument("eval: trials " + std::to_string(trials.count) + " (at least 0)");
-  MethodResult m;
-  m.method = method;
-  for (const EvalClip& c : clips) {
-    SequenceResult r;
-    r.name = c.clip.name;
-    r.category = c.category;
-    r.play = play(c.clip, policy, env);
-    r.success = success(c.category, r.play);
-    for (int k = 1; k <= trials.count; ++k) {
-      const PlayResult t =
-          play(c.clip, policy, env, 0, {}, {trials.start_noise, trials.seed + static_cast<std::uint64_t>(k - 1)});
-      ++r.trials;
-      r.trial_successes += success(c.category, t);
-    }
-    if (progress) progress(r);
-    m.add(std::move(r));
-  }
-  return m;
+  return evaluate(
+      method, [&](const Clip& clip, const Perturbation& start) { return play(clip, policy, env, 0, {}, start); }, clips,
+      progress, trials);
 }
 
 std::string table_markdown(const std::vector<MethodResult>& methods, bool paper) {

@@ -103,14 +103,15 @@ struct MethodResult {
   void add(SequenceResult r);
 };
 
-/// Plays one clip with a controller (a policy, the MPC) and scores it: what evaluate() tabulates.
-using Player = std::function<PlayResult(const Clip& clip)>;
-/// `player` on every clip, each scored by its category's success rule. `progress` is called after
-/// each sequence.
+/// Plays one clip with a controller (a policy, the MPC) and scores it: what evaluate() tabulates;
+/// `start` is the deterministic run's (none) or a trial's perturbation.
+using Player = std::function<PlayResult(const Clip& clip, const Perturbation& start)>;
+/// `player` on every clip, each scored by its category's success rule, and under `trials`.
+/// `progress` is called after each sequence.
 MethodResult evaluate(const std::string& method, const Player& player, const std::vector<EvalClip>& clips,
-                      const std::function<void(const SequenceResult&)>& progress = {});
+                      const std::function<void(const SequenceResult&)>& progress = {}, const Trials& trials = {});
 /// `policy` on every clip, with `env` (its ablation switches included: the policy's layout must
-/// match), each clip also under `trials`.
+/// match).
 MethodResult evaluate(const std::string& method, const control::Policy& policy, const std::vector<EvalClip>& clips,
                       const EnvConfig& env, const std::function<void(const SequenceResult&)>& progress = {},
                       const Trials& trials = {});
