@@ -6,6 +6,10 @@
 # 2026-12-25: 3,575 iterations, 5.49 M samples, 29 min. Over the snapshots 3,224-3,549: free 5.5 of
 # 10 on average, terrain 0, the carry at none of 14, sits 2/2 at all 14; policy_best 2,399 (free
 # 5/10, object 1/2, sit 2/2).
+# A second seed, from the repository root (2026-12-25; 5.49 M samples):
+#   scenebot train trainer/configs/student_control.yaml --seed 6 -o trainer/policies/student_control_s6
+# Over the snapshots 3,224-3,549: free 6.1 of 10, the carry at 4 of 14 (from perturbed starts 33 of 280 runs), sits
+# 2/2 at all 14; policy_best 949 (free 6/10, object 1/2, sit 2/2); 31 min.
 seed: 5
 iterations: 3575
 distill_iterations: 3500

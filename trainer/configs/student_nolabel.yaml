@@ -8,7 +8,11 @@
 #   scenebot train trainer/configs/student_nolabel.yaml     # ../policies/student_nolabel
 # 2026-12-25: 3,575 iterations, 5.49 M samples, 30 min. Over the snapshots 3,224-3,549: free 6.2
 # of 10 on average, terrain 0, the carry at 4 of 14, sits 2/2 at all 14; policy_best 1,749 (free
-# 7/10, object 1/2, sit 2/2). Its control (student_control.yaml): the carry at 0 of 14 - no separation.
+# 7/10, object 1/2, sit 2/2). Its control (student_control.yaml): the carry at 0 of 14 (seed 6: 4) - no separation.
+# A second seed, from the repository root (2026-12-25; 5.49 M samples):
+#   scenebot train trainer/configs/student_nolabel.yaml --seed 6 -o trainer/policies/student_nolabel_s6
+# Over the snapshots 3,224-3,549: free 6.0 of 10, the carry at 5 of 14 (from perturbed starts 38 of 280 runs), sits
+# 2/2 at all 14; policy_best 2,249 (free 7/10, object 1/2, sit 2/2); 32 min.
 seed: 5
 iterations: 3575
 distill_iterations: 3500
