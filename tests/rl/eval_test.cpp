@@ -55,6 +55,14 @@ std::string tiny_suite(const fs::path& dir) {
                    "  - {category: sit, name: sit, generate: sit, seat_height_m: 0.36}\n");
 }
 
+// The tiny suite prepared in a fresh folder, and the committed standing policy.
+struct TinyEval {
+  fs::path dir = temp_dir();
+  rl::EvalSuite suite = rl::load_eval_suite(tiny_suite(dir));
+  std::vector<rl::EvalClip> clips = rl::prepare_suite(suite, (dir / "work").string());
+  scenebot::control::Policy policy = scenebot::control::Policy::load(stand_policy());
+};
+
 }  // namespace
 
 TEST(Eval, GeneratedSitIsFeasibleAndReachesTheSeat) {
@@ -162,12 +170,10 @@ TEST(Eval, SuccessRulesPerCategory) {
 // The standing policy on the tiny suite, in-process: it stands (free: success, centimetre errors)
 // and does not sit (sit: failure). The table, CSV and radar plot carry those numbers.
 TEST(Eval, StandingPolicyStandsButDoesNotSit) {
-  const fs::path dir = temp_dir();
-  const rl::EvalSuite suite = rl::load_eval_suite(tiny_suite(dir));
-  const auto clips = rl::prepare_suite(suite, (dir / "work").string());
+  const TinyEval t;
+  const auto& [dir, suite, clips, policy] = t;
   ASSERT_EQ(clips.size(), 2u);
   EXPECT_TRUE(fs::is_regular_file(dir / "work/scenes/sit/scene.xml"));
-  const auto policy = scenebot::control::Policy::load(stand_policy());
   const rl::MethodResult m = rl::evaluate("stand", policy, clips, suite.env);
   ASSERT_EQ(m.sequences.size(), 2u);
   const auto& free = m.sequences[0];
@@ -214,11 +220,9 @@ TEST(Eval, StandingPolicyStandsButDoesNotSit) {
 // deterministic run); evaluate() counts the trials beside the deterministic run, whose figures do
 // not change, and the tables show their rate.
 TEST(Eval, TrialsStartFromSeededPerturbationsBesideTheDeterministicRun) {
-  const fs::path dir = temp_dir();
-  const rl::EvalSuite suite = rl::load_eval_suite(tiny_suite(dir));
-  const auto clips = rl::prepare_suite(suite, (dir / "work").string());
+  const TinyEval t;
+  const auto& [dir, suite, clips, policy] = t;
   ASSERT_EQ(clips.size(), 2u);
-  const auto policy = scenebot::control::Policy::load(stand_policy());
   const rl::Clip& stand = clips[0].clip;
   const rl::PlayResult plain = rl::play(stand, policy, suite.env);
   const rl::PlayResult zero = rl::play(stand, policy, suite.env, 0, {}, {0.0, 7});
@@ -303,11 +307,9 @@ TEST(Eval, APolicyPlaysWithItsOwnAblationSwitches) {
 // every column.
 TEST(Eval, ATraceHoldsEveryStepOfTheRun) {
   namespace contact = scenebot::control::contact;
-  const fs::path dir = temp_dir();
-  const rl::EvalSuite suite = rl::load_eval_suite(tiny_suite(dir));
-  const auto clips = rl::prepare_suite(suite, (dir / "work").string());
+  const TinyEval t;
+  const auto& [dir, suite, clips, policy] = t;
   ASSERT_EQ(clips.size(), 2u);
-  const auto policy = scenebot::control::Policy::load(stand_policy());
   const rl::Clip& sit = clips[1].clip;
   rl::LinkTrace trace;
   const auto r = rl::play(sit, policy, rl::EnvConfig{.fall_height_error_m = 10, .fall_tilt = 10}, 0, trace.observer());
