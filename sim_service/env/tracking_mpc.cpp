@@ -38,6 +38,8 @@ TrackingMpc::TrackingMpc(const std::function<std::unique_ptr<TrackingEnv>()>& ma
     throw std::invalid_argument("mpc: balance must be >= 0");
   if (!(options_.object_weight >= 0) || !std::isfinite(options_.object_weight))
     throw std::invalid_argument("mpc: object_weight must be >= 0");
+  if (!(options_.height_weight >= 0) || !std::isfinite(options_.height_weight))
+    throw std::invalid_argument("mpc: height_weight must be >= 0");
   horizon_steps_ = static_cast<int>(std::lround(options_.horizon_s / kStep_s));
   knot_spacing_s_ = horizon_steps_ * kStep_s / (options_.knots - 1);
   for (int t = 0; t < options_.threads; ++t) workers_.push_back(make());
@@ -145,6 +147,15 @@ std::optional<double> TrackingMpc::object_cost(const TrackingEnv& env) const {
   return options_.object_weight * error / kLost_m;
 }
 
+std::optional<double> TrackingMpc::height_cost(const TrackingEnv& env) const {
+  constexpr double kOff_m = 0.2;  // rl::success's terrain rule
+  if (options_.height_weight <= 0) return 0.0;
+  const double z = env.robot().data()->qpos[2];
+  const double error = std::abs(z - env.reference()->motion.root_pos_w[static_cast<std::size_t>(env.frame())].z());
+  if (error >= kOff_m) return std::nullopt;
+  return options_.height_weight * error / kOff_m;
+}
+
 double TrackingMpc::rollout(TrackingEnv& env, const TrackingEnv& plant, const Plan& plan, long& steps) const {
   env.copy_state_from(plant);
   float action[kJoints];
@@ -156,11 +167,12 @@ double TrackingMpc::rollout(TrackingEnv& env, const TrackingEnv& plant, const Pl
     const StepResult r = env.step(std::span<const float>(action, kJoints));
     ++steps;
     const std::optional<double> object = object_cost(env);
-    if (!object) {
+    const std::optional<double> height = height_cost(env);
+    if (!object || !height) {
       ret -= options_.fall_penalty;
       break;
     }
-    ret += r.reward - *object;
+    ret += r.reward - *object - *height;
     if (r.termination == Termination::kTimeOut) break;  // the clip's end: nothing left to track
     if (r.termination != Termination::kNone) {
       ret -= options_.fall_penalty;

@@ -219,6 +219,68 @@ TEST(TrackingMpc, UnderAPriorTheZeroPlanIsThePolicysAction) {
   EXPECT_THROW(ss::TrackingMpc(make, other), std::invalid_argument);
 }
 
+// The suite's terrain rule in the return (MpcOptions::height_weight): a rollout loses weight x
+// error / 0.2 m a step while the root is off the reference's height and ends like a fall once it
+// is 0.2 m off. Here PD on the standing reference, with the environment's own fall rules out of
+// the way, sinks until the rule ends it; the best return is that sum, computed by hand.
+TEST(TrackingMpc, TheHeightTermCostsTheRootsSagAndEndsARolloutAt20cm) {
+  const RobotMotion reference = standing(200);
+  ss::EnvOptions loose = mpc_env();
+  loose.fall_height_error_m = 10;
+  loose.fall_tilt = 10;
+  ss::TrackingEnv plant(g1::asset_path("g1_flat.xml"), reference, {}, loose);
+  plant.reset(0);
+  constexpr double kPenalty = 50;
+  const auto by_hand = [&](double weight, int& steps, double& worst) {
+    ss::TrackingEnv copy(g1::asset_path("g1_flat.xml"), plant.reference(), loose);
+    copy.copy_state_from(plant);
+    const std::vector<float> zeros(29, 0.0f);
+    double ret = 0;
+    worst = 0;
+    for (steps = 1; steps <= 100; ++steps) {
+      const ss::StepResult r = copy.step(zeros);
+      const double error =
+          std::abs(copy.robot().data()->qpos[2] - reference.root_pos_w[static_cast<std::size_t>(copy.frame())].z());
+      worst = std::max(worst, error);
+      EXPECT_EQ(r.termination, ss::Termination::kNone) << "step " << steps;
+      if (weight > 0 && error >= 0.2) return ret - kPenalty;
+      ret += r.reward - weight * error / 0.2;
+    }
+    return ret;
+  };
+  const auto best_return = [&](double weight) {
+    ss::MpcOptions o{.rollouts = 2,
+                     .horizon_s = 2.0,
+                     .noise = 0,
+                     .fall_penalty = kPenalty,
+                     .feedback = 0,
+                     .balance = 0,
+                     .prior = nullptr,
+                     .height_weight = weight,
+                     .threads = 1};
+    ss::TrackingMpc mpc(
+        [&] { return std::make_unique<ss::TrackingEnv>(g1::asset_path("g1_flat.xml"), plant.reference(), loose); }, o);
+    std::vector<float> action(29);
+    mpc.plan(plant, action);
+    return mpc.stats().best_return;
+  };
+  int steps0 = 0, steps1 = 0;
+  double worst0 = 0, worst1 = 0;
+  const double free_return = by_hand(0, steps0, worst0), costed = by_hand(1, steps1, worst1);
+  std::printf(
+      "PD on the reference: root 0.2 m low after %d steps (%.3f m by 2 s); return %.3f without the term, %.3f with\n",
+      steps1, worst0, free_return, costed);
+  EXPECT_EQ(steps0, 101) << "without the term the rollout runs its 2 s";
+  EXPECT_GT(worst0, 0.2) << "PD on the reference sinks";
+  EXPECT_LT(steps1, 100) << "the term ends it at 0.2 m";
+  EXPECT_NEAR(best_return(0), free_return, 1e-6);
+  EXPECT_NEAR(best_return(1), costed, 1e-6);
+  int steps3 = 0;
+  double worst3 = 0;
+  EXPECT_NEAR(best_return(3), by_hand(3, steps3, worst3), 1e-6);
+  EXPECT_EQ(steps3, steps1);
+}
+
 TEST(TrackingMpc, OptionsOutOfRangeAreRefused) {
   const RobotMotion reference = standing(20);
   const auto make = [&] {
@@ -243,6 +305,9 @@ TEST(TrackingMpc, OptionsOutOfRangeAreRefused) {
     ss::MpcOptions tipsy;
     tipsy.balance = bad;
     EXPECT_THROW(ss::TrackingMpc(make, tipsy), std::invalid_argument);
+    ss::MpcOptions sunk;
+    sunk.height_weight = bad;
+    EXPECT_THROW(ss::TrackingMpc(make, sunk), std::invalid_argument);
   }
 }
 

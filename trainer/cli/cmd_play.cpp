@@ -280,6 +280,11 @@ void add_mpc_options(CLI::App* cmd, sim::MpcOptions& o, const std::string& prefi
                   "0.2 m off its path, and loses this much a step while the hands have not taken it (0 off)")
       ->check(CLI::Range(0.0, 1e3))
       ->capture_default_str();
+  cmd->add_option(prefix + "height-weight", o.height_weight,
+                  "the suite's terrain rule in every rollout's return: a rollout ends like a fall once the root is "
+                  "0.2 m off the reference's height, and loses this much x error / 0.2 m a step before (0 off)")
+      ->check(CLI::Range(0.0, 1e3))
+      ->capture_default_str();
   cmd->add_option_function<std::string>(
          prefix + "prior",
          [&o](const std::string& path) {

@@ -61,6 +61,12 @@ struct MpcOptions {
   /// the MPC plays a carry to its end with the box on the floor. 0 = off; clips without an object
   /// are unaffected.
   double object_weight = 1.0;
+  /// The suite's terrain rule (rl::success: the root's height within 0.2 m of the reference's) in
+  /// every rollout's return: a rollout ends like a fall once the root is 0.2 m or more off the
+  /// reference's height, and loses height_weight x error / 0.2 m a step before that. The training
+  /// reward's root term hardly sees 0.2 m (its kernel is 0.3 m wide, and it is one term of many),
+  /// so without it the MPC climbs a box with its pelvis sagging past the rule. 0 = off.
+  double height_weight = 0.0;
   int threads = 2;
   std::uint64_t seed = 1;
 };
@@ -99,6 +105,8 @@ class TrackingMpc final {
   double rollout(TrackingEnv& env, const TrackingEnv& plant, const Plan& plan, long& steps) const;
   /// The object term of one rollout step (options_.object_weight); nullopt: the object is lost.
   std::optional<double> object_cost(const TrackingEnv& env) const;
+  /// The root-height term of one rollout step (options_.height_weight); nullopt: 0.2 m or more off.
+  std::optional<double> height_cost(const TrackingEnv& env) const;
   /// Adds the prior's action, the joint feedback (options_.feedback) and the balance feedback at
   /// `env`'s state to the 29 actions in `action`.
   void add_feedback(const TrackingEnv& env, float* action) const;
