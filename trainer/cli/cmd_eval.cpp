@@ -108,8 +108,10 @@ int run_eval(const EvalArgs& a) {
   if (a.mpc) {  // the sampling MPC: no training, the scene part of its model (sim::TrackingMpc)
     const auto& o = a.mpc_options;
     const std::string method = o.prior ? std::string("MPC over a policy (simulation only)") : kMpcMethod;
-    std::printf("%s: %d rollouts x %.2f s, %d knots, noise %.2f, feedback %.2f, balance %.2f, %d thread(s)\n",
-                method.c_str(), o.rollouts, o.horizon_s, o.knots, o.noise, o.feedback, o.balance, o.threads);
+    std::printf(
+        "%s: %d rollouts x %.2f s, %d knots, noise %.2f, feedback %.2f, balance %.2f, height weight %.2f, %d "
+        "thread(s)\n",
+        method.c_str(), o.rollouts, o.horizon_s, o.knots, o.noise, o.feedback, o.balance, o.height_weight, o.threads);
     results.push_back(rl::evaluate(
         method,
         [&](const rl::Clip& clip, const rl::Perturbation&) {  // evaluated without trials: never perturbed
