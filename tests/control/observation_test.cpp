@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <span>
+#include <stdexcept>
 #include <vector>
 
 #include "scenebot/control/observation.hpp"
@@ -130,6 +132,29 @@ TEST(Observation, AblationsZeroTheirLabels) {
     int zeros = 0;
     for (std::size_t i = 0; i < 10; ++i) zeros += out[layout.offset(sc::Segment::kContactLabels) + i] == 0.0f;
     EXPECT_EQ(zeros, zeroed);
+  }
+}
+
+// A demonstration recorded with labels, read by a run without (foot) labels: zeroing the ablated
+// labels of the recorded observations gives exactly what the ablated run builds, step by step.
+TEST(Observation, ZeroingAblatedLabelsAfterwardsGivesTheAblatedObservation) {
+  auto ref = identity_reference();
+  for (std::size_t i = 0; i < ref.contact_labels.size(); ++i) ref.contact_labels[i] = i % 3 != 0;
+  std::vector<float> prev(29, 0.25f);
+  sc::RobotState moved = default_state();
+  moved.q[3] += 0.2;
+  for (const sc::Ablation ablation : {sc::Ablation{.no_labels = true}, sc::Ablation{.no_foot_labels = true}}) {
+    const sc::Layout layout(ablation);
+    std::vector<float> recorded(2 * layout.dim()), ablated(2 * layout.dim());
+    const std::span<float> rec(recorded), abl(ablated);
+    ASSERT_TRUE(sc::build_observation(layout, sc::Ablation{}, default_state(), ref, prev, rec.first(layout.dim())));
+    ASSERT_TRUE(sc::build_observation(layout, sc::Ablation{}, moved, ref, prev, rec.last(layout.dim())));
+    ASSERT_TRUE(sc::build_observation(layout, ablation, default_state(), ref, prev, abl.first(layout.dim())));
+    ASSERT_TRUE(sc::build_observation(layout, ablation, moved, ref, prev, abl.last(layout.dim())));
+    ASSERT_NE(recorded, ablated);
+    sc::zero_ablated_labels(layout, ablation, recorded);
+    EXPECT_EQ(recorded, ablated) << (ablation.no_labels ? "no labels" : "no foot labels");
+    EXPECT_THROW(sc::zero_ablated_labels(layout, ablation, rec.first(layout.dim() + 1)), std::invalid_argument);
   }
 }
 

@@ -17,6 +17,7 @@
 #include <unistd.h>
 
 #include "ppo.hpp"
+#include "scenebot/control/observation.hpp"
 #include "scenebot/core/image.hpp"
 #include "scenebot/core/progress.hpp"
 #include "scenebot/rl/play.hpp"
@@ -654,6 +655,12 @@ Batch demonstration_batch(const Learner& learner, const TrainConfig& c) {
   }
   std::string files;
   for (const std::string& file : c.demonstrations) files += (files.empty() ? "" : ", ") + file;
+  const control::Ablation& ablation = c.env.ablation;
+  if (ablation.no_labels || ablation.no_foot_labels) {  // recorded with labels: this run reads without them
+    control::zero_ablated_labels(control::Layout(ablation, c.env.layout_version), ablation, b.obs);
+    spdlog::info("demonstrations: {} zeroed, as this run's observations have them",
+                 ablation.no_labels ? "every label" : "the feet's labels");
+  }
   b.num_steps = static_cast<int>(b.rewards.size());
   if (b.num_steps < 2) throw std::runtime_error(files + ": fewer than 2 steps");
   b.log_probs.assign(b.rewards.size(), 0.0f);

@@ -56,6 +56,19 @@ std::array<double, 6> rotation_6d(const Eigen::Quaterniond& q) {
   return {r(0, 0), r(1, 0), r(2, 0), r(0, 1), r(1, 1), r(2, 1)};
 }
 
+void zero_ablated_labels(const Layout& layout, const Ablation& ablation, std::span<float> obs) {
+  if (obs.size() % layout.dim() != 0) {
+    throw std::invalid_argument("observations: " + std::to_string(obs.size()) +
+                                " values are not whole observations of " + std::to_string(layout.dim()));
+  }
+  const std::size_t labels = layout.offset(Segment::kContactLabels);
+  for (std::size_t start = 0; start < obs.size(); start += layout.dim()) {
+    for (std::size_t i = 0; i < kNumLabels; ++i) {
+      if (label_zeroed(ablation, i)) obs[start + labels + i] = 0.0f;
+    }
+  }
+}
+
 bool build_observation(const Layout& layout, const Ablation& ablation, const RobotState& s,
                        const msg::ReferenceFrame& ref, std::span<const float> previous_action, std::span<float> out) {
   namespace g1 = robot::g1;
@@ -77,11 +90,8 @@ bool build_observation(const Layout& layout, const Ablation& ablation, const Rob
   }
 
   // contact labels
-  for (std::size_t i = 0; i < kNumLabels; ++i) {
-    const bool foot = contact::is_foot(contact::link_of(i));
-    const bool zero = ablation.no_labels || (ablation.no_foot_labels && foot);
-    w.put(zero ? 0.0 : (ref.contact_labels[i] ? 1.0 : 0.0));
-  }
+  for (std::size_t i = 0; i < kNumLabels; ++i)
+    w.put(label_zeroed(ablation, i) ? 0.0 : (ref.contact_labels[i] ? 1.0 : 0.0));
 
   // proprioception
   for (std::size_t j = 0; j < g1::kNumJoints; ++j)

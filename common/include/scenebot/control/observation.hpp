@@ -116,6 +116,17 @@ Eigen::Quaterniond heading(const Eigen::Quaterniond& q);
 /// The first two columns of R, column-major.
 std::array<double, 6> rotation_6d(const Eigen::Quaterniond& q);
 
+/// Whether `ablation` zeroes contact label `label` (label order) in the observation.
+constexpr bool label_zeroed(const Ablation& ablation, std::size_t label) {
+  return ablation.no_labels || (ablation.no_foot_labels && contact::is_foot(contact::link_of(label)));
+}
+
+/// Zeroes, in observations built without label ablations (`obs`: whole observations of `layout`
+/// one after another), the labels `ablation` zeroes: what build_observation would have given under
+/// it. A demonstration recorded by a labelled controller, read by a run without (foot) labels.
+/// Throws std::invalid_argument when `obs` is not a whole number of observations.
+void zero_ablated_labels(const Layout& layout, const Ablation& ablation, std::span<float> obs);
+
 /// Fills `out` (layout.dim() floats) from the state, the reference frame and the last action.
 /// Returns false, leaving `out` unspecified, when any input is not finite or `out` has the
 /// wrong size: callers must then not act (the policy service falls back to its safe command).
