@@ -11,6 +11,9 @@
 # 2/2 at all 48, terrain at 19, object at 21. policy_best = 99 (free 6/10, terrain 2/5, object 1/2,
 # sit 2/2), the first of the four. With seed 6 (otherwise the same): every category at 7 of 48
 # snapshots, at most 2 in a row, terrain at 13, sit 2/2 at all 48.
+# The ablations with this recipe (README "The ablations with the student's recipe"):
+#   scenebot train trainer/configs/student_anchor2.yaml --ablation no-foot-label -o trainer/policies/student_anchor2_nofoot
+#   (2026-12-25: terrain at 4 of 48 snapshots; seed 6, `--seed 6`: 19 of 48; policy_best 649: 5/10, 0/5, 1/2, 2/2)
 seed: 5
 iterations: 1200
 output: ../policies/student_anchor2
