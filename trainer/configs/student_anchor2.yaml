@@ -15,7 +15,8 @@
 #   scenebot train trainer/configs/student_anchor2.yaml --ablation no-foot-label -o trainer/policies/student_anchor2_nofoot
 #   (2026-12-25: terrain at 4 of 48 snapshots; seed 6, `--seed 6`: 19 of 48; policy_best 649: 5/10, 0/5, 1/2, 2/2)
 #   scenebot train trainer/configs/student_anchor2.yaml --ablation no-label -o trainer/policies/student_anchor2_nolabel
-#   (2026-12-25: the carry at 4 of 48 snapshots; seed 6: 16 of 48; policy_best 899: 6/10, 2/5, 1/2, 2/2)
+#   (2026-12-25: the carry at 4 of 48 snapshots; seeds 6, 7: 16, 10 of 48, this recipe's seeds 5-7 21, 18, 12;
+#   policy_best 899: 6/10, 2/5, 1/2, 2/2)
 seed: 5
 iterations: 1200
 output: ../policies/student_anchor2
